@@ -1,0 +1,85 @@
+"""The public dynamics functions: validate inputs, dispatch to a backend.
+
+Inputs are converted to float64 and checked at this boundary; backends get
+arrays of one common batch shape.  ``q, v, a`` have shape ``(..., nq)``
+(broadcast against each other), ``tip_force`` ``(3,)`` or ``(..., 3)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import dynamics
+from .exceptions import BackhoeError, StateError
+
+DEFAULT_METHOD = "newton_euler"
+
+
+def as_state(value, name: str, nq: int) -> np.ndarray:
+    """float64 array of shape (..., nq); StateError naming the problem otherwise."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise StateError(name, repr(value), f"numbers, shape (..., {nq})") from None
+    if array.ndim == 0 or array.shape[-1] != nq:
+        raise StateError(name, f"shape {array.shape}", f"shape (..., {nq}), one value per joint")
+    if not np.all(np.isfinite(array)):
+        raise StateError(name, "non-finite values", "finite numbers")
+    return array
+
+
+def _broadcast(named: dict, nq: int):
+    arrays = {k: as_state(v, k, nq) for k, v in named.items()}
+    try:
+        batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays.values()))
+    except ValueError:
+        shapes = ", ".join(f"{k} {a.shape}" for k, a in arrays.items())
+        raise StateError("state", shapes, "batch shapes that broadcast together") from None
+    return batch, [np.broadcast_to(a, batch + (nq,)) for a in arrays.values()]
+
+
+def _tip_force(tip_force, batch):
+    if tip_force is None:
+        return None
+    force = as_state(tip_force, "tip_force", 3)
+    try:
+        return np.broadcast_to(force, batch + (3,))
+    except ValueError:
+        raise StateError("tip_force", f"shape {force.shape}",
+                         f"shape (3,) or {batch + (3,)} to match the state") from None
+
+
+def _call(method: str, model, function: str, *args):
+    if not dynamics.supports(method, model):
+        raise BackhoeError(f"method {method!r} cannot evaluate model {model.name!r}: "
+                           f"{dynamics.backend(method).SUPPORTS_TEXT}")
+    backend = dynamics.backend(method)
+    return getattr(backend, function)(dynamics.model_argument(method, model), *args)
+
+
+def inverse_dynamics(model, q, v, a, method: str = DEFAULT_METHOD, tip_force=None) -> np.ndarray:
+    """Joint torques tau = M(q) a + h(q, v) + g(q) - J_tip(q)ᵀ F, shape (..., nq), N·m.
+
+    ``tip_force`` F is the force acting on the last body at the tip frame,
+    world coordinates, N; None for no load.
+    """
+    batch, (q, v, a) = _broadcast({"q": q, "v": v, "a": a}, model.nq)
+    return _call(method, model, "inverse_dynamics", q, v, a, _tip_force(tip_force, batch))
+
+
+def mass_matrix(model, q, method: str = DEFAULT_METHOD) -> np.ndarray:
+    """Joint-space inertia matrix M(q), shape (..., nq, nq), kg·m²."""
+    _, (q,) = _broadcast({"q": q}, model.nq)
+    return _call(method, model, "mass_matrix", q)
+
+
+def gravity(model, q, method: str = DEFAULT_METHOD) -> np.ndarray:
+    """Gravity torques g(q) = dV/dq, shape (..., nq), N·m."""
+    _, (q,) = _broadcast({"q": q}, model.nq)
+    return _call(method, model, "gravity", q)
+
+
+def velocity_term(model, q, v, method: str = DEFAULT_METHOD) -> np.ndarray:
+    """Coriolis and centrifugal torques h(q, v) = C(q, v) v, shape (..., nq), N·m."""
+    _, (q, v) = _broadcast({"q": q, "v": v}, model.nq)
+    return _call(method, model, "velocity_term", q, v)

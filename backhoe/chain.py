@@ -1,0 +1,292 @@
+"""The neutral serial-chain description shared by every implementation.
+
+A :class:`Chain` is a serial chain of revolute joints.  Each moving body's
+frame coincides with its joint's frame (the URDF convention); the joint's
+``origin`` places that frame in the previous body's frame (or the base's) at
+q = 0, and the joint rotates it by ``q`` about ``axis`` (a unit vector in the
+joint frame).  Each body has a mass, a COM and an inertia about the COM, in
+its own frame.  A massless tip frame rides on one body.
+
+For the backhoe (:func:`from_params`) the frames are those of DESIGN.md: a
+body frame at its proximal joint with x pointing at the next joint, swing
+about +z, boom/arm/bucket about -y, ``bucket_teeth`` at the teeth.
+
+:func:`from_urdf` reads any URDF whose moving joints form one serial chain
+(through yourdfpy; Pinocchio is never involved): fixed joints are folded
+into their parent body, a link without ``<inertial>`` is massless.
+
+Nothing here computes dynamics; the implementations read this description
+and nothing else of each other.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from .exceptions import URDFError, UnknownNameError
+from .params import LINK_NAMES, JointLimits, ParameterSet, neutral_inertials
+
+DEFAULT_TIP_FRAME = "bucket_teeth"
+BACKHOE_JOINTS = ("swing", "boom", "arm", "bucket")
+BACKHOE_BODIES = tuple(f"{n}_link" for n in LINK_NAMES)
+
+
+@dataclass(frozen=True)
+class Joint:
+    """A revolute joint.
+
+    Attributes
+    ----------
+    name : str
+    origin : ndarray, shape (4, 4)
+        Placement of the joint frame in the parent body frame at q = 0.
+    axis : ndarray, shape (3,)
+        Unit rotation axis in the joint frame.
+    limits : JointLimits or None
+    """
+
+    name: str
+    origin: np.ndarray
+    axis: np.ndarray
+    limits: Optional[JointLimits] = None
+
+
+@dataclass(frozen=True)
+class Body:
+    """A rigid body in its joint's frame: mass [kg], COM (3,) [m], inertia about the COM (3, 3) [kg·m²]."""
+
+    name: str
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+
+
+@dataclass(frozen=True)
+class Chain:
+    """A serial chain: ``joints[i]`` moves ``bodies[i]``.
+
+    Attributes
+    ----------
+    tip_frame : str
+        Name of the massless tip frame (where a tip force acts).
+    tip_body : int
+        Index of the body carrying the tip frame.
+    tip_origin : ndarray, shape (4, 4)
+        Placement of the tip frame in that body's frame.
+    gravity : ndarray, shape (3,)
+        Gravity acceleration in the base frame, m/s².
+    """
+
+    name: str
+    base: str
+    joints: tuple
+    bodies: tuple
+    tip_frame: str
+    tip_body: int
+    tip_origin: np.ndarray
+    gravity: np.ndarray
+    source: str = ""
+
+    @property
+    def nq(self) -> int:
+        return len(self.joints)
+
+    @property
+    def joint_names(self) -> tuple:
+        return tuple(j.name for j in self.joints)
+
+
+def translation(xyz) -> np.ndarray:
+    """Homogeneous transform of a pure translation, shape (4, 4)."""
+    out = np.eye(4)
+    out[:3, 3] = xyz
+    return out
+
+
+# --------------------------------------------------------------------------
+# From a parameter set
+
+
+def from_params(params: ParameterSet) -> Chain:
+    """The backhoe chain of a parameter set (any reading), in DESIGN.md frames."""
+    inertials = neutral_inertials(params)
+    forward, up = params.boom_foot
+    links = params.links
+    origins = [np.eye(4), translation((forward, 0.0, up)),
+               translation((links["boom"].length, 0.0, 0.0)),
+               translation((links["arm"].length, 0.0, 0.0))]
+    axes = [np.array([0.0, 0.0, 1.0])] + [np.array([0.0, -1.0, 0.0])] * 3
+    joints = tuple(Joint(name, origin, axis, links[link].limits)
+                   for name, origin, axis, link in zip(BACKHOE_JOINTS, origins, axes, LINK_NAMES))
+    bodies = tuple(Body(name, float(m), np.array(c), np.array(i))
+                   for name, (m, c, i) in zip(BACKHOE_BODIES, inertials))
+    return Chain(name=params.name, base="base_link", joints=joints, bodies=bodies,
+                 tip_frame=DEFAULT_TIP_FRAME, tip_body=3,
+                 tip_origin=translation((links["bucket"].length, 0.0, 0.0)),
+                 gravity=np.array([0.0, 0.0, -params.gravity]),
+                 source=f"parameters {params.name}")
+
+
+# --------------------------------------------------------------------------
+# From a URDF
+
+
+def _load_urdf(path_or_xml: str, source: str):
+    import yourdfpy  # slow import (trimesh): only when a URDF is read
+
+    kwargs = dict(build_scene_graph=False, load_meshes=False, load_collision_meshes=False)
+    try:
+        if path_or_xml.lstrip().startswith("<"):
+            import io
+            return yourdfpy.URDF.load(io.StringIO(path_or_xml), **kwargs)
+        if not Path(path_or_xml).is_file():
+            raise URDFError(source, "no such file")
+        return yourdfpy.URDF.load(path_or_xml, **kwargs)
+    except URDFError:
+        raise
+    except Exception as exc:  # yourdfpy and lxml raise many unrelated types
+        raise URDFError(source, f"cannot be parsed ({type(exc).__name__}: {exc})") from None
+
+
+def _check_finite(values, source: str, what: str):
+    array = np.asarray(values, dtype=float)
+    if not np.all(np.isfinite(array)):
+        raise URDFError(source, f"{what} has non-finite values {array.tolist()}")
+    return array
+
+
+def _link_inertial(link, source: str):
+    """(mass, com (3,), inertia about COM (3, 3)) of a URDF link in its own frame."""
+    inertial = link.inertial
+    if inertial is None or inertial.mass is None:
+        return 0.0, np.zeros(3), np.zeros((3, 3))
+    mass = float(_check_finite(inertial.mass, source, f"link {link.name!r} mass"))
+    if mass < 0.0:
+        raise URDFError(source, f"link {link.name!r} has mass {mass}, expected >= 0")
+    origin = np.eye(4) if inertial.origin is None else _check_finite(
+        inertial.origin, source, f"link {link.name!r} inertial origin")
+    inertia = np.zeros((3, 3)) if inertial.inertia is None else _check_finite(
+        inertial.inertia, source, f"link {link.name!r} inertia")
+    rot = origin[:3, :3]
+    return mass, origin[:3, 3].copy(), rot @ inertia @ rot.T
+
+
+def combine_inertials(parts):
+    """Combine (mass, com, inertia_com) parts given in one frame into one body."""
+    mass = sum(m for m, _, _ in parts)
+    if mass == 0.0:
+        return 0.0, np.zeros(3), sum((i for _, _, i in parts), np.zeros((3, 3)))
+    com = sum(m * c for m, c, _ in parts) / mass
+    inertia = np.zeros((3, 3))
+    for m, c, i in parts:
+        r = c - com
+        inertia += i + m * (np.dot(r, r) * np.eye(3) - np.outer(r, r))
+    return mass, com, inertia
+
+
+def _transform_inertial(part, transform):
+    mass, com, inertia = part
+    rot = transform[:3, :3]
+    return mass, transform[:3, :3] @ com + transform[:3, 3], rot @ inertia @ rot.T
+
+
+_SUPPORTED = ("revolute", "continuous", "fixed")
+
+
+def _tree(robot, source: str):
+    """Children joints per link, the root link, after checking joint types."""
+    children, child_links = {}, set()
+    for joint in robot.joints:
+        if joint.type not in _SUPPORTED:
+            raise URDFError(source, f"joint {joint.name!r} is of type {joint.type!r}; "
+                                    f"supported types: {', '.join(_SUPPORTED)}")
+        if joint.mimic is not None and joint.type != "fixed":
+            raise URDFError(source, f"joint {joint.name!r} mimics {joint.mimic.joint!r}; "
+                                    "mimic joints are not supported (every joint must be independent)")
+        children.setdefault(joint.parent, []).append(joint)
+        child_links.add(joint.child)
+    roots = [link.name for link in robot.links if link.name not in child_links]
+    if len(roots) != 1:
+        raise URDFError(source, f"expected one root link, found {len(roots)}: {roots}")
+    return children, roots[0]
+
+
+def from_urdf(path_or_xml: str, tip_frame: Optional[str] = None, source: Optional[str] = None) -> Chain:
+    """Read a serial revolute chain from a URDF file path or XML text.
+
+    Parameters
+    ----------
+    path_or_xml : str
+        A file path, or the XML itself (text starting with ``<``).
+    tip_frame : str, optional
+        Link name of the tip frame; default ``bucket_teeth`` if the URDF has
+        it, else the child link of the last moving joint.
+    """
+    source = source or (str(path_or_xml) if not str(path_or_xml).lstrip().startswith("<") else "<xml>")
+    robot = _load_urdf(str(path_or_xml), source).robot
+    links = {link.name: link for link in robot.links}
+    children, root = _tree(robot, source)
+
+    # Walk the tree: each link rides on a moving body (-1: the base) at a fixed placement.
+    joints, body_parts, body_names = [], [], []
+    placement = {root: (-1, np.eye(4))}
+    stack = [root]
+    while stack:
+        link_name = stack.pop()
+        owner, to_link = placement[link_name]
+        moving = [j for j in children.get(link_name, []) if j.type != "fixed"]
+        if len(moving) > 1:
+            raise URDFError(source, f"branching tree: link {link_name!r} carries moving joints "
+                                    f"{', '.join(repr(j.name) for j in moving)}; expected one serial chain")
+        for joint in children.get(link_name, []):
+            origin = np.eye(4) if joint.origin is None else _check_finite(
+                joint.origin, source, f"joint {joint.name!r} origin")
+            if joint.type == "fixed":
+                placement[joint.child] = (owner, to_link @ origin)
+            else:
+                if owner != len(joints) - 1:
+                    raise URDFError(source, _branch_message(joints, owner, joint))
+                joints.append(_joint(joint, to_link @ origin, source))
+                body_names.append(joint.child)
+                body_parts.append([])
+                placement[joint.child] = (len(joints) - 1, np.eye(4))
+            stack.append(joint.child)
+        if owner >= 0:
+            body_parts[owner].append(_transform_inertial(_link_inertial(links[link_name], source), to_link))
+    if not joints:
+        raise URDFError(source, "has no revolute or continuous joint; expected a serial chain of at least one")
+
+    bodies = tuple(Body(name, *combine_inertials(parts)) for name, parts in zip(body_names, body_parts))
+    tip_name = tip_frame or (DEFAULT_TIP_FRAME if DEFAULT_TIP_FRAME in links else body_names[-1])
+    if tip_name not in placement:
+        raise UnknownNameError("tip frame", tip_name, sorted(placement))
+    tip_body, tip_origin = placement[tip_name]
+    if tip_body < 0:
+        raise URDFError(source, f"tip frame {tip_name!r} is fixed to the base; expected a frame on a moving link")
+    return Chain(name=robot.name, base=root, joints=tuple(joints), bodies=bodies,
+                 tip_frame=tip_name, tip_body=tip_body, tip_origin=tip_origin,
+                 gravity=np.array([0.0, 0.0, -9.81]), source=source)
+
+
+def _branch_message(joints, owner, joint) -> str:
+    where = "the base" if owner < 0 else f"moving joint {joints[owner].name!r}"
+    return (f"branching tree: joint {joint.name!r} hangs from {where}, not from the last joint "
+            f"of the chain ({joints[-1].name!r}); expected one serial chain")
+
+
+def _joint(joint, origin, source: str) -> Joint:
+    axis = np.array([1.0, 0.0, 0.0]) if joint.axis is None else _check_finite(
+        joint.axis, source, f"joint {joint.name!r} axis")
+    norm = np.linalg.norm(axis)
+    if norm == 0.0:
+        raise URDFError(source, f"joint {joint.name!r} has a zero axis; expected a non-zero vector")
+    limits = None
+    if joint.type == "revolute" and joint.limit is not None and joint.limit.lower is not None:
+        lim = joint.limit
+        limits = JointLimits(float(lim.lower), float(lim.upper),
+                             float(lim.velocity or 0.0), float(lim.effort or 0.0))
+    return Joint(joint.name, origin, axis / norm, limits)

@@ -1,0 +1,122 @@
+"""``load_model``: a chain, its URDF and (lazily) its Pinocchio model in one call."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from importlib import resources
+from pathlib import Path
+from typing import Optional
+
+from . import chain as _chain
+from . import params as _params
+from .consistency import chain_findings, massless_warnings
+from .exceptions import BackhoeError, URDFError
+from .urdf import to_xml
+
+
+@dataclass(frozen=True, eq=False)
+class Model:
+    """A loaded model.
+
+    Attributes
+    ----------
+    chain : Chain
+        The neutral description read by Lagrange-Euler, Newton-Euler and the
+        printed closed form.
+    urdf_xml : str
+        The URDF that Pinocchio parses with its own parser.
+    params : ParameterSet or None
+        The parameter set the model came from (None for a URDF).
+    warnings : tuple of str
+        Physical-consistency findings and massless-part warnings.
+    """
+
+    chain: _chain.Chain
+    urdf_xml: str
+    params: Optional[_params.ParameterSet] = None
+    warnings: tuple = field(default=())
+
+    @property
+    def nq(self) -> int:
+        return self.chain.nq
+
+    @property
+    def joint_names(self) -> tuple:
+        return self.chain.joint_names
+
+    @property
+    def tip_frame(self) -> str:
+        return self.chain.tip_frame
+
+    @property
+    def name(self) -> str:
+        return self.chain.name
+
+    @cached_property
+    def pin_model(self):
+        """The Pinocchio model, built on first use from :attr:`urdf_xml`."""
+        from .dynamics.pinocchio_ import build_model
+        return build_model(self.chain, self.urdf_xml)
+
+
+def load_model(preset: Optional[str] = None, *, params=None, urdf: Optional[str] = None,
+               tip_frame: Optional[str] = None) -> Model:
+    """Load a model from a preset name, a parameter set or file, or a URDF path.
+
+    Parameters
+    ----------
+    preset : str, optional
+        A preset name (default ``patel2014`` when nothing else is given).
+    params : ParameterSet or path, optional
+    urdf : path, optional
+        Any URDF of a serial revolute chain.
+    tip_frame : str, optional
+        The tip frame of a URDF (default ``bucket_teeth``, else the last link).
+    """
+    given = [x is not None for x in (preset, params, urdf)]
+    if sum(given) > 1:
+        raise BackhoeError("give one of preset, params or urdf, not several")
+    if urdf is not None:
+        return _from_urdf(str(urdf), tip_frame)
+    if tip_frame is not None:
+        raise BackhoeError("tip_frame goes with urdf=...; a parameter set's tip is bucket_teeth")
+    if params is None:
+        params = _params.preset(preset or "patel2014")
+        xml = _shipped_urdf(params.name)
+    else:
+        if not isinstance(params, _params.ParameterSet):
+            params = _params.load(params)
+        xml = None
+    chain = _chain.from_params(params)
+    return Model(chain, xml or to_xml(chain, allow_unphysical=True), params, _warnings(chain))
+
+
+def shipped_urdf_name(preset: str) -> str:
+    return f"backhoe_{preset}.urdf"
+
+
+def _shipped_urdf(preset: str) -> Optional[str]:
+    """The URDF shipped in the package for a preset, if there is one.
+
+    Pinocchio then reads the very file a user gets, while L-E and N-E build
+    their chain from the parameters: a mismatch between the two shows up in
+    every comparison (and tests keep the file equal to the generator output).
+    """
+    resource = resources.files("backhoe").joinpath("data", shipped_urdf_name(preset))
+    return resource.read_text(encoding="utf-8") if resource.is_file() else None
+
+
+def _from_urdf(path: str, tip_frame: Optional[str]) -> Model:
+    if not Path(path).is_file():
+        raise URDFError(path, "no such file")
+    try:
+        xml = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise URDFError(path, f"cannot be read ({exc})") from None
+    chain = _chain.from_urdf(xml, tip_frame=tip_frame, source=path)
+    return Model(chain, xml, None, _warnings(chain))
+
+
+def _warnings(chain) -> tuple:
+    return tuple(str(f) for f in chain_findings(chain)) + tuple(massless_warnings(chain))

@@ -1,0 +1,107 @@
+"""The soil load at the bucket teeth (DESIGN.md, "Soil load at the bucket teeth").
+
+A resistive force of magnitude ``Fr`` acts on the bucket at the teeth, in
+the boom plane.  With ``e_f`` the swing frame's forward axis and ``e_u`` up::
+
+    Ft = Fr cos(eta),  Fn = Fr sin(eta)           (Koivo et al.: eta = 0.1 rad)
+    t = cos(rho) e_f + sin(rho) e_u,  n = -sin(rho) e_f + cos(rho) e_u
+    F = Ft t + Fn n                               (world frame, on the bucket)
+
+and the actuators supply ``tau = M a + h + g - J_teethᵀ F``.  The paper's
+eq. (14) is another formula; :func:`paper_load_vector` evaluates it as
+printed so that the audit can measure it against ``-Jᵀ F``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+KOIVO_ETA = 0.1  # rad
+
+
+@dataclass(frozen=True)
+class SoilLoad:
+    """Resistive force magnitude [N], digging angle rho [rad], eta [rad]."""
+
+    resistive_force: float
+    digging_angle: float
+    eta: float = KOIVO_ETA
+
+    @property
+    def tangential(self) -> float:
+        return self.resistive_force * math.cos(self.eta)
+
+    @property
+    def normal(self) -> float:
+        return self.resistive_force * math.sin(self.eta)
+
+
+PAPER_LOAD = SoilLoad(7626.0, math.radians(75.82), KOIVO_ETA)  # Table I
+
+
+def soil_force(forward_axis, load: SoilLoad) -> np.ndarray:
+    """World force on the bucket at the teeth, shape (..., 3), N.
+
+    Parameters
+    ----------
+    forward_axis : array, shape (..., 3)
+        e_f, the swing frame's forward axis (horizontal unit vector).
+    """
+    e_f = np.asarray(forward_axis, dtype=float)
+    e_u = np.array([0.0, 0.0, 1.0])
+    c, s = math.cos(load.digging_angle), math.sin(load.digging_angle)
+    tangent = c * e_f + s * e_u
+    normal = -s * e_f + c * e_u
+    return load.tangential * tangent + load.normal * normal
+
+
+def _rotation(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Rodrigues rotation about a unit axis, angles (...,) -> (..., 3, 3)."""
+    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    angle = np.asarray(angle)[..., None, None]
+    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
+
+
+def forward_axis(chain, q) -> np.ndarray:
+    """e_f: the first body's x axis, made horizontal, shape (..., 3).
+
+    For the backhoe this is the swing frame's forward axis
+    (cos q_swing, sin q_swing, 0).  For another chain it is the same
+    construction, world x when the first body's x axis is vertical.
+    """
+    q = np.asarray(q, dtype=float)
+    joint = chain.joints[0]
+    rot = joint.origin[:3, :3] @ _rotation(joint.axis, q[..., 0])
+    x_axis = rot[..., :, 0] * np.array([1.0, 1.0, 0.0])
+    norm = np.linalg.norm(x_axis, axis=-1, keepdims=True)
+    safe = np.where(norm > 1e-9, norm, 1.0)
+    return np.where(norm > 1e-9, x_axis / safe, np.array([1.0, 0.0, 0.0]))
+
+
+def soil_force_at(chain, q, load: SoilLoad) -> np.ndarray:
+    """The soil force for states q of a chain, shape (..., 3), N."""
+    return soil_force(forward_axis(chain, q), load)
+
+
+def paper_load_vector(theta, lengths, load: SoilLoad) -> np.ndarray:
+    """Eq. (14) of the paper, exactly as printed, shape (..., 3), N·m.
+
+    ``theta`` are the paper's joint angles (theta2, theta3, theta4),
+    shape (..., 3), rad; ``lengths`` (a2, a3, a4), m::
+
+        F2 = a2 [Ft sin(theta2 - rho) - Fn cos(theta2 - rho)]
+        F3 = a3 [Ft sin(theta23 - rho) - Fn cos(theta23 - rho)]
+        F4 = a4 [-Ft sin(lambda) + Fn cos(lambda)],  lambda = theta234 - 3 pi - rho
+    """
+    theta = np.asarray(theta, dtype=float)
+    a2, a3, a4 = lengths
+    ft, fn, rho = load.tangential, load.normal, load.digging_angle
+    t2 = theta[..., 0] - rho
+    t23 = theta[..., 0] + theta[..., 1] - rho
+    lam = theta.sum(axis=-1) - 3.0 * math.pi - rho
+    return np.stack([a2 * (ft * np.sin(t2) - fn * np.cos(t2)),
+                     a3 * (ft * np.sin(t23) - fn * np.cos(t23)),
+                     a4 * (-ft * np.sin(lam) + fn * np.cos(lam))], axis=-1)

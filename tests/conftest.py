@@ -1,0 +1,63 @@
+"""Shared test helpers: the example-robot-data corpus and seeded random states."""
+
+from __future__ import annotations
+
+import importlib.metadata
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import backhoe
+
+# Third-party URDFs of serial revolute chains in example-robot-data
+# (robot name -> path below its robots/ folder).
+ERD_ROBOTS = {
+    "double_pendulum": "double_pendulum_description/urdf/double_pendulum.urdf",
+    "ur5": "ur_description/urdf/ur5_robot.urdf",
+    "kinova": "kinova_description/robots/kinova.urdf",
+    "z1": "z1_description/urdf/z1.urdf",
+}
+
+
+def erd_urdf(name: str) -> Path:
+    """Path of an example-robot-data URDF, located through the installed distribution."""
+    robots = importlib.metadata.distribution("example-robot-data").locate_file(
+        "cmeel.prefix/share/example-robot-data/robots")
+    return Path(str(robots)) / ERD_ROBOTS[name]
+
+
+def random_states(nq: int, n: int, seed: int, scale: float = 1.0):
+    """Seeded q, v, a of shape (n, nq): q uniform in [-pi, pi], v and a normal."""
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(-np.pi, np.pi, (n, nq))
+    v = scale * rng.normal(size=(n, nq))
+    a = scale * rng.normal(size=(n, nq))
+    return q, v, a
+
+
+def random_forces(n: int, seed: int, magnitude: float = 5000.0):
+    """Seeded world forces of shape (n, 3), N."""
+    return magnitude * np.random.default_rng(seed).normal(size=(n, 3))
+
+
+def rel_diff(x, y) -> float:
+    """max |x - y| / max(max |y|, 1): the relative difference used throughout the tests."""
+    x, y = np.asarray(x), np.asarray(y)
+    return float(np.max(np.abs(x - y)) / max(float(np.max(np.abs(y))), 1.0))
+
+
+MODEL_NAMES = ["patel2014", "patel2014-literal", "double_pendulum", "ur5", "kinova", "z1"]
+
+
+def load_named(name: str):
+    """A model by test name: a preset, or an example-robot-data robot."""
+    if name in ERD_ROBOTS:
+        return backhoe.load_model(urdf=erd_urdf(name))
+    return backhoe.load_model(name)
+
+
+@pytest.fixture(params=MODEL_NAMES)
+def any_model(request):
+    """Every model of the corpus: both presets and the example-robot-data robots."""
+    return load_named(request.param)
