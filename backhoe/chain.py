@@ -142,7 +142,7 @@ def _load_urdf(path_or_xml: str, source: str):
     try:
         if path_or_xml.lstrip().startswith("<"):
             import io
-            return yourdfpy.URDF.load(io.StringIO(path_or_xml), **kwargs)
+            return yourdfpy.URDF.load(io.BytesIO(path_or_xml.encode("utf-8")), **kwargs)
         if not Path(path_or_xml).is_file():
             raise URDFError(source, "no such file")
         return yourdfpy.URDF.load(path_or_xml, **kwargs)
