@@ -45,7 +45,7 @@ def body_findings(name: str, mass: float, inertia_com: np.ndarray) -> list:
         out.append(Finding(name, "inertia about the COM not positive definite",
                            f"principal moments ({shown}) kg·m², smallest {moments[0]:.6g} <= 0"))
     gap = moments[0] + moments[1] - moments[2]
-    if gap < -_RTOL * scale:
+    if not out and gap < -_RTOL * scale:  # only meaningful for positive moments
         out.append(Finding(name, "triangle inequality I1 + I2 >= I3 violated",
                            f"principal moments ({shown}) kg·m²: "
                            f"{moments[0]:.6g} + {moments[1]:.6g} - {moments[2]:.6g} = {gap:.6g} < 0"))

@@ -1,0 +1,307 @@
+"""Command line: ``backhoe compare | check | audit | cycle | urdf | params``.
+
+Thin by design: parse, call the library, render a :class:`~backhoe.report.Report`.
+Bad input gives one line on stderr and exit code 2, never a traceback;
+model findings (physical inconsistency, massless parts) give one
+``warning:`` line each on stderr and a ``warnings`` list in JSON.
+``main(argv=None)`` makes it testable.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from .exceptions import BackhoeError
+
+FORMATS = ("table", "json", "csv")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with usage errors as one line on stderr and exit code 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+# --------------------------------------------------------------------------
+# Argument groups shared by several commands
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"got {text!r}, expected a whole number > 0") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"got {value}, expected a whole number > 0")
+    return value
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"got {text!r}, expected a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"got {text!r}, expected a finite number")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    value = _finite_float(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"got {text!r}, expected a number > 0")
+    return value
+
+
+def _add_model(parser):
+    group = parser.add_argument_group("model (default: --preset patel2014)")
+    exclusive = group.add_mutually_exclusive_group()
+    exclusive.add_argument("--preset", help="a built-in parameter set (see `backhoe params --help`)")
+    exclusive.add_argument("--params", metavar="FILE", help="a JSON parameter file")
+    exclusive.add_argument("--urdf", metavar="FILE", help="any URDF of a serial revolute chain")
+    group.add_argument("--tip-frame", metavar="NAME", help="tip frame of a URDF (default bucket_teeth, else the last link)")
+
+
+def _add_state(parser):
+    group = parser.add_argument_group("state (default: the paper's state for a backhoe, else zero)")
+    group.add_argument("--state", choices=("paper", "zero"), help="a named state")
+    group.add_argument("--q", metavar="Q", help="joint angles, rad, comma-separated, one per joint")
+    group.add_argument("--v", metavar="V", help="joint velocities, rad/s (default 0)")
+    group.add_argument("--a", metavar="A", help="joint accelerations, rad/s² (default 0)")
+
+
+def _add_load(parser):
+    group = parser.add_argument_group("soil load at the bucket teeth (default: none)")
+    group.add_argument("--load", choices=("none", "paper"),
+                       help="none, or the paper's Fr = 7626 N, rho = 75.82 deg, eta = 0.1 rad")
+    group.add_argument("--soil-force", type=_finite_float, metavar="FR", help="resistive force Fr, N")
+    group.add_argument("--digging-angle", type=_finite_float, metavar="DEG",
+                       help="digging angle rho, degrees (default 75.82)")
+    group.add_argument("--eta", type=_finite_float, metavar="RAD", help="angle eta, rad (default 0.1)")
+
+
+def _add_format(parser):
+    parser.add_argument("--format", choices=FORMATS, default="table", help="output format (default table)")
+
+
+def _add_methods(parser, help_text: str):
+    parser.add_argument("--methods", metavar="M1,M2", help=help_text)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="backhoe", description="Excavator inverse dynamics, three independent ways, cross-checked.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
+
+    p = sub.add_parser("compare", help="torques of every method at one state, side by side")
+    _add_model(p), _add_state(p), _add_load(p)
+    _add_methods(p, "comma-separated methods (default: every available one that fits the model)")
+    _add_format(p)
+
+    p = sub.add_parser("check", help="all methods on seeded random states; exit 1 on disagreement")
+    _add_model(p)
+    p.add_argument("--samples", type=_positive_int, default=200, metavar="N", help="number of random states (default 200)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+    p.add_argument("--rtol", type=_positive_float, default=1e-9, metavar="R", help="largest accepted relative difference (default 1e-9)")
+    _add_methods(p, "comma-separated methods (default: lagrange_euler, newton_euler, pinocchio)")
+    _add_format(p)
+
+    p = sub.add_parser("audit", help="reproduction report on the published model")
+    _add_format(p)
+
+    p = sub.add_parser("cycle", help="torques along the paper's digging cycle")
+    _add_model(p)
+    p.add_argument("--samples", type=_positive_int, default=200, metavar="N", help="time samples (default 200)")
+    p.add_argument("--plot", metavar="FILE.png", help="write a PNG of torques and poses (needs matplotlib)")
+    p.add_argument("--csv", metavar="FILE", help="write the time series as CSV")
+    _add_methods(p, "comma-separated methods (default: every available one)")
+    _add_format(p)
+
+    p = sub.add_parser("urdf", help="write the URDF of a model")
+    _add_model(p)
+    p.add_argument("-o", "--output", metavar="FILE", help="output file (default: stdout)")
+    p.add_argument("--allow-unphysical", action="store_true", help="write even if an inertia is physically impossible")
+
+    p = sub.add_parser("params", help="write a parameter file to start from")
+    p.add_argument("--preset", default="patel2014", help="the preset to copy (default patel2014)")
+    p.add_argument("-o", "--output", metavar="FILE", help="output file (default: stdout)")
+    p.add_argument("--force", action="store_true", help="overwrite FILE if it exists")
+    return parser
+
+
+# --------------------------------------------------------------------------
+# Turning arguments into library objects
+
+
+def load_model_from_args(args):
+    from .model import load_model
+    if args.tip_frame and not args.urdf:
+        raise BackhoeError("--tip-frame goes with --urdf")
+    if args.urdf:
+        return load_model(urdf=args.urdf, tip_frame=args.tip_frame)
+    if args.params:
+        return load_model(params=args.params)
+    return load_model(args.preset or "patel2014")
+
+
+def _vector(text: str, name: str, nq: int):
+    items = [t.strip() for t in text.split(",")]
+    values = []
+    for item in items:
+        try:
+            value = float(item)
+        except ValueError:
+            raise BackhoeError(f"{name}: got {item!r} in {text!r}, expected {nq} comma-separated numbers") from None
+        if not math.isfinite(value):
+            raise BackhoeError(f"{name}: got {item!r}, expected finite numbers")
+        values.append(value)
+    if len(values) != nq:
+        raise BackhoeError(f"{name}: got {len(values)} values ({text!r}), expected {nq}, one per joint")
+    return values
+
+
+def state_from_args(args, model):
+    """(q, v, a, label) from --state or --q/--v/--a."""
+    from .compare import is_backhoe
+    from .presets import PAPER_A, PAPER_Q, PAPER_V
+    if args.state and args.q is not None:
+        raise BackhoeError("give --state or --q/--v/--a, not both")
+    if args.q is None and (args.v is not None or args.a is not None):
+        raise BackhoeError("--v and --a need --q")
+    nq = model.nq
+    if args.q is not None:
+        zero = ",".join(["0"] * nq)
+        return (_vector(args.q, "--q", nq), _vector(args.v or zero, "--v", nq),
+                _vector(args.a or zero, "--a", nq), "given")
+    state = args.state or ("paper" if is_backhoe(model) else "zero")
+    if state == "paper":
+        if not is_backhoe(model):
+            raise BackhoeError(f"--state paper needs the backhoe's joints swing, boom, arm, bucket; "
+                               f"model {model.name!r} has {', '.join(model.joint_names)}")
+        return list(PAPER_Q), list(PAPER_V), list(PAPER_A), "paper (Table I)"
+    return [0.0] * nq, [0.0] * nq, [0.0] * nq, "zero"
+
+
+def load_from_args(args):
+    """A SoilLoad or None from --load / --soil-force."""
+    from .soil import KOIVO_ETA, PAPER_LOAD, SoilLoad
+    if args.load and args.soil_force is not None:
+        raise BackhoeError("give --load or --soil-force, not both")
+    if args.soil_force is None:
+        if args.digging_angle is not None or args.eta is not None:
+            raise BackhoeError("--digging-angle and --eta need --soil-force")
+        return PAPER_LOAD if args.load == "paper" else None
+    rho = math.radians(args.digging_angle if args.digging_angle is not None else 75.82)
+    return SoilLoad(args.soil_force, rho, args.eta if args.eta is not None else KOIVO_ETA)
+
+
+def methods_from_args(text, default):
+    from . import dynamics
+    if text is None:
+        return tuple(default)
+    names = tuple(t.strip() for t in text.split(",") if t.strip())
+    if not names:
+        raise BackhoeError(f"--methods: got {text!r}, expected comma-separated names of {', '.join(dynamics.available_methods())}")
+    for name in names:
+        dynamics.backend(name)  # UnknownNameError lists the available ones
+    return names
+
+
+# --------------------------------------------------------------------------
+# Commands
+
+
+def _cmd_compare(args):
+    from .compare import compare_report, default_methods
+    model = load_model_from_args(args)
+    q, v, a, label = state_from_args(args, model)
+    methods = methods_from_args(args.methods, default_methods(model))
+    return model, compare_report(model, q, v, a, methods, load_from_args(args), label)
+
+
+def _cmd_check(args):
+    from .compare import INDEPENDENT, check_report
+    model = load_model_from_args(args)
+    from . import dynamics
+    default = [m for m in INDEPENDENT if m in dynamics.available_methods()]
+    methods = methods_from_args(args.methods, default)
+    return model, check_report(model, methods, args.samples, args.seed, args.rtol)
+
+
+def _cmd_audit(args):
+    from .audit import audit_report
+    return None, audit_report()
+
+
+def _cmd_cycle(args):
+    from .compare import default_methods
+    from .cycle import cycle_report
+    model = load_model_from_args(args)
+    methods = methods_from_args(args.methods, default_methods(model))
+    return model, cycle_report(model, methods, args.samples, plot=args.plot, csv_path=args.csv)
+
+
+def _write_or_print(text: str, path, force: bool = True):
+    from pathlib import Path
+
+    from .fileio import write_text_atomic
+    if path is None:
+        sys.stdout.write(text)
+        return
+    if not force and Path(path).exists():
+        raise BackhoeError(f"{path} exists; pass --force to overwrite it")
+    write_text_atomic(path, text)
+    print(f"wrote {path}", file=sys.stderr)
+
+
+def _cmd_urdf(args):
+    from .urdf import to_xml
+    model = load_model_from_args(args)
+    _emit_warnings(model.warnings)
+    _write_or_print(to_xml(model.chain, allow_unphysical=args.allow_unphysical), args.output)
+    return 0
+
+
+def _cmd_params(args):
+    from . import params
+    _write_or_print(params.dumps(params.preset(args.preset)), args.output, force=args.force)
+    return 0
+
+
+_REPORT_COMMANDS = {"compare": _cmd_compare, "check": _cmd_check, "audit": _cmd_audit, "cycle": _cmd_cycle}
+_FILE_COMMANDS = {"urdf": _cmd_urdf, "params": _cmd_params}
+
+
+def _emit_warnings(warnings):
+    for line in warnings:
+        print(f"warning: {line}", file=sys.stderr)
+
+
+def _run(args) -> int:
+    from .report import render
+    if args.command in _FILE_COMMANDS:
+        return _FILE_COMMANDS[args.command](args)
+    model, report = _REPORT_COMMANDS[args.command](args)
+    warnings = tuple(model.warnings) if model is not None else ()
+    _emit_warnings(warnings)
+    report.data.setdefault("warnings", list(warnings))
+    sys.stdout.write(render(report, args.format))
+    return 1 if report.failed else 0
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``backhoe`` command; returns the exit code."""
+    args = build_parser().parse_args(argv)
+    try:
+        return _run(args)
+    except BackhoeError as exc:
+        print(f"backhoe {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,74 @@
+"""Command results and their three renderings: table (people), JSON and CSV (machines).
+
+Rendering is deterministic: the same result gives byte-identical text.
+JSON floats are written with ``repr`` (shortest round-trip), CSV with
+``repr`` too; tables round for reading.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from dataclasses import dataclass, field
+
+
+@dataclass
+class Report:
+    """What a command produced.
+
+    ``data`` is the JSON object; ``table`` the text for people; ``rows`` the
+    CSV (first row the header); ``failed`` makes the command exit 1.
+    """
+
+    data: dict
+    table: str
+    rows: list = field(default_factory=list)
+    failed: bool = False
+
+
+def _clean(value):
+    """JSON-safe copy: numpy scalars and arrays to lists, non-finite floats to None."""
+    if hasattr(value, "tolist"):
+        value = value.tolist()
+    if isinstance(value, dict):
+        return {str(k): _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def to_json(data: dict) -> str:
+    return json.dumps(_clean(data), indent=2, allow_nan=False) + "\n"
+
+
+def to_csv(rows) -> str:
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    for row in rows:
+        writer.writerow([repr(float(x)) if isinstance(x, float) else x for x in _clean(list(row))])
+    return buffer.getvalue()
+
+
+def render(report: Report, fmt: str) -> str:
+    if fmt == "json":
+        return to_json(report.data)
+    if fmt == "csv":
+        return to_csv(report.rows)
+    return report.table
+
+
+def table(header, rows, floatfmt: str = "{:.6g}") -> str:
+    """A plain aligned text table."""
+    cells = [[c if isinstance(c, str) else floatfmt.format(c) for c in row] for row in rows]
+    widths = [max(len(str(h)), *(len(r[i]) for r in cells)) if cells else len(str(h))
+              for i, h in enumerate(header)]
+    def line(items):
+        return "  ".join(str(x).rjust(w) if i else str(x).ljust(w)
+                         for i, (x, w) in enumerate(zip(items, widths)))
+    out = [line(header), line(["-" * w for w in widths])]
+    out += [line(r) for r in cells]
+    return "\n".join(out) + "\n"
