@@ -21,6 +21,7 @@ and nothing else of each other.
 
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
@@ -135,21 +136,25 @@ def from_params(params: ParameterSet) -> Chain:
 # From a URDF
 
 
-def _load_urdf(path_or_xml: str, source: str):
+def _parse_urdf(xml: str, source: str):
     import yourdfpy  # slow import (trimesh): only when a URDF is read
 
-    kwargs = dict(build_scene_graph=False, load_meshes=False, load_collision_meshes=False)
     try:
-        if path_or_xml.lstrip().startswith("<"):
-            import io
-            return yourdfpy.URDF.load(io.BytesIO(path_or_xml.encode("utf-8")), **kwargs)
-        if not Path(path_or_xml).is_file():
-            raise URDFError(source, "no such file")
-        return yourdfpy.URDF.load(path_or_xml, **kwargs)
-    except URDFError:
-        raise
+        return yourdfpy.URDF.load(io.BytesIO(xml.encode("utf-8")), build_scene_graph=False,
+                                  load_meshes=False, load_collision_meshes=False).robot
     except Exception as exc:  # yourdfpy and lxml raise many unrelated types
         raise URDFError(source, f"cannot be parsed ({type(exc).__name__}: {exc})") from None
+
+
+def read_urdf_text(path) -> str:
+    """The text of a URDF file; URDFError when missing or unreadable."""
+    path = Path(path)
+    if not path.is_file():
+        raise URDFError(str(path), "no such file")
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise URDFError(str(path), f"cannot be read ({exc})") from None
 
 
 def _check_finite(values, source: str, what: str):
@@ -177,6 +182,9 @@ def _link_inertial(link, source: str):
 
 def combine_inertials(parts):
     """Combine (mass, com, inertia_com) parts given in one frame into one body."""
+    massive = [p for p in parts if p[0] != 0.0 or np.any(p[2])]
+    if len(massive) == 1:  # exact: no round-off through the weighted mean
+        return massive[0]
     mass = sum(m for m, _, _ in parts)
     if mass == 0.0:
         return 0.0, np.zeros(3), sum((i for _, _, i in parts), np.zeros((3, 3)))
@@ -215,19 +223,24 @@ def _tree(robot, source: str):
     return children, roots[0]
 
 
-def from_urdf(path_or_xml: str, tip_frame: Optional[str] = None, source: Optional[str] = None) -> Chain:
-    """Read a serial revolute chain from a URDF file path or XML text.
+def from_urdf(path, tip_frame: Optional[str] = None) -> Chain:
+    """Read a serial revolute chain from a URDF file (see :func:`from_urdf_string`)."""
+    return from_urdf_string(read_urdf_text(path), tip_frame, source=str(path))
+
+
+def from_urdf_string(xml: str, tip_frame: Optional[str] = None, source: str = "<xml>") -> Chain:
+    """Read a serial revolute chain from URDF text.
 
     Parameters
     ----------
-    path_or_xml : str
-        A file path, or the XML itself (text starting with ``<``).
+    xml : str
     tip_frame : str, optional
         Link name of the tip frame; default ``bucket_teeth`` if the URDF has
         it, else the child link of the last moving joint.
+    source : str
+        How to name the URDF in messages (its path).
     """
-    source = source or (str(path_or_xml) if not str(path_or_xml).lstrip().startswith("<") else "<xml>")
-    robot = _load_urdf(str(path_or_xml), source).robot
+    robot = _parse_urdf(xml, source)
     links = {link.name: link for link in robot.links}
     children, root = _tree(robot, source)
 

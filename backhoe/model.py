@@ -5,13 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from functools import cached_property
 from importlib import resources
-from pathlib import Path
 from typing import Optional
 
 from . import chain as _chain
 from . import params as _params
 from .consistency import chain_findings, massless_warnings
-from .exceptions import BackhoeError, URDFError
+from .exceptions import BackhoeError
 from .urdf import to_xml
 
 
@@ -108,13 +107,8 @@ def _shipped_urdf(preset: str) -> Optional[str]:
 
 
 def _from_urdf(path: str, tip_frame: Optional[str]) -> Model:
-    if not Path(path).is_file():
-        raise URDFError(path, "no such file")
-    try:
-        xml = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise URDFError(path, f"cannot be read ({exc})") from None
-    chain = _chain.from_urdf(xml, tip_frame=tip_frame, source=path)
+    xml = _chain.read_urdf_text(path)
+    chain = _chain.from_urdf_string(xml, tip_frame=tip_frame, source=path)
     return Model(chain, xml, None, _warnings(chain))
 
 

@@ -29,6 +29,7 @@ that reading.
 
 from __future__ import annotations
 
+import copy
 import math
 
 from . import params as _params
@@ -71,7 +72,7 @@ def patel2014() -> dict:
                        "swing link, boom foot, ixx, iyy and limits are backhoe's choices",
         "reading": {"com_from": "proximal_joint", "inertia_about": "com"},
         "gravity": GRAVITY, "boom_foot": [0.20, 0.40],
-        "links": {"swing": dict(_SWING), **{n: _table_link(n) for n in TABLE_I}},
+        "links": {"swing": copy.deepcopy(_SWING), **{n: _table_link(n) for n in TABLE_I}},
     }
 
 

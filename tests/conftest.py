@@ -47,13 +47,19 @@ def rel_diff(x, y) -> float:
     return float(np.max(np.abs(x - y)) / max(float(np.max(np.abs(y))), 1.0))
 
 
-MODEL_NAMES = ["patel2014", "patel2014-literal", "double_pendulum", "ur5", "kinova", "z1"]
+# tests/data/skewed_chain.urdf: skewed axes, rpy offsets, masses on fixed links,
+# a continuous joint, a massless link; its tip "tool" has mass (folded into l3).
+TEST_URDFS = {"skewed_chain": Path(__file__).parent / "data" / "skewed_chain.urdf"}
+
+MODEL_NAMES = ["patel2014", "patel2014-literal", "double_pendulum", "ur5", "kinova", "z1", "skewed_chain"]
 
 
 def load_named(name: str):
-    """A model by test name: a preset, or an example-robot-data robot."""
+    """A model by test name: a preset, an example-robot-data robot, or a test URDF."""
     if name in ERD_ROBOTS:
         return backhoe.load_model(urdf=erd_urdf(name))
+    if name in TEST_URDFS:
+        return backhoe.load_model(urdf=TEST_URDFS[name], tip_frame="tool")
     return backhoe.load_model(name)
 
 

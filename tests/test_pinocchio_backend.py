@@ -1,0 +1,83 @@
+"""The Pinocchio backend against quantities assembled separately in the test."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import backhoe
+from backhoe.presets import GRAVITY, PAPER_A, PAPER_Q, PAPER_V, TABLE_I
+from backhoe.soil import PAPER_LOAD, soil_force_at
+from conftest import load_named, random_forces, random_states, rel_diff
+
+
+@pytest.mark.parametrize("name", ["patel2014", "ur5", "kinova"])
+def test_soil_torque_equals_m_a_plus_nle_minus_jt_f(name):
+    bh = load_named(name)
+    model = pin.buildModelFromXML(bh.urdf_xml)
+    data = model.createData()
+    frame = model.getFrameId(bh.tip_frame)
+    q, v, a = random_states(bh.nq, 10, seed=11)
+    forces = random_forces(10, seed=12)
+    tau = backhoe.inverse_dynamics(bh, q, v, a, method="pinocchio", tip_force=forces)
+    for k in range(10):
+        config = bh.pin_model.config(q[k])  # (cos, sin) for continuous joints
+        mass = pin.crba(model, data, config)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        nle = pin.nonLinearEffects(model, data, config, v[k])
+        pin.computeJointJacobians(model, data, config)
+        pin.updateFramePlacements(model, data)
+        jac = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[:3]
+        expected = mass @ a[k] + nle - jac.T @ forces[k]
+        assert rel_diff(tau[k], expected) < 1e-12
+
+
+def test_stretched_out_arm_at_rest_holds_the_gravity_moment():
+    # Hand calculation from Table I (physical reading: COM from the proximal joint):
+    # with the arm horizontal, joint i holds sum over links beyond it of m g (horizontal lever arm).
+    bh = backhoe.load_model("patel2014")
+    boom, arm, bucket = (TABLE_I[n] for n in ("boom", "arm", "bucket"))
+    a2, a3 = boom["length"], arm["length"]
+    lever = {  # horizontal distance from each joint to each COM, m
+        "bucket": [bucket["com"][0]],
+        "arm": [arm["com"][0], a3 + bucket["com"][0]],
+        "boom": [boom["com"][0], a2 + arm["com"][0], a2 + a3 + bucket["com"][0]],
+    }
+    masses = {"bucket": [bucket["mass"]], "arm": [arm["mass"], bucket["mass"]],
+              "boom": [boom["mass"], arm["mass"], bucket["mass"]]}
+    expected = [0.0] + [GRAVITY * float(np.dot(masses[j], lever[j])) for j in ("boom", "arm", "bucket")]
+    tau = backhoe.inverse_dynamics(bh, np.zeros(4), np.zeros(4), np.zeros(4), method="pinocchio")
+    np.testing.assert_allclose(tau, expected, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(backhoe.gravity(bh, np.zeros(4), method="pinocchio"), expected, rtol=1e-12, atol=1e-9)
+
+
+def test_soil_force_follows_the_design_convention():
+    # Hand calculation of DESIGN.md's formula with the swing turned by 0.5 rad.
+    bh = backhoe.load_model("patel2014")
+    q = np.array([0.5, 0.2, -1.0, 0.1])
+    fr, rho, eta = PAPER_LOAD.resistive_force, PAPER_LOAD.digging_angle, PAPER_LOAD.eta
+    e_f, e_u = np.array([np.cos(0.5), np.sin(0.5), 0.0]), np.array([0.0, 0.0, 1.0])
+    t = np.cos(rho) * e_f + np.sin(rho) * e_u
+    n = -np.sin(rho) * e_f + np.cos(rho) * e_u
+    expected = fr * np.cos(eta) * t + fr * np.sin(eta) * n
+    np.testing.assert_allclose(soil_force_at(bh.chain, q, PAPER_LOAD), expected, rtol=1e-15)
+
+
+def test_batch_shapes():
+    bh = backhoe.load_model("patel2014")
+    q, v, a = random_states(4, 6, seed=1)
+    batch = [x.reshape(2, 3, 4) for x in (q, v, a)]
+    tau = backhoe.inverse_dynamics(bh, *batch, method="pinocchio")
+    assert tau.shape == (2, 3, 4)
+    np.testing.assert_array_equal(tau.reshape(6, 4)[4], backhoe.inverse_dynamics(bh, q[4], v[4], a[4], method="pinocchio"))
+    assert backhoe.mass_matrix(bh, batch[0], method="pinocchio").shape == (2, 3, 4, 4)
+    assert backhoe.inverse_dynamics(bh, PAPER_Q, PAPER_V, PAPER_A, method="pinocchio").shape == (4,)
+
+
+def test_mass_matrix_is_symmetric_positive_definite():
+    bh = backhoe.load_model("patel2014")
+    q, _, _ = random_states(4, 20, seed=5)
+    mass = backhoe.mass_matrix(bh, q, method="pinocchio")
+    np.testing.assert_array_equal(mass, np.swapaxes(mass, -1, -2))
+    assert np.all(np.linalg.eigvalsh(mass) > 0)
