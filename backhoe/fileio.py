@@ -9,6 +9,12 @@ from pathlib import Path
 from .exceptions import BackhoeError
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def write_bytes_atomic(path, data: bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file in the same folder and a rename.
 
@@ -21,6 +27,7 @@ def write_bytes_atomic(path, data: bytes) -> None:
     try:
         handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
         try:
+            os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes it 0600
             with os.fdopen(handle, "wb") as stream:
                 stream.write(data)
                 stream.flush()

@@ -14,8 +14,9 @@ the link length.  Everything else is our choice, stated here:
 * The boom foot sits 0.20 m ahead of and 0.40 m above the swing bearing.
   With the swing at rest, neither the swing link nor this offset changes the
   torques of joints 2-4 (the base does not move).
-* Joint limits span the motions of section IX (boom 117.64°, arm 120.46°,
-  bucket 157.52°) around the breakout pose of Table I; velocity and effort
+* Joint limits contain the digging cycle reconstructed from section IX
+  (boom 117.64°, arm 120.46°, bucket 157.52° around the breakout pose of
+  Table I, see :mod:`backhoe.trajectory`); velocity and effort
   limits are of the order of a mini excavator's (they are written to the
   URDF and never enforced by the dynamics).
 
@@ -44,8 +45,8 @@ GRAVITY = 9.81  # m/s², Table I
 
 _LIMITS = {  # rad, rad/s, N·m
     "swing": {"lower": -math.pi / 2, "upper": math.pi / 2, "velocity": 0.8, "effort": 5000.0},
-    "boom": {"lower": -1.2, "upper": 1.4, "velocity": 1.0, "effort": 20000.0},
-    "arm": {"lower": -2.8, "upper": -0.3, "velocity": 1.0, "effort": 12000.0},
+    "boom": {"lower": -1.2, "upper": 1.6, "velocity": 1.0, "effort": 20000.0},
+    "arm": {"lower": -3.1, "upper": -0.3, "velocity": 1.0, "effort": 12000.0},
     "bucket": {"lower": -2.8, "upper": 0.8, "velocity": 1.2, "effort": 8000.0},
 }
 

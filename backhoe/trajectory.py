@@ -85,11 +85,10 @@ and Table I the state at the maximum breakout force,
    breakout times v = (0.3837, 0.2356, 0.2455) rad/s and
    a = (0.0545, -0.1082, -0.2200) rad/s² instead of Table I's values.  The
    cycle keeps the printed 157.52°.
-6. **Joint limits.**  The reconstruction leaves the preset's limits in two
-   places: the boom ends at 1.5448 rad (limit 1.4, by 0.145 rad = 8.3°) and
-   the arm starts at -3.0058 rad (limit -2.8, by 0.206 rad = 11.8°).  The
-   bucket stays within its limits.  Limits are not enforced by the
-   dynamics; :meth:`Trajectory.limit_violations` reports them.
+6. **Joint limits.**  The boom ends at 1.5448 rad and the arm starts at
+   -3.0058 rad; the ``patel2014`` limits (boom upper 1.6, arm lower -3.1)
+   were chosen to contain this cycle.  Limits are not enforced by the
+   dynamics; :meth:`Trajectory.limit_violations` reports any excess.
 7. **What the stroke looks like.**  With the signs of DESIGN.md (positive =
    counter-clockwise seen from -y, x forward) the arm opens and the bucket
    uncurls during the cycle, while the boom rises: the teeth come down near

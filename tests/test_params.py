@@ -45,7 +45,7 @@ BAD_CASES = [  # (field path, value, message fragment)
     ("links.arm.length", 0.0, r"links\.arm\.length: got 0\.0, expected a number > 0"),
     ("links.arm.com", [0.1, 0.2], r"links\.arm\.com: got \[0\.1, 0\.2\], expected a list of 3 numbers"),
     ("links.arm.com", [0.1, "x", 0.0], r"links\.arm\.com\[1\]: got 'x', expected a number"),
-    ("links.arm.joint_limits.upper", -2.9, r"links\.arm\.joint_limits\.upper: got -2\.9, expected a number > lower"),
+    ("links.arm.joint_limits.upper", -3.2, r"links\.arm\.joint_limits\.upper: got -3\.2, expected a number > lower"),
     ("links.arm.joint_limits.velocity", 0.0, r"velocity: got 0\.0, expected a number > 0"),
     ("reading.com_from", "middle", r"reading\.com_from: got 'middle', expected one of"),
     ("reading.inertia_about", "joint", r"reading\.inertia_about: got 'joint', expected one of"),

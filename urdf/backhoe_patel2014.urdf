@@ -23,7 +23,7 @@
     <child link="boom_link"/>
     <origin xyz="0.2 0 0.4" rpy="0 0 0"/>
     <axis xyz="0 -1.0 0"/>
-    <limit lower="-1.2" upper="1.4" effort="20000.0" velocity="1.0"/>
+    <limit lower="-1.2" upper="1.6" effort="20000.0" velocity="1.0"/>
   </joint>
   <link name="boom_link">
     <inertial>
@@ -39,7 +39,7 @@
     <child link="arm_link"/>
     <origin xyz="1.34658 0 0" rpy="0 0 0"/>
     <axis xyz="0 -1.0 0"/>
-    <limit lower="-2.8" upper="-0.3" effort="12000.0" velocity="1.0"/>
+    <limit lower="-3.1" upper="-0.3" effort="12000.0" velocity="1.0"/>
   </joint>
   <link name="arm_link">
     <inertial>
