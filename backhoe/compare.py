@@ -18,7 +18,7 @@ import numpy as np
 
 from . import api, dynamics
 from .chain import BACKHOE_JOINTS
-from .soil import SoilLoad, soil_force_at
+from .soil import forward_axis, resolved_force, soil_force_at
 
 QUANTITIES = ("tau", "tau_load", "mass_matrix", "gravity", "velocity_term")
 # The independent implementations; "paper" joins when asked for.
@@ -86,10 +86,8 @@ def random_states(model, samples: int, seed: int, swing_at_rest: bool = False):
     if swing_at_rest:
         v[:, 0] = a[:, 0] = 0.0
     if is_backhoe(model):
-        forces = np.stack([soil_force_at(model.chain, q[k], SoilLoad(*params))
-                           for k, params in enumerate(zip(rng.uniform(0, 1e4, samples),
-                                                          rng.uniform(0, np.pi / 2, samples),
-                                                          rng.uniform(0, 0.3, samples)))])
+        forces = resolved_force(forward_axis(model.chain, q), rng.uniform(0, 1e4, samples),
+                                rng.uniform(0, np.pi / 2, samples), rng.uniform(0, 0.3, samples))
     else:
         forces = 1e3 * rng.normal(size=(samples, 3))
     return q, v, a, forces

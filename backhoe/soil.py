@@ -50,12 +50,17 @@ def soil_force(forward_axis, load: SoilLoad) -> np.ndarray:
     forward_axis : array, shape (..., 3)
         e_f, the swing frame's forward axis (horizontal unit vector).
     """
+    return resolved_force(forward_axis, load.resistive_force, load.digging_angle, load.eta)
+
+
+def resolved_force(forward_axis, resistive_force, digging_angle, eta) -> np.ndarray:
+    """F = Ft t + Fn n for arrays of Fr [N], rho [rad], eta [rad] of shape (...,); returns (..., 3)."""
     e_f = np.asarray(forward_axis, dtype=float)
     e_u = np.array([0.0, 0.0, 1.0])
-    c, s = math.cos(load.digging_angle), math.sin(load.digging_angle)
-    tangent = c * e_f + s * e_u
-    normal = -s * e_f + c * e_u
-    return load.tangential * tangent + load.normal * normal
+    fr, rho, eta = (np.asarray(x, dtype=float)[..., None] for x in (resistive_force, digging_angle, eta))
+    tangent = np.cos(rho) * e_f + np.sin(rho) * e_u
+    normal = -np.sin(rho) * e_f + np.cos(rho) * e_u
+    return fr * np.cos(eta) * tangent + fr * np.sin(eta) * normal
 
 
 def _rotation(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:

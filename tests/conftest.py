@@ -65,5 +65,5 @@ def load_named(name: str):
 
 @pytest.fixture(params=MODEL_NAMES)
 def any_model(request):
-    """Every model of the corpus: both presets and the example-robot-data robots."""
+    """Every model of :data:`MODEL_NAMES`: both presets, the example-robot-data robots, the test URDF."""
     return load_named(request.param)
