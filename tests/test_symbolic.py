@@ -1,0 +1,157 @@
+"""The symbolic check of the printed closed form (runs when sympy is installed).
+
+* The verdicts of :func:`backhoe.symbolic.check` (which printed terms are
+  right, which differ, and how).
+* The derivation itself, numerically: the derived M, H θ̇ and G against
+  Pinocchio on the physical preset (so the reference is not the print).
+* The transcription of the print in :mod:`backhoe.symbolic` against the one
+  in :mod:`backhoe.dynamics.paper` (two transcriptions, one paper).
+* The canonical form on identities of its own.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+sp = pytest.importorskip("sympy")
+
+import backhoe  # noqa: E402
+from backhoe.dynamics import paper  # noqa: E402
+
+symbolic = pytest.importorskip("backhoe.symbolic")
+
+
+@pytest.fixture(scope="module")
+def result():
+    return symbolic.check()
+
+
+def statuses(result, group):
+    return [e.status for e in result["entries"][group]]
+
+
+def test_printed_m_and_h_are_the_trace_formulation(result):
+    assert statuses(result, "M") == ["identical"] * 9
+    assert statuses(result, "H") == ["identical"] * 9
+
+
+def test_printed_g_is_the_negative_of_dv_dtheta_term_by_term(result):
+    assert statuses(result, "G") == ["opposite sign"] * 3
+    for entry in result["entries"]["G"]:
+        assert entry.differences
+        for _, printed, derived in entry.differences:
+            assert printed == ("-" + derived if not derived.startswith("-") else derived[1:])
+
+
+def test_printed_velocity_vector_changes_only_the_theta4_terms(result):
+    assert statuses(result, "H_v printed vector") == ["differs", "differs", "identical"]
+    for entry in result["entries"]["H_v printed vector"][:2]:
+        for monomial, _, _ in entry.differences:
+            # Only H_i4 (the last column, all m4 terms) meets the wrong θ̇2 instead of θ̇4.
+            assert "m4" in monomial and ("dtheta4" in monomial or "dtheta2" in monomial)
+
+
+def test_eq12_as_printed_would_change_the_off_diagonal_h(result):
+    got = dict(zip(["H22", "H23", "H24", "H32", "H33", "H34", "H42", "H43", "H44"],
+                   statuses(result, "H eq. 12 as printed")))
+    assert {k for k, s in got.items() if s == "identical"} == {"H22", "H33", "H44"}
+
+
+def test_eq6_third_diagonal_is_harmless_but_missing_mass_is_not(result):
+    assert statuses(result, "M eq. 6 diagonal") == ["identical"] * 6
+    assert statuses(result, "M eq. 6 no m") == ["differs"] * 6
+    for entry in result["entries"]["M eq. 6 no m"]:
+        for monomial, printed, _ in entry.differences:
+            # Without the (4,4) m, exactly the m a_i a_j terms vanish.
+            assert printed == "0" and "bar" not in monomial and "Izz" not in monomial
+
+
+def test_christoffel_symbols_equal_the_second_derivative_trace_form(result):
+    assert result["christoffel_equals_trace"]
+
+
+def test_out_of_plane_parameters_cancel():
+    names = {str(x) for x in symbolic.derive()["M"].free_symbols}
+    assert not names & {"Ixx2", "Iyy2", "Ixx3", "Iyy3", "Ixx4", "Iyy4", "zbar2", "zbar3", "zbar4"}
+
+
+def test_check_report_is_plain_data():
+    import json
+    data = symbolic.check_report()
+    json.dumps(data)
+    assert set(data["groups"]) == set(symbolic.GROUPS)
+
+
+# --------------------------------------------------------------------------
+# Numbers
+
+
+def substitutions(pp, theta, theta_dot):
+    """sympy symbol -> number for a parameter set in the paper's convention and one state."""
+    out = {symbolic.symbols()["g"]: pp.g}
+    for k, i in enumerate(symbolic.LINKS):
+        values = {"m": pp.mass[k], "xbar": pp.x_bar[k], "ybar": pp.y_bar[k], "zbar": 0.0,
+                  "Izz": pp.izz[k], "Ixx": 1.0, "Iyy": 2.0, "a": pp.length[k],
+                  "C": np.cos(theta[k]), "S": np.sin(theta[k]), "dtheta": theta_dot[k]}
+        out.update({symbolic.symbols()[f"{name}{i}"]: float(x) for name, x in values.items()})
+    return out
+
+
+def evaluate(expr, subs):
+    symbols = list(subs)
+    return np.array(sp.lambdify(symbols, expr, "numpy")(*[subs[x] for x in symbols]), dtype=float)
+
+
+def pinocchio_reference(bh, q, v):
+    pm = bh.pin_model
+    config = pm.config(q)
+    mass = pin.crba(pm.model, pm.data, config)
+    mass = np.triu(mass) + np.triu(mass, 1).T
+    grav = pin.computeGeneralizedGravity(pm.model, pm.data, config).copy()
+    h = pin.nonLinearEffects(pm.model, pm.data, config, v) - grav
+    return mass[1:, 1:], h[1:], grav[1:]
+
+
+def test_derived_expressions_match_pinocchio():
+    bh = backhoe.load_model("patel2014")
+    pp = paper.paper_parameters(bh.chain)
+    der = symbolic.derive()
+    dtheta = sp.Matrix([symbolic.symbols()[f"dtheta{i}"] for i in symbolic.LINKS])
+    rng = np.random.default_rng(4)
+    for _ in range(3):
+        q = np.array([0.0, *rng.uniform(-2.0, 2.0, 3)])
+        v = np.array([0.0, *rng.normal(size=3)])
+        subs = substitutions(pp, q[1:], v[1:])
+        mass, h, grav = pinocchio_reference(bh, q, v)
+        np.testing.assert_allclose(evaluate(der["M"], subs), mass, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(evaluate(der["H"] * dtheta, subs).ravel(), h, rtol=1e-10, atol=1e-10)
+        np.testing.assert_allclose(evaluate(der["G"], subs).ravel(), grav, rtol=1e-12, atol=1e-10)
+
+
+def test_both_transcriptions_of_the_print_agree():
+    bh = backhoe.load_model("patel2014-literal")
+    pp = paper.paper_parameters(bh.chain)
+    pri = symbolic.printed()
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        theta, theta_dot = rng.uniform(-3, 3, 3), rng.normal(size=3)
+        subs = substitutions(pp, theta, theta_dot)
+        np.testing.assert_allclose(evaluate(pri["M"], subs), paper.mass_matrix_3(pp, theta), rtol=1e-12)
+        np.testing.assert_allclose(evaluate(pri["H"], subs), paper.h_matrix_3(pp, theta, theta_dot),
+                                   rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(evaluate(pri["G"], subs).ravel(), paper.printed_gravity_3(pp, theta),
+                                   rtol=1e-12)
+        printed_vector = evaluate(pri["velocity_vector"], subs).ravel()
+        np.testing.assert_allclose(printed_vector, theta_dot[[0, 1, 0]])
+
+
+def test_canonical_form_knows_the_identities():
+    S = symbolic.symbols()
+    assert symbolic.canonical(S["S2"] ** 2 + S["C2"] ** 2 - 1) == {}
+    assert symbolic.canonical(symbolic.c("34") - (S["C3"] * S["C4"] - S["S3"] * S["S4"])) == {}
+    assert symbolic.canonical(symbolic.s("234") ** 2 + symbolic.c("234") ** 2 - 1) == {}
+    assert symbolic.canonical(S["S3"] ** 2) != {}
+    assert symbolic.show_trig({k[-6:]: v for k, v in symbolic.canonical(-2 * symbolic.c("23")).items()}) \
+        == "-2*cos(θ2+θ3)"
