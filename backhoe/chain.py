@@ -22,9 +22,11 @@ and nothing else of each other.
 from __future__ import annotations
 
 import io
+import logging
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
+from xml.etree import ElementTree
 
 import numpy as np
 
@@ -140,10 +142,19 @@ def _parse_urdf(xml: str, source: str):
     import yourdfpy  # slow import (trimesh): only when a URDF is read
 
     try:
+        ElementTree.fromstring(xml)
+    except ElementTree.ParseError as exc:
+        raise URDFError(source, f"is not well-formed XML ({exc})") from None
+    logger = logging.getLogger("yourdfpy")
+    level = logger.level
+    logger.setLevel(logging.CRITICAL + 1)  # its parse-failure chatter: we raise one error instead
+    try:
         return yourdfpy.URDF.load(io.BytesIO(xml.encode("utf-8")), build_scene_graph=False,
                                   load_meshes=False, load_collision_meshes=False).robot
     except Exception as exc:  # yourdfpy and lxml raise many unrelated types
         raise URDFError(source, f"cannot be parsed ({type(exc).__name__}: {exc})") from None
+    finally:
+        logger.setLevel(level)
 
 
 def read_urdf_text(path) -> str:
@@ -208,7 +219,11 @@ _SUPPORTED = ("revolute", "continuous", "fixed")
 def _tree(robot, source: str):
     """Children joints per link, the root link, after checking joint types."""
     children, child_links = {}, set()
+    names = {link.name for link in robot.links}
     for joint in robot.joints:
+        for role, link in (("parent", joint.parent), ("child", joint.child)):
+            if link not in names:
+                raise URDFError(source, f"joint {joint.name!r} names {role} link {link!r}, which does not exist")
         if joint.type not in _SUPPORTED:
             raise URDFError(source, f"joint {joint.name!r} is of type {joint.type!r}; "
                                     f"supported types: {', '.join(_SUPPORTED)}")

@@ -29,13 +29,16 @@ class _Parser(argparse.ArgumentParser):
 # Argument groups shared by several commands
 
 
+MAX_SAMPLES = 10_000_000  # about 3 GB of states and results: far beyond any CI suite
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"got {text!r}, expected a whole number > 0") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"got {value}, expected a whole number > 0")
+    if not 0 < value <= MAX_SAMPLES:
+        raise argparse.ArgumentTypeError(f"got {value}, expected a whole number from 1 to {MAX_SAMPLES:,}")
     return value
 
 
@@ -291,13 +294,31 @@ def _run(args) -> int:
     return 1 if report.failed else 0
 
 
+_VECTOR_OPTIONS = ("--q", "--v", "--a")
+
+
+def _attach_vectors(argv):
+    """``--q -0.1,0.2`` -> ``--q=-0.1,0.2``: argparse would take the value for an option."""
+    out, argv = [], list(argv)
+    for k, token in enumerate(argv):
+        if k > 0 and argv[k - 1] in _VECTOR_OPTIONS and out and out[-1] == argv[k - 1] \
+                and token.startswith("-") and not token.startswith("--"):
+            out[-1] = f"{out[-1]}={token}"
+        else:
+            out.append(token)
+    return out
+
+
 def main(argv=None) -> int:
     """Entry point of the ``backhoe`` command; returns the exit code."""
-    args = build_parser().parse_args(argv)
+    args = build_parser().parse_args(_attach_vectors(sys.argv[1:] if argv is None else argv))
     try:
         return _run(args)
     except BackhoeError as exc:
         print(f"backhoe {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print(f"backhoe {args.command}: error: out of memory; use fewer --samples", file=sys.stderr)
         return 2
     except BrokenPipeError:
         return 0

@@ -41,10 +41,30 @@ def pair_names(methods) -> list:
     return [f"{a} vs {b}" for a, b in itertools.combinations(methods, 2)]
 
 
-def pairwise(results: dict, batch_ndim: int) -> dict:
-    """'a vs b' -> {'abs': ..., 'rel': ...} for every pair of methods in ``results``."""
+def evaluated_joints(method: str, model) -> np.ndarray:
+    """Indices of the joints a method evaluates (``paper`` leaves out the swing)."""
+    names = getattr(dynamics.backend(method), "EVALUATED_JOINTS", None)
+    joints = model.joint_names
+    return np.arange(len(joints)) if names is None else np.array([joints.index(n) for n in names])
+
+
+def _restrict(x: np.ndarray, index: np.ndarray, batch_ndim: int) -> np.ndarray:
+    """Keep the joints ``index`` on every joint axis (one for vectors, two for matrices)."""
+    for axis in range(batch_ndim, np.ndim(x)):
+        x = np.take(x, index, axis=axis)
+    return x
+
+
+def pairwise(results: dict, batch_ndim: int, model=None) -> dict:
+    """'a vs b' -> {'abs': ..., 'rel': ...} for every pair of methods in ``results``.
+
+    With ``model``, a pair is compared on the joints both methods evaluate.
+    """
     out = {}
     for (name_a, x), (name_b, y) in itertools.combinations(results.items(), 2):
+        if model is not None:
+            common = np.intersect1d(evaluated_joints(name_a, model), evaluated_joints(name_b, model))
+            x, y = _restrict(x, common, batch_ndim), _restrict(y, common, batch_ndim)
         abs_diff, rel_diff = differences(x, y, batch_ndim)
         out[f"{name_a} vs {name_b}"] = {"abs": abs_diff, "rel": rel_diff}
     return out
@@ -124,7 +144,7 @@ def compare_report(model, q, v, a, methods, load, state_label: str = "given"):
     q, v, a = (np.asarray(x, dtype=float) for x in (q, v, a))
     force = None if load is None else soil_force_at(model.chain, q, load)
     tau = {m: api.inverse_dynamics(model, q, v, a, method=m, tip_force=force) for m in methods}
-    pairs = pairwise(tau, batch_ndim=0)
+    pairs = pairwise(tau, batch_ndim=0, model=model)
     max_abs = max((p["abs"] for p in pairs.values()), default=0.0)
     max_rel = max((p["rel"] for p in pairs.values()), default=0.0)
     joints = list(model.joint_names)
@@ -154,7 +174,7 @@ def check_report(model, methods, samples: int, seed: int, rtol: float):
         raise BackhoeError(f"check needs at least two methods, got {', '.join(methods) or 'none'}")
     q, v, a, forces = random_states(model, samples, seed, swing_at_rest="paper" in methods)
     results = evaluate_all(model, methods, q, v, a, forces)
-    quantities = {k: pairwise(results[k], batch_ndim=1) for k in QUANTITIES}
+    quantities = {k: pairwise(results[k], batch_ndim=1, model=model) for k in QUANTITIES}
     worst = max(p["rel"] for per in quantities.values() for p in per.values())
     failed = not worst <= rtol
     rows = [[k, pair, p["abs"], p["rel"], "ok" if p["rel"] <= rtol else "FAIL"]

@@ -15,6 +15,14 @@ def _umask() -> int:
     return mask
 
 
+def _mode_for(path: Path) -> int:
+    """The existing file's permissions, or what open() would give a new file."""
+    try:
+        return path.stat().st_mode & 0o7777
+    except OSError:
+        return 0o666 & ~_umask()
+
+
 def write_bytes_atomic(path, data: bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file in the same folder and a rename.
 
@@ -27,7 +35,7 @@ def write_bytes_atomic(path, data: bytes) -> None:
     try:
         handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
         try:
-            os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes it 0600
+            os.chmod(temporary, _mode_for(path))  # mkstemp makes it 0600
             with os.fdopen(handle, "wb") as stream:
                 stream.write(data)
                 stream.flush()

@@ -190,7 +190,7 @@ def to_reading(params: ParameterSet, reading: Reading) -> ParameterSet:
 
 def _require_mapping(value, field: str, keys) -> Mapping:
     if not isinstance(value, Mapping):
-        raise ParameterError(field, value, f"an object with fields {', '.join(keys)}")
+        raise ParameterError(field or "(top level)", value, f"an object with fields {', '.join(keys)}")
     missing = [k for k in keys if k not in value]
     if missing:
         raise ParameterError(f"{field}.{missing[0]}" if field else missing[0], None,
@@ -305,6 +305,8 @@ def load(path) -> ParameterSet:
             text = handle.read()
     except OSError as exc:
         raise ParameterFileError(str(path), exc.strerror or str(exc)) from None
+    except UnicodeDecodeError as exc:
+        raise ParameterFileError(str(path), f"not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:

@@ -11,6 +11,7 @@ import csv
 import io
 import json
 import math
+import unicodedata
 from dataclasses import dataclass, field
 
 
@@ -61,14 +62,23 @@ def render(report: Report, fmt: str) -> str:
     return report.table
 
 
+def _width(text: str) -> int:
+    """Columns the text takes on a terminal (combining accents take none)."""
+    return sum(0 if unicodedata.combining(ch) else 1 for ch in text)
+
+
+def _pad(text: str, width: int, left: bool) -> str:
+    fill = " " * (width - _width(text))
+    return text + fill if left else fill + text
+
+
 def table(header, rows, floatfmt: str = "{:.6g}") -> str:
-    """A plain aligned text table."""
+    """A plain aligned text table: first column left-aligned, the others right-aligned."""
     cells = [[c if isinstance(c, str) else floatfmt.format(c) for c in row] for row in rows]
-    widths = [max(len(str(h)), *(len(r[i]) for r in cells)) if cells else len(str(h))
+    widths = [max(_width(str(h)), *(_width(r[i]) for r in cells)) if cells else _width(str(h))
               for i, h in enumerate(header)]
     def line(items):
-        return "  ".join(str(x).rjust(w) if i else str(x).ljust(w)
-                         for i, (x, w) in enumerate(zip(items, widths)))
+        return "  ".join(_pad(str(x), w, left=(i == 0)) for i, (x, w) in enumerate(zip(items, widths)))
     out = [line(header), line(["-" * w for w in widths])]
     out += [line(r) for r in cells]
     return "\n".join(out) + "\n"

@@ -58,7 +58,7 @@ def test_missing_file(tmp_path):
 def test_not_xml(tmp_path):
     path = tmp_path / "bad.urdf"
     path.write_text("this is not xml <")
-    with pytest.raises(backhoe.URDFError, match="cannot be parsed"):
+    with pytest.raises(backhoe.URDFError, match="is not well-formed XML .*line 1"):
         backhoe.load_model(urdf=path)
 
 
