@@ -1,0 +1,584 @@
+"""The catalogue of bad inputs (issue 8), each with its test.
+
+Every bad input gives, through the CLI, exactly one line on stderr that names
+the problem and what was expected, exit code 2, nothing on stdout and no
+traceback; through the Python API, a :class:`backhoe.BackhoeError` subclass
+carrying the offending values.  Two findings are not errors: a physically
+inconsistent inertia and a moving part without mass give one ``warning:``
+line each, and the computation goes on (``backhoe urdf`` still refuses an
+inconsistent model unless ``--allow-unphysical``).
+
+What tests/test_cli.py, test_params.py and test_chain.py already check is not
+repeated here: this file covers parameter-file and URDF errors *through the
+CLI*, the warnings through the CLI, state errors through the API with the
+attributes of :class:`backhoe.StateError`, the remaining CLI options and
+values, and a broken pipe.
+
+Several cases here first failed (a traceback, several lines, a wrong mode)
+and were fixed in the library (commit 03f9807): a parameter file that is not
+UTF-8, a top-level value that is not an object, a URDF that is not XML
+(yourdfpy's log lines), a joint naming a link that does not exist, a negative
+first value after ``--q``, an absurd ``--samples``.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import backhoe
+from backhoe import presets
+from backhoe.cli import main
+
+# --------------------------------------------------------------------------
+# Helpers
+
+
+def run(capsys, *argv):
+    """(exit code, stdout, stderr) of ``backhoe ARGV`` in this process."""
+    try:
+        code = main([str(a) for a in argv])
+    except SystemExit as exc:  # argparse usage errors exit from parse_args
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def run_process(*argv, **kwargs):
+    """``python -m backhoe.cli ARGV`` in a fresh process (stderr as the user sees it)."""
+    return subprocess.run([sys.executable, "-m", "backhoe.cli", *map(str, argv)],
+                          capture_output=True, text=True, timeout=120, **kwargs)
+
+
+def assert_one_line_error(code, out, err, *fragments):
+    """Exit code 2, nothing on stdout, one line on stderr containing every fragment, no traceback."""
+    assert "Traceback" not in err, err
+    assert code == 2, (code, err)
+    assert out == "", out
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert " error: " in lines[0]
+    for fragment in fragments:
+        assert fragment in lines[0], (fragment, lines[0])
+
+
+def warning_lines(err: str) -> list:
+    return [line for line in err.splitlines() if line.startswith("warning: ")]
+
+
+def _set(data: dict, path: str, value) -> dict:
+    """Set (or with value DELETE, remove) the dotted field ``path`` of a nested dict."""
+    *parents, last = path.split(".")
+    node = data
+    for key in parents:
+        node = node[key]
+    if value is DELETE:
+        del node[last]
+    else:
+        node[last] = value
+    return data
+
+
+DELETE = object()
+
+
+def params_file(tmp_path, text: str, name: str = "p.json"):
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def edited_params(tmp_path, field: str, value):
+    """A parameter file: the default preset with one field changed (or removed)."""
+    return params_file(tmp_path, json.dumps(_set(presets.patel2014(), field, value), indent=2))
+
+
+# --------------------------------------------------------------------------
+# Parameter file, through the CLI
+
+
+PARAMETER_FIELD_CASES = [  # (field, value, fragments of the one line)
+    ("links.bucket.com", DELETE, ["links.bucket.com: got missing, expected a value"]),
+    ("gravity", DELETE, ["gravity: got missing, expected a value"]),
+    ("links.bucket.colour", "red", ["links.bucket.colour: got 'red', expected no such field (known fields:"]),
+    ("units", "SI", ["units: got 'SI', expected no such field"]),
+    ("links.arm.length", "0.7", ["links.arm.length: got '0.7', expected a number"]),
+    ("links.arm.inertia.ixy", [0.0], ["links.arm.inertia.ixy: got [0.0], expected a number"]),
+    ("links.boom.mass", float("nan"), ["links.boom.mass: got nan, expected a finite number"]),
+    ("links.arm.inertia.izz", float("inf"), ["links.arm.inertia.izz: got inf, expected a finite number"]),
+    ("boom_foot", [0.2, float("-inf")], ["boom_foot[1]: got -inf, expected a finite number"]),
+    ("links.swing.mass", 0, ["links.swing.mass: got 0.0, expected a number > 0"]),
+    ("links.bucket.mass", -22.0, ["links.bucket.mass: got -22.0, expected a number > 0"]),
+    ("reading.inertia_about", "centre", ["reading.inertia_about: got 'centre', expected one of"]),
+]
+
+
+@pytest.mark.parametrize("field, value, fragments", PARAMETER_FIELD_CASES,
+                         ids=[f"{f}={v!r}"[:40] if v is not DELETE else f"{f} missing" for f, v, _ in PARAMETER_FIELD_CASES])
+@pytest.mark.parametrize("command", ["compare", "check", "urdf"])
+def test_malformed_parameter_file_through_the_cli(capsys, tmp_path, command, field, value, fragments):
+    path = edited_params(tmp_path, field, value)
+    assert_one_line_error(*run(capsys, command, "--params", path), f"backhoe {command}: error:", *fragments)
+
+
+def test_json_number_too_large_for_a_double_is_non_finite(capsys, tmp_path):
+    text = json.dumps(presets.patel2014()).replace('"mass": 51.664', '"mass": 1e999')
+    assert_one_line_error(*run(capsys, "compare", "--params", params_file(tmp_path, text)),
+                          "links.boom.mass: got inf, expected a finite number")
+
+
+UNPARSEABLE = [  # (id, text, fragments)
+    ("truncated", '{"format": "backhoe-params/1",', ["not valid JSON", "line 1"]),
+    ("empty", "", ["not valid JSON (Expecting value at line 1, column 1)"]),
+    ("trailing garbage", json.dumps(presets.patel2014()) + "\n}", ["not valid JSON (Extra data at line 2"]),
+    ("yaml", "format: backhoe-params/1\nname: x\n", ["not valid JSON"]),
+]
+
+
+@pytest.mark.parametrize("text, fragments", [c[1:] for c in UNPARSEABLE], ids=[c[0] for c in UNPARSEABLE])
+def test_unparseable_parameter_file_through_the_cli(capsys, tmp_path, text, fragments):
+    path = params_file(tmp_path, text)
+    assert_one_line_error(*run(capsys, "compare", "--params", path), f"parameter file {path}: ", *fragments)
+
+
+def test_parameter_file_that_is_a_directory(capsys, tmp_path):
+    assert_one_line_error(*run(capsys, "compare", "--params", tmp_path), f"parameter file {tmp_path}: ", "directory")
+
+
+def test_parameter_file_that_is_not_an_object(capsys, tmp_path):
+    path = params_file(tmp_path, "[1, 2]")
+    assert_one_line_error(*run(capsys, "compare", "--params", path),
+                          "(top level): got [1, 2], expected an object with fields format, name")
+    with pytest.raises(backhoe.ParameterError) as info:
+        backhoe.load_model(params=path)
+    assert (info.value.field, info.value.value) == ("(top level)", [1, 2])
+
+
+def test_parameter_file_that_is_not_utf8(capsys, tmp_path):
+    path = tmp_path / "binary.json"
+    path.write_bytes(b"\xff\xfe\x00{not text")
+    assert_one_line_error(*run(capsys, "compare", "--params", path), f"parameter file {path}: not UTF-8 text")
+    with pytest.raises(backhoe.ParameterFileError) as info:
+        backhoe.load_model(params=path)
+    assert info.value.path == str(path) and info.value.reason.startswith("not UTF-8 text")
+
+
+def test_parameter_file_errors_through_the_api_carry_path_and_reason(tmp_path):
+    path = params_file(tmp_path, '{"format": ')
+    with pytest.raises(backhoe.ParameterFileError, match="not valid JSON") as info:
+        backhoe.load_model(params=path)
+    assert info.value.path == str(path) and info.value.reason.startswith("not valid JSON")
+    with pytest.raises(backhoe.ParameterFileError) as info:
+        backhoe.load_model(params=tmp_path / "absent.json")
+    assert info.value.path == str(tmp_path / "absent.json") and "No such file" in info.value.reason
+    # ParameterError through a file carries field, value and expected
+    with pytest.raises(backhoe.ParameterError) as info:
+        backhoe.load_model(params=edited_params(tmp_path, "links.arm.mass", float("nan")))
+    assert info.value.field == "links.arm.mass" and np.isnan(info.value.value)
+    assert info.value.expected == "a finite number"
+
+
+# The inconsistent inertia is the one exception: a finding, not an error.
+
+def _triangle_violating_file(tmp_path):
+    data = presets.patel2014()
+    data["links"]["arm"]["inertia"].update({"ixx": 0.1, "iyy": 0.1, "izz": 5.0})
+    return params_file(tmp_path, json.dumps(data), "unphysical.json")
+
+
+def test_inconsistent_inertia_in_a_file_warns_and_computing_goes_on(capsys, tmp_path):
+    path = _triangle_violating_file(tmp_path)
+    code, out, err = run(capsys, "compare", "--params", path, "--format", "json")
+    assert code == 0 and "Traceback" not in err
+    (line,) = err.strip().splitlines()
+    assert line.startswith("warning: link 'arm_link': triangle inequality I1 + I2 >= I3 violated")
+    assert "(0.1, 0.1, 5)" in line  # the numbers
+    data = json.loads(out)
+    assert data["warnings"] == [line[len("warning: "):]]
+    assert set(data["tau"]) >= {"newton_euler", "pinocchio"}
+
+
+def test_urdf_of_an_inconsistent_file_is_refused_unless_allowed(capsys, tmp_path):
+    path, target = _triangle_violating_file(tmp_path), tmp_path / "out.urdf"
+    code, out, err = run(capsys, "urdf", "--params", path, "-o", target)
+    lines = err.strip().splitlines()
+    assert code == 2 and out == "" and not target.exists() and "Traceback" not in err
+    assert lines[0].startswith("warning: link 'arm_link': triangle inequality")
+    assert lines[1].startswith("backhoe urdf: error: refusing to write") and "--allow-unphysical" in lines[1]
+    assert len(lines) == 2
+    code, out, err = run(capsys, "urdf", "--params", path, "-o", target, "--allow-unphysical")
+    assert code == 0 and target.read_text().startswith("<?xml")
+    assert len(warning_lines(err)) == 1
+
+
+def test_inconsistent_model_through_the_api_is_a_warning_and_urdf_refuses(tmp_path):
+    from backhoe.urdf import to_xml
+    model = backhoe.load_model(params=_triangle_violating_file(tmp_path))
+    assert len(model.warnings) == 1 and "arm_link" in model.warnings[0]
+    backhoe.inverse_dynamics(model, np.zeros(4), np.zeros(4), np.zeros(4))  # goes on
+    with pytest.raises(backhoe.UnphysicalModelError, match="allow_unphysical") as info:
+        to_xml(model.chain)
+    assert [f.link for f in info.value.findings] == ["arm_link"]
+
+
+# --------------------------------------------------------------------------
+# URDF, through the CLI
+
+LINK = ('<link name="{0}"><inertial><mass value="1"/>'
+        '<inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>')
+JOINT = ('<joint name="{0}" type="{1}"><parent link="{2}"/><child link="{3}"/>'
+         '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>')
+
+
+def _robot(*parts) -> str:
+    return '<?xml version="1.0"?>\n<robot name="t">\n' + "\n".join(parts) + "\n</robot>\n"
+
+
+GOOD_URDF = _robot(LINK.format("base"), LINK.format("a"), LINK.format("b"),
+                   JOINT.format("ja", "revolute", "base", "a"), JOINT.format("jb", "revolute", "a", "b"))
+
+BAD_URDFS = [  # (id, text, fragments)
+    ("empty file", "", ["is not well-formed XML (no element found"]),
+    ("not XML", "this is not xml <", ["is not well-formed XML"]),
+    ("unclosed tag", "<robot name='t'><link name='a'>", ["is not well-formed XML"]),
+    ("not a robot", "<foo/>", ["cannot be parsed"]),
+    ("branching tree", _robot(LINK.format("base"), LINK.format("a"), LINK.format("b"),
+                              JOINT.format("ja", "revolute", "base", "a"), JOINT.format("jb", "revolute", "base", "b")),
+     ["branching tree: link 'base' carries moving joints 'ja', 'jb'; expected one serial chain"]),
+    ("prismatic joint", _robot(LINK.format("base"), LINK.format("a"), JOINT.format("ja", "prismatic", "base", "a")),
+     ["joint 'ja' is of type 'prismatic'; supported types: revolute, continuous, fixed"]),
+    ("floating joint", _robot(LINK.format("base"), LINK.format("a"), JOINT.format("ja", "floating", "base", "a")),
+     ["joint 'ja' is of type 'floating'; supported types"]),
+    ("mimic joint", GOOD_URDF.replace('<child link="b"/>', '<child link="b"/><mimic joint="ja"/>'),
+     ["joint 'jb' mimics 'ja'; mimic joints are not supported"]),
+    ("no moving joint", _robot(LINK.format("base"), LINK.format("a"), JOINT.format("ja", "fixed", "base", "a")),
+     ["has no revolute or continuous joint"]),
+    ("no root (a cycle)", _robot(LINK.format("a"), LINK.format("b"), JOINT.format("ja", "revolute", "a", "b"),
+                                 JOINT.format("jb", "revolute", "b", "a")),
+     ["expected one root link, found 0"]),
+    ("negative mass", GOOD_URDF.replace('<mass value="1"/>', '<mass value="-2"/>', 2),
+     ["link 'a' has mass -2.0, expected >= 0"]),
+    ("non-finite mass", GOOD_URDF.replace('<mass value="1"/>', '<mass value="nan"/>', 2),
+     ["link 'a' mass has non-finite values"]),
+    ("zero axis", GOOD_URDF.replace('<axis xyz="0 0 1"/>', '<axis xyz="0 0 0"/>', 1),
+     ["joint 'ja' has a zero axis; expected a non-zero vector"]),
+    ("missing child link", _robot(LINK.format("base"), JOINT.format("ja", "revolute", "base", "ghost")),
+     ["joint 'ja' names child link 'ghost', which does not exist"]),
+    ("missing parent link", _robot(LINK.format("a"), JOINT.format("ja", "revolute", "ghost", "a")),
+     ["joint 'ja' names parent link 'ghost', which does not exist"]),
+]
+
+
+def _urdf_file(tmp_path, text, name="robot.urdf"):
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize("text, fragments", [c[1:] for c in BAD_URDFS], ids=[c[0] for c in BAD_URDFS])
+@pytest.mark.parametrize("command", ["compare", "urdf"])
+def test_bad_urdf_through_the_cli(capsys, tmp_path, command, text, fragments):
+    path = _urdf_file(tmp_path, text)
+    assert_one_line_error(*run(capsys, command, "--urdf", path), f"URDF {path}: ", *fragments)
+
+
+@pytest.mark.parametrize("text, fragments", [c[1:] for c in BAD_URDFS], ids=[c[0] for c in BAD_URDFS])
+def test_bad_urdf_through_the_api_carries_source_and_reason(tmp_path, text, fragments):
+    path = _urdf_file(tmp_path, text)
+    with pytest.raises(backhoe.URDFError) as info:
+        backhoe.load_model(urdf=path)
+    assert info.value.source == str(path)
+    assert all(f in info.value.reason for f in fragments)
+
+
+def test_urdf_that_is_not_xml_gives_one_line_in_a_real_process(tmp_path):
+    """In a real process: yourdfpy's log lines would reach stderr there (pytest captures logging)."""
+    path = _urdf_file(tmp_path, "this is not xml <")
+    result = run_process("compare", "--urdf", path)
+    assert_one_line_error(result.returncode, result.stdout, result.stderr, f"URDF {path}: is not well-formed XML")
+    path = _urdf_file(tmp_path, "<foo/>", "foo.urdf")  # XML, but yourdfpy fails on it
+    result = run_process("urdf", "--urdf", path)
+    assert_one_line_error(result.returncode, result.stdout, result.stderr, f"URDF {path}: cannot be parsed")
+
+
+def test_urdf_that_is_not_utf8(capsys, tmp_path):
+    path = tmp_path / "binary.urdf"
+    path.write_bytes(b"\xff\xfe<robot/>")
+    assert_one_line_error(*run(capsys, "compare", "--urdf", path), f"URDF {path}: cannot be read")
+
+
+def test_unknown_tip_frame_through_the_cli(capsys, tmp_path):
+    path = _urdf_file(tmp_path, GOOD_URDF)
+    assert_one_line_error(*run(capsys, "compare", "--urdf", path, "--tip-frame", "gripper"),
+                          "unknown tip frame 'gripper'; available: a, b, base")
+
+
+def test_tip_frame_fixed_to_the_base(capsys, tmp_path):
+    path = _urdf_file(tmp_path, GOOD_URDF)
+    assert_one_line_error(*run(capsys, "compare", "--urdf", path, "--tip-frame", "base"),
+                          "tip frame 'base' is fixed to the base; expected a frame on a moving link")
+
+
+def test_unknown_tip_frame_through_the_api_lists_the_frames(tmp_path):
+    with pytest.raises(backhoe.UnknownNameError) as info:
+        backhoe.load_model(urdf=_urdf_file(tmp_path, GOOD_URDF), tip_frame="gripper")
+    assert (info.value.kind, info.value.name, info.value.available) == ("tip frame", "gripper", ("a", "b", "base"))
+
+
+def test_inconsistent_inertia_in_a_urdf_warns_and_urdf_refuses(capsys, tmp_path):
+    path = _urdf_file(tmp_path, GOOD_URDF.replace('ixx="0.1"', 'ixx="-0.5"', 2))  # base (fixed) and 'a'
+    code, out, err = run(capsys, "compare", "--urdf", path, "--format", "json")
+    assert code == 0 and "Traceback" not in err
+    (line,) = err.strip().splitlines()
+    assert line.startswith("warning: link 'a': inertia about the COM not positive definite: principal moments (-0.5")
+    assert json.loads(out)["warnings"] == [line[len("warning: "):]]
+    code, out, err = run(capsys, "urdf", "--urdf", path)
+    assert code == 2 and out == "" and err.strip().splitlines()[-1].startswith("backhoe urdf: error: refusing")
+    code, out, err = run(capsys, "urdf", "--urdf", path, "--allow-unphysical")
+    assert code == 0 and out.startswith("<?xml") and len(warning_lines(err)) == 1
+
+
+def test_massless_moving_part_warns_through_the_cli_and_computing_goes_on(capsys, tmp_path):
+    path = _urdf_file(tmp_path, _robot(LINK.format("base"), LINK.format("a"), '<link name="b"/>',
+                                       JOINT.format("ja", "revolute", "base", "a"),
+                                       JOINT.format("jb", "revolute", "a", "b")))
+    code, out, err = run(capsys, "compare", "--urdf", path, "--format", "json")
+    assert code == 0 and "Traceback" not in err
+    (line,) = err.strip().splitlines()
+    assert line == ("warning: joint 'jb': its link and everything beyond it have no mass; "
+                    "without a tip force its torque is always 0")
+    data = json.loads(out)
+    assert data["warnings"] == [line[len("warning: "):]]
+    assert all(tau[1] == pytest.approx(0.0, abs=1e-12) for tau in data["tau"].values())
+    # and `urdf` writes it (a massless part is not an inconsistency)
+    code, out, err = run(capsys, "urdf", "--urdf", path)
+    assert code == 0 and out.startswith("<?xml") and len(warning_lines(err)) == 1
+
+
+# --------------------------------------------------------------------------
+# State, through the API: StateError carries name, value and expected
+
+Q0 = np.zeros(4)
+
+
+def _call(function, **changes):
+    """Call a public dynamics function on the default model with some arguments changed."""
+    model = _model()
+    args = {"q": Q0, "v": Q0, "a": Q0}
+    tip_force = changes.pop("tip_force", None)
+    method = changes.pop("method", "newton_euler")
+    args.update(changes)
+    if function == "inverse_dynamics":
+        return backhoe.inverse_dynamics(model, args["q"], args["v"], args["a"], method=method, tip_force=tip_force)
+    if function == "velocity_term":
+        return backhoe.velocity_term(model, args["q"], args["v"], method=method)
+    return getattr(backhoe, function)(model, args["q"], method=method)
+
+
+_MODEL = []
+
+
+def _model():
+    if not _MODEL:
+        _MODEL.append(backhoe.load_model())
+    return _MODEL[0]
+
+
+STATE_CASES = [  # (id, function, changes, name, value (exact or fragment), expected fragment)
+    ("q too short", "inverse_dynamics", {"q": [0.0, 0.0, 0.0]}, "q", "shape (3,)", "shape (..., 4), one value per joint"),
+    ("q too long", "mass_matrix", {"q": np.zeros(5)}, "q", "shape (5,)", "shape (..., 4)"),
+    ("q scalar", "gravity", {"q": 0.5}, "q", "shape ()", "shape (..., 4)"),
+    ("q batch of wrong width", "gravity", {"q": np.zeros((7, 3))}, "q", "shape (7, 3)", "shape (..., 4)"),
+    ("q ragged", "inverse_dynamics", {"q": [[0, 0, 0, 0], [0, 0, 0]]}, "q", "[[0, 0, 0, 0], [0, 0, 0]]", "numbers"),
+    ("v non-numeric", "velocity_term", {"v": [0, 0, "x", 0]}, "v", "'x'", "numbers, shape (..., 4)"),
+    ("v a string", "inverse_dynamics", {"v": "0,0,0,0"}, "v", "'0,0,0,0'", "numbers"),
+    ("a complex", "inverse_dynamics", {"a": [1j, 0, 0, 0]}, "a", "1j", "numbers"),
+    ("q nan", "mass_matrix", {"q": [0, np.nan, 0, 0]}, "q", "non-finite values", "finite numbers"),
+    ("v inf", "velocity_term", {"v": [0, 0, 0, np.inf]}, "v", "non-finite values", "finite numbers"),
+    ("a -inf in a batch", "inverse_dynamics", {"a": np.array([[0, 0, 0, 0], [0, -np.inf, 0, 0]])},
+     "a", "non-finite values", "finite numbers"),
+    ("batches that do not broadcast", "inverse_dynamics", {"v": np.zeros((2, 4)), "a": np.zeros((3, 4))},
+     "state", "v (2, 4), a (3, 4)", "batch shapes that broadcast together"),
+    ("tip force of 2", "inverse_dynamics", {"tip_force": [1.0, 2.0]}, "tip_force", "shape (2,)", "shape (..., 3)"),
+    ("tip force nan", "inverse_dynamics", {"tip_force": [1.0, np.nan, 0.0]}, "tip_force", "non-finite values", "finite"),
+    ("tip force batch vs single state", "inverse_dynamics", {"tip_force": np.zeros((2, 3))},
+     "tip_force", "shape (2, 3)", "to match the state"),
+]
+
+
+@pytest.mark.parametrize("function, changes, name, value, expected", [c[1:] for c in STATE_CASES],
+                         ids=[c[0] for c in STATE_CASES])
+def test_state_error_carries_name_value_and_expected(function, changes, name, value, expected):
+    with pytest.raises(backhoe.StateError, match=f"^{name}: got ") as info:
+        _call(function, **dict(changes))
+    error = info.value
+    assert isinstance(error, ValueError) and isinstance(error, backhoe.BackhoeError)
+    assert error.name == name
+    assert value in str(error.value)
+    assert expected in error.expected
+    assert str(error) == f"{error.name}: got {error.value}, expected {error.expected}"
+
+
+@pytest.mark.parametrize("method", backhoe.available_methods())
+@pytest.mark.parametrize("function", ["inverse_dynamics", "mass_matrix", "gravity", "velocity_term"])
+def test_every_method_and_function_validates_the_state(method, function):
+    """Validation is at the boundary: no backend sees a malformed state, whatever the method."""
+    with pytest.raises(backhoe.StateError) as info:
+        _call(function, q=[0.0, 0.0], method=method)
+    assert info.value.name == "q" and info.value.value == "shape (2,)"
+    with pytest.raises(backhoe.StateError) as info:
+        _call(function, q=[0.0, 0.0, float("nan"), 0.0], method=method)
+    assert info.value.name == "q" and info.value.value == "non-finite values"
+
+
+def test_unknown_method_lists_the_available_ones():
+    with pytest.raises(backhoe.UnknownNameError, match="unknown method 'magic'; available: ") as info:
+        _call("gravity", method="magic")
+    assert (info.value.kind, info.value.name) == ("method", "magic")
+    assert info.value.available == backhoe.available_methods()
+
+
+def test_conflicting_model_sources_through_the_api():
+    with pytest.raises(backhoe.BackhoeError, match="give one of preset, params or urdf, not several"):
+        backhoe.load_model("patel2014", urdf="robot.urdf")
+
+
+# --------------------------------------------------------------------------
+# State and load, through the CLI (what tests/test_cli.py does not already cover)
+
+CLI_STATE_CASES = [  # (argv, fragments)
+    (["compare", "--q", "0,0,0,0", "--v", "1,2"], ["--v: got 2 values ('1,2'), expected 4, one per joint"]),
+    (["compare", "--q", "0,0,0,0", "--a", "0,inf,0,0"], ["--a: got 'inf', expected finite numbers"]),
+    (["compare", "--q", "1e400,0,0,0"], ["--q: got '1e400', expected finite numbers"]),
+    (["compare", "--q", "0,0,0,0,"], ["--q: got '' in '0,0,0,0,', expected 4 comma-separated numbers"]),
+    (["compare", "--q="], ["--q: got '' in '', expected 4 comma-separated numbers"]),
+    (["compare", "--q", "0x1,0,0,0"], ["--q: got '0x1' in '0x1,0,0,0', expected 4 comma-separated numbers"]),
+    (["compare", "--q", "0,0,0,0", "--v", "a,b,c,d"], ["--v: got 'a'"]),
+    (["compare", "--state", "paper", "--q", "0,0,0,0"], ["give --state or --q/--v/--a, not both"]),
+    (["compare", "--state", "zero", "--q", "0,0,0,0"], ["give --state or --q/--v/--a, not both"]),
+    (["compare", "--load", "paper", "--soil-force", "10"], ["give --load or --soil-force, not both"]),
+    (["compare", "--soil-force", "nan"], ["argument --soil-force: got 'nan', expected a finite number"]),
+    (["compare", "--soil-force", "100", "--digging-angle", "inf"], ["argument --digging-angle: got 'inf', expected a finite number"]),
+    (["compare", "--soil-force", "100", "--eta", "x"], ["argument --eta: got 'x', expected a number"]),
+    (["compare", "--state", "1,2,3,4"], ["argument --state: invalid choice: '1,2,3,4'"]),
+]
+
+
+@pytest.mark.parametrize("argv, fragments", CLI_STATE_CASES, ids=[" ".join(a) for a, _ in CLI_STATE_CASES])
+def test_bad_state_or_load_through_the_cli(capsys, argv, fragments):
+    assert_one_line_error(*run(capsys, *argv), *fragments)
+
+
+def test_paper_state_on_a_chain_that_is_not_a_backhoe(capsys, tmp_path):
+    path = _urdf_file(tmp_path, GOOD_URDF)
+    assert_one_line_error(*run(capsys, "compare", "--urdf", path, "--state", "paper"),
+                          "--state paper needs the backhoe's joints swing, boom, arm, bucket; model 't' has ja, jb")
+    assert_one_line_error(*run(capsys, "compare", "--urdf", path, "--q", "0,0,0,0"),
+                          "--q: got 4 values ('0,0,0,0'), expected 2, one per joint")
+
+
+@pytest.mark.parametrize("argv", [
+    ["--q=-0.1,0.2,-1,0.3", "--v=-0.5,0,0,0"],
+    ["--q", "-0.1,0.2,-1,0.3", "--v", "-0.5,0,0,0"],  # argparse alone would take these for options
+    ["--q", "-0.1,0.2,-1,0.3", "--v", "-0.5,0,0,0", "--a", "-1,-1,-1,-1"],
+])
+def test_negative_values_after_the_vector_options(capsys, argv):
+    code, out, err = run(capsys, "compare", *argv, "--format", "json")
+    assert code == 0 and err == ""
+    data = json.loads(out)
+    assert data["q"] == [-0.1, 0.2, -1.0, 0.3] and data["v"] == [-0.5, 0.0, 0.0, 0.0]
+
+
+def test_a_negative_value_does_not_swallow_a_real_option(capsys):
+    assert_one_line_error(*run(capsys, "compare", "--q", "--frobnicate"), "argument --q: expected one argument")
+
+
+# --------------------------------------------------------------------------
+# CLI options and values (what tests/test_cli.py does not already cover)
+
+CLI_CASES = [  # (argv, fragments)
+    ([], ["the following arguments are required: COMMAND"]),
+    (["dig"], ["argument COMMAND: invalid choice: 'dig'"]),
+    (["compare", "--format", "xml"], ["argument --format: invalid choice: 'xml' (choose from 'table', 'json', 'csv')"]),
+    (["audit", "--format", "yaml"], ["argument --format: invalid choice: 'yaml'"]),
+    (["urdf", "--format", "json"], ["unrecognized arguments: --format json"]),
+    (["check", "--seed", "abc"], ["argument --seed: invalid int value: 'abc'"]),
+    (["check", "--samples", "1.5"], ["argument --samples: got '1.5', expected a whole number > 0"]),
+    (["check", "--samples", ""], ["argument --samples: got '', expected a whole number > 0"]),
+    (["check", "--rtol", "nan"], ["argument --rtol: got 'nan', expected a finite number"]),
+    (["check", "--rtol", "0"], ["argument --rtol: got '0', expected a number > 0"]),
+    (["check", "--methods", "pinocchio"], ["check needs at least two methods, got pinocchio"]),
+    (["compare", "--methods", ","], ["--methods: got ',', expected comma-separated names of"]),
+    (["cycle", "--samples", "0"], ["argument --samples: got 0, expected a whole number"]),
+    (["cycle", "--samples", "-3"], ["argument --samples: got -3, expected a whole number"]),
+    (["check", "--samples", "99999999999999999999"],
+     ["argument --samples: got 99999999999999999999, expected a whole number from 1 to"]),
+    (["cycle", "--samples", "10000001"], ["argument --samples: got 10000001, expected a whole number from 1 to"]),
+    (["cycle", "--samples", "ten"], ["argument --samples: got 'ten', expected a whole number > 0"]),
+    (["cycle", "--samples", "5", "--csv", "/nonexistent/dir/c.csv"], ["/nonexistent/dir", "does not exist"]),
+    (["cycle", "--samples", "5", "--plot", "/nonexistent/dir/c.png"], ["/nonexistent/dir", "does not exist"]),
+    (["params", "--preset", "koivo1996"], ["unknown preset 'koivo1996'; available: patel2014, patel2014-literal"]),
+    (["compare", "--preset", "patel2014", "--params", "p.json"], ["argument --params: not allowed with argument --preset"]),
+]
+
+
+@pytest.mark.parametrize("argv, fragments", CLI_CASES, ids=[" ".join(a) or "(nothing)" for a, _ in CLI_CASES])
+def test_bad_cli_option_or_value(capsys, argv, fragments):
+    assert_one_line_error(*run(capsys, *argv), *fragments)
+
+
+def test_method_that_cannot_evaluate_the_model(capsys, tmp_path):
+    if "paper" not in backhoe.available_methods():
+        pytest.skip("no paper backend")
+    path = _urdf_file(tmp_path, GOOD_URDF)
+    assert_one_line_error(*run(capsys, "compare", "--urdf", path, "--methods", "paper,pinocchio"),
+                          "method 'paper' cannot evaluate model 't'")
+
+
+@pytest.mark.parametrize("command", [["urdf", "-o"], ["params", "--force", "-o"], ["cycle", "--samples", "5", "--csv"]])
+def test_output_path_that_is_a_directory(capsys, tmp_path, command):
+    target = tmp_path / "out"
+    target.mkdir()
+    assert_one_line_error(*run(capsys, *command, target), f"cannot write {target}", "directory")
+    assert [p.name for p in tmp_path.iterdir()] == ["out"], "a temporary file was left behind"
+    assert not list(target.iterdir())
+
+
+def test_output_path_below_a_file(capsys, tmp_path):
+    blocker = tmp_path / "file.txt"
+    blocker.write_text("x")
+    assert_one_line_error(*run(capsys, "urdf", "-o", blocker / "robot.urdf"), f"cannot write {blocker / 'robot.urdf'}")
+    assert blocker.read_text() == "x"
+
+
+# --------------------------------------------------------------------------
+# A broken pipe (`backhoe ... | head`): no traceback, no noise
+
+
+@pytest.mark.parametrize("argv", [["urdf"], ["params"], ["compare", "--format", "json"],
+                                  ["check", "--samples", "5", "--format", "csv"]])
+def test_broken_pipe_is_quiet(argv):
+    process = subprocess.Popen([sys.executable, "-m", "backhoe.cli", *argv],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    process.stdout.close()  # the reader has gone before the first byte is written
+    err = process.stderr.read().decode()
+    code = process.wait(timeout=120)
+    assert "Traceback" not in err and "BrokenPipeError" not in err and "Exception ignored" not in err, err
+    assert code == 0, err
+
+
+def test_broken_pipe_in_process(monkeypatch, capsys):
+    class ClosedPipe:
+        def write(self, text):
+            raise BrokenPipeError(32, "Broken pipe")
+
+        def flush(self):
+            raise BrokenPipeError(32, "Broken pipe")
+
+    monkeypatch.setattr(sys, "stdout", ClosedPipe())
+    assert main(["params"]) == 0
