@@ -17,9 +17,9 @@ al. treated the three digging-mode links (swing excluded) and wrote the
 result out as equations of motion for that machine.  Here the recursion is
 evaluated numerically instead, for every joint of the chain (the swing
 included) on the neutral :class:`~backhoe.chain.Chain`: URDF-style frames
-(body frame = joint frame: a fixed origin, then a rotation about an
-arbitrary unit axis) rather than Denavit-Hartenberg frames, so that any
-serial revolute chain runs through the same code.
+(a fixed origin, then a rotation about an arbitrary unit axis) rather than
+Denavit-Hartenberg frames, so that any serial revolute chain runs through
+the same code.
 
 *Standard Luh-Walker-Paul* (J. Dyn. Sys. Meas. Control 102, 1980) is the
 form of the recursion itself: an outward pass for each link's angular
@@ -34,18 +34,15 @@ In its own body frame a link's COM ``c_i`` and inertia ``I_i`` are constants
 of the chain, so the recursion never pays for ``R I Rᵀ``, and each step needs
 only its joint's relative rotation, never the product of the rotations down
 to the base.  The two world vectors that enter (gravity, the tip force) are
-carried outward by the same relative rotations as the velocities.  (The
-composite-rigid-body pass for ``M`` needs one ``R I Rᵀ`` per joint, to fold
-a child's composite inertia into its parent.)
+carried outward by the same relative rotations as the velocities.
 
 Notation (the names used in the code)
 -------------------------------------
 Joints and bodies ``i = 0 .. nq-1``; body ``i`` moves with joint ``i`` and its
-frame ``{i}`` is the joint frame; ``{-1}`` is the base.
+frame ``{i}`` sits at the joint; ``{-1}`` is the base.
 
 * ``z_i``: joint axis in ``{i}`` (unit); ``p_i``: origin of ``{i}`` in ``{i-1}``;
-* ``R_i = R0_i Rot(z_i, q_i) = R0_i + sin q_i R0_i K_i + (1 - cos q_i) R0_i K_i²``
-  (Rodrigues, ``K_i = [z_i]×``): orientation of ``{i}`` in ``{i-1}``, ``R0_i``
+* ``R_i = R0_i Rot(z_i, q_i)``: orientation of ``{i}`` in ``{i-1}``, ``R0_i``
   being that of the joint origin;
 * ``m_i``, ``c_i`` (COM in ``{i}``), ``I_i`` (inertia about the COM, ``{i}`` axes).
 
@@ -86,17 +83,40 @@ A unit acceleration of joint ``i`` (at rest, no gravity) needs the force
 transmitted loads above (``f <- R_{j+1} f``, ``n <- R_{j+1} n + p_{j+1} × f``),
 it gives ``M_ji = M_ij = z_j · n`` for ``j = i, i-1, .., 0``.
 
-Batches
--------
-States are taken ``CHUNK`` at a time.  Inside a chunk of N states a batch of
-3-vectors is an array of shape (3, N) and a batch of 3x3 matrices (3, 3, N):
-component first, so that every component is a contiguous row and the
-elementwise arithmetic runs at full speed (measured: about twice as fast as
-the (N, 3) layout, whose columns are strided).  ``R_i`` is never formed per
-state: a :class:`JointRotation` applies its three constant matrices with BLAS
-products and combines them with ``sin q`` and ``1 - cos q``; a cross product
-with a constant vector is a product with its skew matrix.  The only Python
-loops are over joints and chunks.
+How it is evaluated (nothing above changes)
+-------------------------------------------
+*Frames with the joint axis as z.*  Any frame rigidly attached to body ``i``
+serves as its link frame; the one used is turned by a constant rotation
+``A_i`` (``A_i e_z = z_i``, a signed permutation when ``z_i`` is a coordinate
+axis) so that every ``z_i = e_z``: the Luh-Walker-Paul convention.  Then
+``Rot(z_i, q) = Rz(q)`` turns only the x, y components of a vector (four
+multiplications, no matrix), ``z_i · n_i`` is the z component, and
+``z_i × x`` is ``(-x_y, x_x, 0)``.  The constants ``R0_i <- A_{i-1}ᵀ R0_i A_i``,
+``p_i``, ``c_i``, ``I_i`` and ``r_tip`` are re-expressed once per chain;
+``R0_i = 1`` (up to 1e-15) is detected and skipped.
+
+*Constant linear maps.*  Everything in a step that does not involve ``q`` is
+linear, with coefficients fixed by the chain, in the quantities it reads —
+counting the velocity products ``W = (wx², wy², wz², wx wy, wy wz, wz wx)``,
+of which ``w × (w × c)`` and ``w × (I w)`` are linear combinations.  Each such
+part is one precomputed matrix, applied to all states at once with one BLAS
+product: ``R0_iᵀ (dv + dw × p_i + w × (w × p_i))`` on ``(dw, dv, W)`` of body
+``i-1``; the body's ``(m_i dvc_i, I_i dw_i + w_i × (I_i w_i) + c_i × m_i dvc_i)``
+(moment about the origin) on ``(dw_i, dv_i, W_i)``; the child's load
+``(R0 f, R0 n + p × R0 f)`` after its ``Rz(q_{i+1})``; the tip force's
+``(-F_i, -r_tip × F_i)``.  The same holds for the composite-rigid-body pass,
+with the symmetric inertia kept as ``((Ixx + Iyy)/2, (Ixx - Iyy)/2, Ixy, Ixz, Iyz,
+Izz)``: under ``Rz(q) . Rz(q)ᵀ`` the pair ``((Ixx - Iyy)/2, Ixy)`` turns by
+``2q``, ``(Ixz, Iyz)`` and ``(hx, hy)`` by ``q``, the rest stays.
+
+*Batches.*  States are taken ``CHUNK`` at a time; inside a chunk of N states
+a batch of scalars is a contiguous row (N,), so that a batch of 3-vectors is
+three rows and every elementwise operation runs over a contiguous row.  Each
+body's rows are stacked in one (24, N) array ``K`` (the ``K_*`` slices): the
+outward pass writes them, the BLAS products read contiguous blocks of them.
+``cos q`` and ``sin q`` come from ``tan(q/2)`` (:func:`cos_sin`).  The only
+Python loops are over joints and chunks; the chain's constants are built
+once per chain.
 """
 
 from __future__ import annotations
@@ -109,41 +129,25 @@ from ..chain import Chain
 
 TAKES = "chain"
 
-# States per pass.  The work arrays stay small (a (3, N) array is 192 KiB)
-# while numpy's per-call overhead is spread over many states: for tau with a
-# tip force on the 4-joint backhoe, 1024 ran at 0.8 µs/state, 4096 at 0.54,
-# 8192 at 0.51, 16384 at 0.87.
-CHUNK = 8192
+# States per pass: large enough to spread numpy's per-call overhead (~0.3 µs)
+# over many states, small enough for the bodies' rows (24 rows of 32 KiB
+# each) to stay in cache.  For tau with a tip force on the 4-joint backhoe,
+# 100,000 states: 1024 ran at 0.25 µs/state, 2048 at 0.23, 4096 at 0.18,
+# 8192 at 0.18, 16384 at 0.57.
+CHUNK = 4096
+
+# Rows of a body's stack K (one row per scalar, N states along the row).
+K_F = slice(0, 3)        # F_i, the tip force in {i} (carried up to the tip body)
+K_W = slice(3, 6)        # w_i
+K_DW = slice(6, 9)       # dw_i
+K_DV = slice(9, 12)      # dv_i (gravity folded in)
+K_WW = slice(12, 18)     # W_i = (wx², wy², wz², wx wy, wy wz, wz wx)
+K_CHILD = slice(18, 24)  # Rz(q_{i+1}) (f_{i+1}, n_{i+1}), the child's load before R0 and p
+K_ROWS = 24
 
 
 # --------------------------------------------------------------------------
-# 3-vector algebra on batches: vectors (3, N), constant vectors (3, 1),
-# matrices (3, 3, N) or constant (3, 3).
-
-
-def cross(a, b):
-    """a × b for batches of vectors (3, N) or constants (3, 1)."""
-    if a.shape == (3, 1):  # a constant: one BLAS product with [a]×
-        return skew(a[:, 0]) @ b
-    if b.shape == (3, 1):
-        return skew(b[:, 0]).T @ a
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    np.subtract(a[1] * b[2], a[2] * b[1], out=out[0])
-    np.subtract(a[2] * b[0], a[0] * b[2], out=out[1])
-    np.subtract(a[0] * b[1], a[1] * b[0], out=out[2])
-    return out
-
-
-def dot(a, b):
-    """a · b for batches of vectors (3, N) or constants (3, 1) -> (N,)."""
-    if a.shape == (3, 1):  # a constant: one BLAS product
-        return a[:, 0] @ b
-    return (a * b).sum(axis=0)
-
-
-def matvec(X, x):
-    """X x for a batch of matrices X (3, 3, N) and vectors x (3, N) or (3, 1)."""
-    return (X * x[None, :, :]).sum(axis=1)
+# Small helpers
 
 
 def skew(x):
@@ -151,165 +155,300 @@ def skew(x):
     return np.array([[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]])
 
 
-class JointRotation:
-    """``R = A + sin q B + (1 - cos q) C`` for a batch of angles q (N,).
+def cos_sin(q):
+    """cos q and sin q, from t = tan(q/2): cos = (1 - t²)/(1 + t²), sin = 2t/(1 + t²).
 
-    ``R @ x`` and ``R.T @ x`` apply it to vectors (3, N) or matrices
-    (3, 3, N) with BLAS products by the constant matrices, then two
-    scalings and two sums.
+    numpy evaluates ``tan`` with SIMD code and ``sin``, ``cos`` one element at
+    a time (about 1.5 against 5-15 ns per angle here); the result is within
+    3e-16 of ``np.cos``, ``np.sin``.
     """
-
-    def __init__(self, terms, terms_transposed, sin_q, one_minus_cos_q):
-        self._terms = terms  # (9, 3): A; B; C stacked
-        self._terms_transposed = terms_transposed
-        self._s = sin_q
-        self._c1 = one_minus_cos_q
-
-    @property
-    def T(self) -> "JointRotation":
-        return JointRotation(self._terms_transposed, self._terms, self._s, self._c1)
-
-    def __matmul__(self, x):
-        terms = self._terms
-        if x.ndim == 2:  # vectors: three (3, 3) @ (3, N) products, small temporaries
-            out, b_x, c_x = terms[0:3] @ x, terms[3:6] @ x, terms[6:9] @ x
-            b_x *= self._s
-            c_x *= self._c1
-            out += b_x
-            out += c_x
-            return out
-        y = (terms @ x.reshape(3, -1)).reshape((3,) + x.shape)  # matrices: A x; B x; C x at once
-        out = y[0]
-        out += np.multiply(y[1], self._s, out=y[1])
-        out += np.multiply(y[2], self._c1, out=y[2])
-        return out
+    t = np.tan(0.5 * q)
+    u = 2.0 / (1.0 + t * t)
+    return u - 1.0, t * u
 
 
-def congruence(R: JointRotation, X):
-    """R X Rᵀ for a batch of symmetric matrices X (3, 3, N): R (R X)ᵀ."""
-    return R @ np.ascontiguousarray((R @ X).transpose(1, 0, 2))
+def velocity_products(w):
+    """W = (wx², wy², wz², wx wy, wy wz, wz wx) of a vector w (3,) or rows (3, N)."""
+    return np.stack([w[0] * w[0], w[1] * w[1], w[2] * w[2], w[0] * w[1], w[1] * w[2], w[2] * w[0]])
+
+
+def quadratic_map(f):
+    """Q, shape (3, 6), with f(w) = Q @ velocity_products(w) for a quadratic function f of w."""
+    e = np.eye(3)
+    columns = [f(e[k]) for k in range(3)]
+    columns += [f(e[a] + e[b]) - f(e[a]) - f(e[b]) for a, b in ((0, 1), (1, 2), (2, 0))]
+    return np.stack(columns, axis=1)
+
+
+def aligning_rotation(axis):
+    """A rotation A with A e_z = axis (unit), shape (3, 3).
+
+    Its x axis is the coordinate axis least aligned with ``axis``, made
+    orthogonal to it; for a coordinate axis (±x, ±y, ±z) A is a signed
+    permutation, exactly.
+    """
+    z = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    x = np.eye(3)[int(np.argmin(np.abs(z)))]
+    x = x - (x @ z) * z
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+def _turn(x, y, c, s, out_x, out_y):
+    """(out_x, out_y) = (c x - s y, s x + c y): x, y components turned by Rz(q), c = cos q, s = sin q."""
+    np.multiply(x, c, out=out_x)
+    out_x -= s * y
+    np.multiply(y, c, out=out_y)
+    out_y += s * x
+
+
+def _turn_in_place(x, y, c, s):
+    """(x, y) <- (c x - s y, s x + c y) in place: x, y components turned by Rz(q)."""
+    s_x = s * x
+    x *= c
+    x -= s * y
+    y *= c
+    y += s_x
+
+
+def _turn_back(x, y, c, s):
+    """(x, y) <- (c x + s y, c y - s x) in place: x, y components turned by Rz(q)ᵀ."""
+    s_x = s * x
+    x *= c
+    x += s * y
+    y *= c
+    y -= s_x
 
 
 # --------------------------------------------------------------------------
-# The chain's constants
+# The chain's constants, in the frames with z along each joint axis
 
 
 @dataclass(frozen=True)
-class _Link:
-    """Constants of joint i and body i, named as in the module docstring."""
+class _Joint:
+    """Constants of joint i and body i (module docstring), in aligned frames."""
 
-    rotation_terms: np.ndarray  # (9, 3): R0; R0 K; R0 K²  (R_i = R0 + sin q R0 K + (1 - cos q) R0 K²)
-    rotation_terms_T: np.ndarray  # (9, 3): their transposes
-    p: np.ndarray    # (3, 1) origin of {i} in {i-1}
-    z: np.ndarray    # (3, 1) joint axis in {i}
-    m: float         # mass
-    c: np.ndarray    # (3, 1) COM in {i}
-    I: np.ndarray    # (3, 3) inertia about the COM, {i} axes
-    I_O: np.ndarray  # (3, 3) inertia about the origin of {i}: I - m [c]×²
-
-    def rotation(self, q) -> JointRotation:
-        """R_i(q) for a batch of angles q (N,)."""
-        return JointRotation(self.rotation_terms, self.rotation_terms_T, np.sin(q), 1.0 - np.cos(q))
+    R0: np.ndarray          # (3, 3) orientation of {i} at q = 0 in {i-1}; None when the identity
+    outward_dv: np.ndarray  # (3, 12) on (dw, dv, W) of body i-1: R0ᵀ (dv + dw × p + w × (w × p))
+    inward: np.ndarray      # (6, 12 [+ 6]) on (dw, dv, W [, child]): (f_i, n_i) without the tip force
+    inward_tip: np.ndarray  # (6, 18 [+ 6]) on (F, w, dw, dv, W [, child]): with it (tip body only)
+    to_parent: np.ndarray   # (6, 6): (f, n) -> (R0 f, R0 n + p × R0 f), a load in {i} into {i-1}
+    composite: np.ndarray   # (9,) own inertia of body i plus the mass terms of bodies i+1.. moved to {i}
+    composite_map: np.ndarray  # (9, 9) composite of bodies i.. (turned by Rz(q_i)) into {i-1}
 
 
-def _links(chain: Chain) -> list:
-    links = []
-    for joint, body in zip(chain.joints, chain.bodies):
+@dataclass(frozen=True)
+class _Constants:
+    joints: tuple
+    tip_body: int
+    column: np.ndarray      # (6, 9): the load a unit acceleration of joint i needs, from its composite
+
+
+# The composite inertia of a group of bodies as 9 numbers, about the origin,
+# in one frame: first moment h and inertia I about the origin, arranged so
+# that under Rz(q) the rows (0, 1) and (2, 3) turn by q, (4, 5) by 2q.
+COMPOSITE_TURN_Q = (slice(0, 4, 2), slice(1, 4, 2))  # (hx, Ixz), (hy, Iyz)
+COMPOSITE_TURN_2Q = (4, 5)                              # (Ixx - Iyy)/2, Ixy
+
+
+def encode_composite(h, inertia):
+    """(hx, hy, Ixz, Iyz, (Ixx - Iyy)/2, Ixy, hz, (Ixx + Iyy)/2, Izz), shape (9,)."""
+    i = inertia
+    return np.array([h[0], h[1], i[0, 2], i[1, 2], 0.5 * (i[0, 0] - i[1, 1]), i[0, 1],
+                     h[2], 0.5 * (i[0, 0] + i[1, 1]), i[2, 2]])
+
+
+def decode_composite(x):
+    """(h, I) of :func:`encode_composite`."""
+    h = np.array([x[0], x[1], x[6]])
+    xx, yy = x[7] + x[4], x[7] - x[4]
+    inertia = np.array([[xx, x[5], x[2]], [x[5], yy, x[3]], [x[2], x[3], x[8]]])
+    return h, inertia
+
+
+def _moved(h, inertia, R0, p):
+    """Linear part of moving (h, I) about {i}'s origin into {i-1}: R0 h; R0 I R0ᵀ - (h pᵀ + p hᵀ) + 2 (p·h) 1."""
+    h = R0 @ h
+    return h, R0 @ inertia @ R0.T - (np.outer(h, p) + np.outer(p, h)) + 2.0 * (p @ h) * np.eye(3)
+
+
+def _build_constants(chain: Chain) -> _Constants:
+    n = chain.nq
+    aligned = [aligning_rotation(joint.axis) for joint in chain.joints]
+    R0s, ps, masses, coms, inertias_origin = [], [], [], [], []
+    for i, (joint, body) in enumerate(zip(chain.joints, chain.bodies)):
+        A_parent = aligned[i - 1] if i > 0 else np.eye(3)
         origin = np.asarray(joint.origin, dtype=float)
-        axis = np.asarray(joint.axis, dtype=float)
-        R0, K = origin[:3, :3], skew(axis)
-        terms = (R0, R0 @ K, R0 @ K @ K)
+        R0 = A_parent.T @ origin[:3, :3] @ aligned[i]
+        R0s.append(None if np.allclose(R0, np.eye(3), rtol=0.0, atol=1e-15) else R0)
+        ps.append(A_parent.T @ origin[:3, 3])
         m = float(body.mass)
-        c = np.asarray(body.com, dtype=float)
-        inertia = np.asarray(body.inertia, dtype=float)
-        links.append(_Link(rotation_terms=np.vstack(terms),
-                           rotation_terms_T=np.vstack([t.T for t in terms]),
-                           p=origin[:3, 3].reshape(3, 1).copy(), z=axis.reshape(3, 1),
-                           m=m, c=c.reshape(3, 1), I=inertia,
-                           I_O=inertia - m * skew(c) @ skew(c)))
-    return links
+        c = aligned[i].T @ np.asarray(body.com, dtype=float)
+        inertia = aligned[i].T @ np.asarray(body.inertia, dtype=float) @ aligned[i]
+        masses.append(m)
+        coms.append(c)
+        inertias_origin.append(inertia - m * skew(c) @ skew(c))
+    r_tip = aligned[chain.tip_body].T @ np.asarray(chain.tip_origin, dtype=float)[:3, 3]
+
+    joints = []
+    for i in range(n):
+        R0 = np.eye(3) if R0s[i] is None else R0s[i]
+        p, m, c, I_O = ps[i], masses[i], coms[i], inertias_origin[i]
+        outward_dv = R0.T @ np.hstack([-skew(p), np.eye(3), quadratic_map(lambda w: np.cross(w, np.cross(w, p)))])
+        body = np.vstack([
+            np.hstack([-m * skew(c), m * np.eye(3), m * quadratic_map(lambda w: np.cross(w, np.cross(w, c)))]),
+            np.hstack([I_O, m * skew(c), quadratic_map(lambda w: np.cross(w, I_O @ w))])])
+        tip = np.vstack([-np.eye(3), -skew(r_tip)])
+        to_parent = np.block([[R0, np.zeros((3, 3))], [skew(p) @ R0, R0]])
+        child = [] if i + 1 == n else [_to_parent_of(R0s[i + 1], ps[i + 1])]
+        inward = np.hstack([body] + child)
+        inward_tip = np.hstack([tip, np.zeros((6, 3)), body] + child)
+
+        mass_beyond = sum(masses[i + 1:])
+        own = encode_composite(m * c, I_O)
+        if i + 1 < n:
+            p_next = ps[i + 1]
+            own = own + encode_composite(mass_beyond * p_next,
+                                         mass_beyond * ((p_next @ p_next) * np.eye(3) - np.outer(p_next, p_next)))
+        R0_self = np.eye(3) if R0s[i] is None else R0s[i]
+        basis = np.eye(9)
+        composite_map = np.column_stack([encode_composite(*_moved(*decode_composite(e), R0_self, p)) for e in basis])
+        joints.append(_Joint(R0=R0s[i], outward_dv=outward_dv, inward=inward, inward_tip=inward_tip,
+                             to_parent=to_parent, composite=own, composite_map=composite_map))
+    column = np.zeros((6, 9))
+    column[0, 1], column[1, 0] = -1.0, 1.0           # f = z × h = (-hy, hx, 0)
+    column[3, 2], column[4, 3], column[5, 8] = 1.0, 1.0, 1.0  # n = I z = (Ixz, Iyz, Izz)
+    return _Constants(joints=tuple(joints), tip_body=chain.tip_body, column=column)
+
+
+def _to_parent_of(R0, p):
+    R0 = np.eye(3) if R0 is None else R0
+    return np.block([[R0, np.zeros((3, 3))], [skew(p) @ R0, R0]])
+
+
+_CACHE: dict = {}  # id(chain) -> (chain, constants), the few most recent chains
+
+
+def _constants(chain: Chain) -> _Constants:
+    """The chain's constants, built on first use (chains are immutable)."""
+    entry = _CACHE.get(id(chain))
+    if entry is None or entry[0] is not chain:
+        entry = _CACHE[id(chain)] = (chain, _build_constants(chain))
+        while len(_CACHE) > 8:
+            del _CACHE[next(iter(_CACHE))]
+    return entry[1]
 
 
 # --------------------------------------------------------------------------
 # The recursions on one chunk (states along the last axis)
 
 
-def _rnea(links, tip_body, r_tip, q, qd, qdd, g, F):
-    """tau (nq, N) for one chunk: q, qd, qdd (nq, N); g (3, 1) gravity; F (3, N) world, or None."""
+def _outward(joint: _Joint, prev, c, s, qd, qdd, carry_force: bool, K):
+    """Body i's rows K from body i-1's: w, dw, dv (and F) by R_iᵀ = Rz(q_i)ᵀ R0_iᵀ, then the joint's terms."""
+    first = K_F.start if carry_force else K_W.start
+    if joint.R0 is None:                                  # R0ᵀ = 1: F, w, dw as they are
+        K[first:K_DW.stop] = prev[first:K_DW.stop]
+    else:
+        for start in range(first, K_DW.stop, 3):
+            np.matmul(joint.R0.T, prev[start:start + 3], out=K[start:start + 3])
+    np.matmul(joint.outward_dv, prev[K_DW.start:K_WW.stop], out=K[K_DV])  # R0ᵀ (dv + dw × p + w × (w × p))
+    _turn_back(K[first:K_DV.stop:3], K[first + 1:K_DV.stop:3], c, s)      # Rz(q)ᵀ on every vector
+    w = K[K_W]
+    K[6] += w[1] * qd                                     # dw += (R_iᵀ w_{i-1}) × z qd
+    K[7] -= w[0] * qd
+    K[8] += qdd                                           # dw += z qdd
+    K[5] += qd                                            # w += z qd
+    _velocity_products(w, K[K_WW])
+
+
+def _outward_first(joint: _Joint, g, F, c, s, qd, qdd, K):
+    """Body 0's rows: the step above from the base, where w = dw = 0 and dv = -g."""
+    R0T = np.eye(3) if joint.R0 is None else joint.R0.T
+    if F is not None:
+        np.matmul(R0T, F, out=K[K_F])
+        _turn_back(K[0], K[1], c, s)
+    K[3:5] = 0.0                                          # w = z qd
+    K[5] = qd
+    K[6:8] = 0.0                                          # dw = z qdd
+    K[8] = qdd
+    gx, gy, gz = R0T @ -np.asarray(g, dtype=float)        # dv = Rz(q)ᵀ R0ᵀ (-g)
+    np.multiply(c, gx, out=K[9])
+    K[9] += gy * s
+    np.multiply(c, gy, out=K[10])
+    K[10] -= gx * s
+    K[11] = gz
+    K[12:14] = 0.0                                        # W = (0, 0, qd², 0, 0, 0)
+    np.multiply(qd, qd, out=K[14])
+    K[15:18] = 0.0
+
+
+def _velocity_products(w, out):
+    """out = W = (wx², wy², wz², wx wy, wy wz, wz wx) for rows w (3, N); out (6, N)."""
+    np.multiply(w, w, out=out[0:3])
+    np.multiply(w[:2], w[1:], out=out[3:5])
+    np.multiply(w[2], w[0], out=out[5])
+
+
+def _rnea(consts: _Constants, q, qd, qdd, g, F, work):
+    """tau (nq, N) for one chunk: q, qd, qdd (nq, N); g (3,) gravity; F (3, N) world, or None.
+
+    ``work``, shape (nq, K_ROWS, >= N), holds every body's rows K.
+    """
+    joints, tip_body = consts.joints, consts.tip_body
     nq, N = q.shape
-    R = [link.rotation(q[i]) for i, link in enumerate(links)]
+    c, s = cos_sin(q)
+    Ks = work[:, :, :N]
 
-    # Outward: velocities and accelerations; gravity as the base's acceleration -g.
-    w = np.zeros((3, N))
-    dw = np.zeros((3, N))
-    dv = np.repeat(-g, N, axis=1)
-    F_i = F
-    ws, dws, dvcs = [], [], []
-    for i, link in enumerate(links):
-        z, p, c = link.z, link.p, link.c
-        z_qd = z * qd[i]
-        w_prev = R[i].T @ w
-        dv = R[i].T @ (dv + cross(dw, p) + cross(w, cross(w, p)))
-        dw = R[i].T @ dw + z * qdd[i] + cross(w_prev, z_qd)
-        w = w_prev + z_qd
-        dvc = dv + cross(dw, c) + cross(w, cross(w, c))
-        ws.append(w)
-        dws.append(dw)
-        dvcs.append(dvc)
-        if F is not None and i <= tip_body:
-            F_i = R[i].T @ F_i
+    # Outward, from the base: w = dw = 0, dv = -g, and the tip force.
+    _outward_first(joints[0], g, F, c[0], s[0], qd[0], qdd[0], Ks[0])
+    for i in range(1, nq):
+        _outward(joints[i], Ks[i - 1], c[i], s[i], qd[i], qdd[i], F is not None and i <= tip_body, Ks[i])
 
-    # Inward: force f and moment n (about the joint origin) each joint transmits.
+    # Inward: (f_i, n_i) = one product of the constant map with body i's rows, written into the
+    # parent's rows, then turned by Rz(q_i) there (R0_i and p_i are in the parent's map).
     tau = np.empty((nq, N))
-    f_next = n_next = None  # what joint i+1 transmits, in {i+1}
+    last = np.empty((6, N))
     for i in reversed(range(nq)):
-        link = links[i]
-        w, dw, m_dvc = ws[i], dws[i], link.m * dvcs[i]
-        f = m_dvc
-        n = link.I @ dw + cross(w, link.I @ w) + cross(link.c, m_dvc)
-        if i + 1 < nq:
-            R_f_next = R[i + 1] @ f_next
-            f = f + R_f_next
-            n = n + R[i + 1] @ n_next + cross(links[i + 1].p, R_f_next)
+        K = Ks[i]
+        stop = K_WW.stop if i + 1 == nq else K_CHILD.stop
+        load = Ks[i - 1][K_CHILD] if i > 0 else last
         if F is not None and i == tip_body:
-            f = f - F_i
-            n = n - cross(r_tip, F_i)
-        tau[i] = dot(link.z, n)
-        f_next, n_next = f, n
+            np.matmul(joints[i].inward_tip, K[K_F.start:stop], out=load)
+        else:
+            np.matmul(joints[i].inward, K[K_DW.start:stop], out=load)
+        tau[i] = load[5]                                  # z_i · n_i
+        if i > 0:
+            _turn_in_place(load[0::3], load[1::3], c[i], s[i])
     return tau
 
 
-def _crba(links, q):
+def _crba(consts: _Constants, q):
     """M (nq, nq, N) for one chunk by composite rigid bodies: q (nq, N)."""
+    joints = consts.joints
     nq, N = q.shape
-    R = [link.rotation(q[i]) for i, link in enumerate(links)]
-    eye = np.eye(3)[:, :, None]
-
-    # Composite bodies i..nq-1, in {i}: inertia about its origin, first moment, mass.
-    Ic = [np.repeat(link.I_O[:, :, None], N, axis=2) for link in links]
-    hc = [np.repeat(link.m * link.c, N, axis=1) for link in links]
-    mc = [link.m for link in links]
-    for i in reversed(range(1, nq)):
-        p = links[i].p
-        h = R[i] @ hc[i]
-        h_pT = h[:, None, :] * p[None, :, :]
-        Ic[i - 1] = (Ic[i - 1] + congruence(R[i], Ic[i])
-                     + mc[i] * ((p.T @ p) * eye - (p @ p.T)[:, :, None])
-                     - h_pT - h_pT.transpose(1, 0, 2) + 2.0 * dot(p, h) * eye)
-        hc[i - 1] = hc[i - 1] + h + mc[i] * p
-        mc[i - 1] = mc[i - 1] + mc[i]
-
-    # Column i: the force and moment a unit acceleration of joint i needs, carried inward.
+    c, s = cos_sin(q)
+    c2, s2 = c * c - s * s, 2.0 * s * c                   # cos 2q, sin 2q
     M = np.empty((nq, nq, N))
-    for i in range(nq):
-        z = links[i].z
-        f = cross(z, hc[i])
-        n = matvec(Ic[i], z)
-        M[i, i] = dot(z, n)
-        for j in reversed(range(i)):
-            f = R[j + 1] @ f
-            n = R[j + 1] @ n + cross(links[j + 1].p, f)
-            M[j, i] = M[i, j] = dot(links[j].z, n)
+    # columns[i]: the load (f, n) a unit acceleration of joint i needs, carried to {j}
+    columns = np.empty((nq, 6, N))
+    composite = np.repeat(joints[-1].composite[:, None], N, axis=1)  # bodies nq-1.. in {nq-1}
+    turned = np.empty((9, N))
+    for j in reversed(range(nq)):
+        if j + 1 < nq:
+            k = j + 1
+            # composite of bodies j.. in {j}: own + moved (composite of bodies j+1.., turned by Rz(q_{j+1}))
+            _turn(composite[0:4:2], composite[1:4:2], c[k], s[k], turned[0:4:2], turned[1:4:2])
+            _turn(composite[4], composite[5], c2[k], s2[k], turned[4], turned[5])
+            turned[6:9] = composite[6:9]
+            composite = joints[k].composite_map @ turned
+            composite += joints[j].composite[:, None]
+            # the columns of joints j+1.. into {j}
+            carried = columns[k:]
+            _turn_in_place(carried[:, 0::3], carried[:, 1::3], c[k], s[k])
+            np.matmul(joints[k].to_parent, carried, out=carried)
+        np.matmul(consts.column, composite, out=columns[j])
+        M[j, j:] = columns[j:, 5]                         # z_j · n
+        M[j + 1:, j] = columns[j + 1:, 5]
     return M
 
 
@@ -346,27 +485,25 @@ def mass_matrix(chain: Chain, q):
     """Joint-space inertia M(q) by composite rigid bodies, shape (B..., nq, nq), kg·m²."""
     q = np.asarray(q, dtype=float)
     batch, nq = q.shape[:-1], q.shape[-1]
-    links = _links(chain)
+    consts = _constants(chain)
     qs = q.reshape(-1, nq)
     out = np.empty((qs.shape[0], nq, nq))
     for part in _chunks(qs.shape[0]):
-        out[part] = _crba(links, _columns(qs[part])).transpose(2, 0, 1)
+        out[part] = _crba(consts, _columns(qs[part])).transpose(2, 0, 1)
     return out.reshape(batch + (nq, nq))
 
 
 def _evaluate(chain, q, v, a, g, tip_force):
     q, v, a = (np.asarray(x, dtype=float) for x in (q, v, a))
     batch, nq = q.shape[:-1], q.shape[-1]
-    links = _links(chain)
-    r_tip = np.asarray(chain.tip_origin, dtype=float)[:3, 3].reshape(3, 1)
-    g = np.asarray(g, dtype=float).reshape(3, 1)
+    consts = _constants(chain)
     qs, vs, accs = (x.reshape(-1, nq) for x in (q, v, a))
     forces = None if tip_force is None else np.asarray(tip_force, dtype=float).reshape(-1, 3)
     out = np.empty(qs.shape)
+    work = np.empty((nq, K_ROWS, min(CHUNK, qs.shape[0])))
     for part in _chunks(qs.shape[0]):
         F = None if forces is None else _columns(forces[part])
-        out[part] = _rnea(links, chain.tip_body, r_tip, _columns(qs[part]), _columns(vs[part]),
-                          _columns(accs[part]), g, F).T
+        out[part] = _rnea(consts, _columns(qs[part]), _columns(vs[part]), _columns(accs[part]), g, F, work).T
     return out.reshape(batch + (nq,))
 
 
