@@ -37,7 +37,8 @@ def cli(argv, cwd, hash_seed: int) -> subprocess.CompletedProcess:
     env = dict(os.environ, PYTHONHASHSEED=str(hash_seed))
     result = subprocess.run([sys.executable, "-m", "backhoe.cli", *map(str, argv)], cwd=cwd, env=env,
                             capture_output=True, timeout=300)
-    assert result.returncode == 0, result.stderr.decode()
+    # 1 is `check` finding a disagreement: other tests judge that; here only the bytes matter.
+    assert result.returncode in (0, 1), result.stderr.decode()
     return result
 
 
@@ -72,7 +73,7 @@ def test_stdout_is_byte_identical_across_processes(tmp_path, name):
     second = cli(argv, tmp_path, hash_seed=2)
     assert first.stdout, "empty output"
     assert first.stdout == second.stdout
-    assert first.stderr == second.stderr
+    assert (first.returncode, first.stderr) == (second.returncode, second.stderr)
 
 
 def test_outputs_of_other_models_are_byte_identical(tmp_path, unphysical_and_products_params):
