@@ -15,16 +15,20 @@ from .exceptions import BackhoeError, StateError
 DEFAULT_METHOD = "newton_euler"
 
 
-def as_state(value, name: str, nq: int) -> np.ndarray:
+def as_state(value, name: str, nq: int, per: str = "one value per joint") -> np.ndarray:
     """float64 array of shape (..., nq); StateError naming the problem otherwise."""
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
         raise StateError(name, repr(value), f"numbers, shape (..., {nq})") from None
     if array.ndim == 0 or array.shape[-1] != nq:
-        raise StateError(name, f"shape {array.shape}", f"shape (..., {nq}), one value per joint")
-    if not np.all(np.isfinite(array)):
-        raise StateError(name, "non-finite values", "finite numbers")
+        raise StateError(name, f"shape {array.shape}", f"shape (..., {nq}), {per}")
+    bad = ~np.isfinite(array)
+    if np.any(bad):
+        where = np.argwhere(bad)[:3]
+        shown = ", ".join(f"{array[tuple(i)]} at {tuple(int(k) for k in i)}" for i in where)
+        raise StateError(name, f"non-finite values ({shown}{', ...' if bad.sum() > 3 else ''})",
+                         "finite numbers")
     return array
 
 
@@ -41,12 +45,12 @@ def _broadcast(named: dict, nq: int):
 def _tip_force(tip_force, batch):
     if tip_force is None:
         return None
-    force = as_state(tip_force, "tip_force", 3)
+    force = as_state(tip_force, "tip_force", 3, per="a world force (Fx, Fy, Fz) in N")
     try:
         return np.broadcast_to(force, batch + (3,))
     except ValueError:
-        raise StateError("tip_force", f"shape {force.shape}",
-                         f"shape (3,) or {batch + (3,)} to match the state") from None
+        allowed = "(3,)" if not batch else f"(3,) or {batch + (3,)}"
+        raise StateError("tip_force", f"shape {force.shape}", f"shape {allowed} to match the state") from None
 
 
 def _call(method: str, model, function: str, *args):

@@ -253,7 +253,7 @@ def _write_or_print(text: str, path, force: bool = True):
     if path is None:
         sys.stdout.write(text)
         return
-    if not force and Path(path).exists():
+    if not force and Path(path).is_file():
         raise BackhoeError(f"{path} exists; pass --force to overwrite it")
     write_text_atomic(path, text)
     print(f"wrote {path}", file=sys.stderr)

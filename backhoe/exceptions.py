@@ -12,6 +12,14 @@ class BackhoeError(Exception):
     """Base class of every error caused by user input."""
 
 
+class _Missing:
+    def __repr__(self) -> str:
+        return "MISSING"
+
+
+MISSING = _Missing()  # the value of a field that is absent
+
+
 class ParameterError(BackhoeError, ValueError):
     """A parameter set or file field is missing, unknown or out of range.
 
@@ -20,15 +28,22 @@ class ParameterError(BackhoeError, ValueError):
     field : str
         Dotted path of the field, e.g. ``"links.boom.mass"``.
     value : object
-        The value found (``None`` when the field is missing).
+        The value found (:data:`MISSING` when the field is absent).
     expected : str
         What would have been accepted.
+    path : str or None
+        The parameter file, when the set came from one.
     """
 
-    def __init__(self, field: str, value: object, expected: str):
-        self.field, self.value, self.expected = field, value, expected
-        shown = "missing" if value is None else repr(value)
-        super().__init__(f"{field}: got {shown}, expected {expected}")
+    def __init__(self, field: str, value: object, expected: str, path=None):
+        self.field, self.value, self.expected, self.path = field, value, expected, path
+        shown = "missing" if value is MISSING else ("null" if value is None else repr(value))
+        where = f"parameter file {path}: " if path else ""
+        super().__init__(f"{where}{field}: got {shown}, expected {expected}")
+
+    def in_file(self, path) -> "ParameterError":
+        """The same error, naming the file it came from."""
+        return ParameterError(self.field, self.value, self.expected, str(path))
 
 
 class ParameterFileError(BackhoeError, OSError):
@@ -53,6 +68,7 @@ class StateError(BackhoeError, ValueError):
     def __init__(self, name: str, value: object, expected: str):
         self.name, self.value, self.expected = name, value, expected
         super().__init__(f"{name}: got {value}, expected {expected}")
+
 
 
 class UnknownNameError(BackhoeError, KeyError):

@@ -32,6 +32,8 @@ def write_bytes_atomic(path, data: bytes) -> None:
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise BackhoeError(f"cannot write {path}: folder {folder} does not exist")
+    if path.is_dir():
+        raise BackhoeError(f"cannot write {path}: it is a directory, expected a file name")
     try:
         handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
         try:

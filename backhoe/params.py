@@ -36,7 +36,7 @@ from typing import Mapping
 
 import numpy as np
 
-from .exceptions import ParameterError, ParameterFileError, UnknownNameError
+from .exceptions import MISSING, ParameterError, ParameterFileError, UnknownNameError
 
 LINK_NAMES = ("swing", "boom", "arm", "bucket")
 FILE_FORMAT = "backhoe-params/1"
@@ -193,7 +193,7 @@ def _require_mapping(value, field: str, keys) -> Mapping:
         raise ParameterError(field or "(top level)", value, f"an object with fields {', '.join(keys)}")
     missing = [k for k in keys if k not in value]
     if missing:
-        raise ParameterError(f"{field}.{missing[0]}" if field else missing[0], None,
+        raise ParameterError(f"{field}.{missing[0]}" if field else missing[0], MISSING,
                              "a value (every field is required)")
     unknown = sorted(set(value) - set(keys))
     if unknown:
@@ -312,7 +312,10 @@ def load(path) -> ParameterSet:
     except json.JSONDecodeError as exc:
         raise ParameterFileError(
             str(path), f"not valid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})") from None
-    return from_dict(data)
+    try:
+        return from_dict(data)
+    except ParameterError as exc:
+        raise exc.in_file(path) from None
 
 
 # --------------------------------------------------------------------------

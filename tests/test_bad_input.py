@@ -398,13 +398,14 @@ STATE_CASES = [  # (id, function, changes, name, value (exact or fragment), expe
     ("v non-numeric", "velocity_term", {"v": [0, 0, "x", 0]}, "v", "'x'", "numbers, shape (..., 4)"),
     ("v a string", "inverse_dynamics", {"v": "0,0,0,0"}, "v", "'0,0,0,0'", "numbers"),
     ("a complex", "inverse_dynamics", {"a": [1j, 0, 0, 0]}, "a", "1j", "numbers"),
-    ("q nan", "mass_matrix", {"q": [0, np.nan, 0, 0]}, "q", "non-finite values", "finite numbers"),
-    ("v inf", "velocity_term", {"v": [0, 0, 0, np.inf]}, "v", "non-finite values", "finite numbers"),
+    ("q nan", "mass_matrix", {"q": [0, np.nan, 0, 0]}, "q", "non-finite values (nan at (1,))", "finite numbers"),
+    ("v inf", "velocity_term", {"v": [0, 0, 0, np.inf]}, "v", "non-finite values (inf at (3,))", "finite numbers"),
     ("a -inf in a batch", "inverse_dynamics", {"a": np.array([[0, 0, 0, 0], [0, -np.inf, 0, 0]])},
-     "a", "non-finite values", "finite numbers"),
+     "a", "non-finite values (-inf at (1, 1))", "finite numbers"),
     ("batches that do not broadcast", "inverse_dynamics", {"v": np.zeros((2, 4)), "a": np.zeros((3, 4))},
      "state", "v (2, 4), a (3, 4)", "batch shapes that broadcast together"),
-    ("tip force of 2", "inverse_dynamics", {"tip_force": [1.0, 2.0]}, "tip_force", "shape (2,)", "shape (..., 3)"),
+    ("tip force of 2", "inverse_dynamics", {"tip_force": [1.0, 2.0]}, "tip_force", "shape (2,)",
+     "shape (..., 3), a world force (Fx, Fy, Fz) in N"),
     ("tip force nan", "inverse_dynamics", {"tip_force": [1.0, np.nan, 0.0]}, "tip_force", "non-finite values", "finite"),
     ("tip force batch vs single state", "inverse_dynamics", {"tip_force": np.zeros((2, 3))},
      "tip_force", "shape (2, 3)", "to match the state"),
@@ -433,7 +434,7 @@ def test_every_method_and_function_validates_the_state(method, function):
     assert info.value.name == "q" and info.value.value == "shape (2,)"
     with pytest.raises(backhoe.StateError) as info:
         _call(function, q=[0.0, 0.0, float("nan"), 0.0], method=method)
-    assert info.value.name == "q" and info.value.value == "non-finite values"
+    assert info.value.name == "q" and info.value.value == "non-finite values (nan at (2,))"
 
 
 def test_unknown_method_lists_the_available_ones():
