@@ -1,17 +1,31 @@
 """Benchmark: microseconds per state of each method, as ratios to Pinocchio loops in the same run.
 
-    python scripts/bench.py                 # table
+    python scripts/bench.py                 # tables
     python scripts/bench.py --json          # one JSON object
+    python scripts/bench.py --markdown --robots patel2014 --sizes 100000   # the README table
     python scripts/bench.py --sizes 1 1000 --robots patel2014
 
 For each robot and N (default 1, 1,000 and 100,000 seeded random states) it
 times, per method, ``inverse_dynamics`` with a tip force (the soil load on the
-backhoe, a random force elsewhere) and ``mass_matrix``; and two Pinocchio
-Python loops over the same states: the *bare* loop (``rnea`` per state, no
-external force: the cheapest thing Pinocchio offers from Python, the baseline
-of the targets) and the *user* loop with the tip force (frame kinematics, the
-force moved into the joint frame as ``fext``, ``rnea``).  Each figure is the
-best of ``--repeat`` runs.  Robots of 2, 6 and 7 joints from
+backhoe, a random force elsewhere) and ``mass_matrix``, through the public
+API (input validation included); and two Pinocchio Python loops over the same
+states:
+
+* the *bare* loop: ``rnea`` per state, no external force, the cheapest thing
+  Pinocchio offers from Python and the baseline of the targets.  It is the
+  cheapest loop that still does the job: a list comprehension over the rows
+  of the ``(N, nq)`` arrays, keeping every result (a loop that drops its
+  results is 0.2 µs cheaper per state, one over pre-split lists another
+  0.1 µs; neither computes what the methods compute).  Configurations are
+  converted for all states before the clock starts (nothing to do for
+  revolute joints; ``cos, sin`` for continuous ones);
+* the *user* loop with the tip force, as a user would write it: frame
+  kinematics, the force moved into the joint frame as ``fext`` (a fresh list
+  per state, ``actInv`` of the world force at the world tip point), ``rnea``.
+
+Each figure is the best of ``--repeat`` runs; the bare loop is timed before
+and after the methods of each (robot, N) and its best time kept, so that a
+busy moment does not flatter the ratios.  Robots of 2, 6 and 7 joints from
 example-robot-data beside the 4-joint backhoe show how each method grows with
 the number of joints.
 """
@@ -39,6 +53,10 @@ ERD = {"double_pendulum": "double_pendulum_description/urdf/double_pendulum.urdf
        "ur5": "ur_description/urdf/ur5_robot.urdf",
        "z1": "z1_description/urdf/z1.urdf"}
 ROBOTS = ("patel2014", "double_pendulum", "ur5", "z1")
+BARE_LOOP = ("[rnea(model, data, q, v, a) for q, v, a in zip(Q, V, A)] over the rows of (N, nq) arrays, "
+             "results kept; configurations converted beforehand")
+USER_LOOP = ("per state: framesForwardKinematics; fext = fresh list of Force.Zero(); "
+             "fext[j] = oMi[j].actInv(Force(F, cross(p_tip, F))); rnea(model, data, q, v, a, fext)")
 
 
 def load(name: str):
@@ -62,18 +80,24 @@ def best_time(function, repeat: int) -> float:
 def pinocchio_loops(model, q, v, a, forces):
     """The two baseline loops a user writes in Python, as closures over the states."""
     import pinocchio as pin
-    from backhoe.dynamics.pinocchio_ import tip_external_forces
     pm = model.pin_model
-    configs = [pm.config(x) for x in q]
+    mdl, data = pm.model, pm.data
+    configs = np.ascontiguousarray(pm.configs(q))
+    rnea = pin.rnea
+    tip_frame, tip_joint = pm.tip_id, pm.tip_joint
 
     def bare():
-        for k in range(len(configs)):
-            pin.rnea(pm.model, pm.data, configs[k], v[k], a[k])
+        return [rnea(mdl, data, qk, vk, ak) for qk, vk, ak in zip(configs, v, a)]
 
     def with_force():
-        for k in range(len(configs)):
-            pin.framesForwardKinematics(pm.model, pm.data, configs[k])
-            pin.rnea(pm.model, pm.data, configs[k], v[k], a[k], tip_external_forces(pm, forces[k]))
+        out = []
+        for qk, vk, ak, force in zip(configs, v, a, forces):
+            pin.framesForwardKinematics(mdl, data, qk)
+            fext = [pin.Force.Zero() for _ in range(mdl.njoints)]
+            point = data.oMf[tip_frame].translation
+            fext[tip_joint] = data.oMi[tip_joint].actInv(pin.Force(force, np.cross(point, force)))
+            out.append(rnea(mdl, data, qk, vk, ak, fext))
+        return out
     return bare, with_force
 
 
@@ -83,28 +107,37 @@ def bench_robot(name: str, sizes, repeat: int) -> list:
     rows = []
     for n in sizes:
         q, v, a, forces = random_states(model, n, seed=1, swing_at_rest="paper" in methods)
-        reps = repeat if n < 100_000 else max(1, repeat // 2)
-        reps_small = max(reps, 200) if n == 1 else reps
+        reps = max(repeat, 200) if n == 1 else max(repeat, 20) if n <= 1000 else repeat
         bare, with_force = pinocchio_loops(model, q, v, a, forces)
-        t_bare = best_time(bare, reps_small) / n
-        t_user = best_time(with_force, reps_small) / n
+        t_bare = best_time(bare, reps)
+        t_user = best_time(with_force, reps)
+        timed = {}
         for method in methods:
             t_tau = best_time(lambda: backhoe.inverse_dynamics(model, q, v, a, method=method, tip_force=forces),
-                              reps_small) / n
-            t_mass = best_time(lambda: backhoe.mass_matrix(model, q, method=method), reps_small) / n
+                              reps)
+            t_mass = best_time(lambda: backhoe.mass_matrix(model, q, method=method), reps)
+            timed[method] = (t_tau / n, t_mass / n)
+            print(f"  {name} N={n} {method}: tau {1e6 * t_tau / n:.3f} us/state", file=sys.stderr)
+        t_bare = min(t_bare, best_time(bare, reps)) / n
+        t_user /= n
+        for method, (t_tau, t_mass) in timed.items():
             rows.append({"robot": name, "nq": model.nq, "N": n, "method": method,
                          "tau_us": 1e6 * t_tau, "mass_us": 1e6 * t_mass,
                          "pin_bare_us": 1e6 * t_bare, "pin_user_us": 1e6 * t_user,
                          "tau_vs_bare": t_tau / t_bare, "tau_vs_user": t_tau / t_user,
                          "mass_vs_bare": t_mass / t_bare})
-            print(f"  {name} N={n} {method}: tau {1e6 * t_tau:.3f} us/state", file=sys.stderr)
     return rows
 
 
 def machine() -> dict:
-    return {"python": platform.python_version(), "machine": platform.machine(),
-            "processor": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
-            "numpy": np.__version__, "pin": importlib.metadata.version("pin")}
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as info:
+            cpu = next(line.split(":", 1)[1].strip() for line in info if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    return {"python": platform.python_version(), "machine": platform.machine(), "processor": cpu,
+            "cpus": os.cpu_count(), "numpy": np.__version__, "pin": importlib.metadata.version("pin")}
 
 
 def table(rows) -> str:
@@ -116,20 +149,59 @@ def table(rows) -> str:
     return render(header, body, "{:.3g}")
 
 
+def growth_table(rows) -> str:
+    """tau µs/state at the largest N against the number of joints, one row per method."""
+    from backhoe.report import table as render
+    n_max = max(r["N"] for r in rows)
+    robots = sorted({(r["nq"], r["robot"]) for r in rows if r["N"] == n_max})
+    methods = list(dict.fromkeys(r["method"] for r in rows))
+    cell = {(r["method"], r["robot"]): r["tau_us"] for r in rows if r["N"] == n_max}
+    header = ["tau µs/state, N = %d" % n_max] + [f"{robot} ({nq})" for nq, robot in robots]
+    body = [[m] + [cell.get((m, robot), "-") for _, robot in robots] for m in methods]
+    return render(header, body, "{:.3g}")
+
+
+def markdown(rows, command: str) -> str:
+    """The README table: method, µs per state, ratios to the two Pinocchio loops, per robot and N."""
+    lines = ["| robot | N | method | tau with load, µs/state | ratio to bare `rnea` loop | "
+             "ratio to `rnea` + fext loop | M, µs/state |",
+             "|---|---:|---|---:|---:|---:|---:|"]
+    for r in rows:
+        lines.append(f"| {r['robot']} | {r['N']:,} | {r['method']} | {r['tau_us']:.3g} | "
+                     f"{r['tau_vs_bare']:.3g} | {r['tau_vs_user']:.3g} | {r['mass_us']:.3g} |")
+    loops = list(dict.fromkeys((r["robot"], r["N"], r["pin_bare_us"], r["pin_user_us"]) for r in rows))
+    for robot, n, bare, user in loops:
+        lines.append(f"| {robot} | {n:,} | Pinocchio loop, bare `rnea` | {bare:.3g} | 1 | {bare / user:.3g} | |")
+        lines.append(f"| {robot} | {n:,} | Pinocchio loop, `rnea` + fext | {user:.3g} | {user / bare:.3g} | 1 | |")
+    info = machine()
+    lines += ["", f"Measured on {info['processor']}, {info['cpus']} CPUs, Python {info['python']}, "
+              f"numpy {info['numpy']}, pin {info['pin']}, best of the repeats, all figures from one run of:",
+              "", "```sh", command, "```"]
+    return "\n".join(lines) + "\n"
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    output = parser.add_mutually_exclusive_group()
+    output.add_argument("--json", action="store_true", help="print one JSON object")
+    output.add_argument("--markdown", action="store_true", help="print the README's markdown table")
     parser.add_argument("--sizes", type=int, nargs="+", default=[1, 1000, 100_000])
     parser.add_argument("--robots", nargs="+", default=list(ROBOTS), choices=ROBOTS)
     parser.add_argument("--repeat", type=int, default=5, help="runs per figure, best kept (default 5)")
     args = parser.parse_args(argv)
+    command = "python scripts/bench.py " + " ".join(sys.argv[1:] if argv is None else argv)
     rows = [row for name in args.robots for row in bench_robot(name, args.sizes, args.repeat)]
     if args.json:
         print(json.dumps({"machine": machine(), "methods": list(dynamics.available_methods()),
+                          "command": command.strip(), "baselines": {"bare": BARE_LOOP, "user": USER_LOOP},
                           "results": rows}, indent=2))
+    elif args.markdown:
+        print(markdown(rows, command.strip()), end="")
     else:
         print(f"machine: {machine()}")
         print(table(rows), end="")
+        print()
+        print(growth_table(rows), end="")
     return 0
 
 

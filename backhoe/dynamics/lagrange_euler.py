@@ -19,6 +19,10 @@ function                  formula                                    paper eq.
 :func:`inverse_dynamics`  tau = M a + h + G - J_tipᵀ F               (10)
 ========================  =========================================  ==========
 
+The functions in the table's first rows, and :func:`literal_terms`, evaluate
+these sums term by term, as printed.  The backend functions evaluate the same
+sums grouped differently (next section); the tests check one against the other.
+
 Where this departs from the paper, and why the result is the same:
 
 * **Frames.**  The paper uses DH frames: frame {i} at the distal end of link
@@ -59,12 +63,53 @@ Where this departs from the paper, and why the result is the same:
 Bookkeeping: with Δ_j = 0T_j Q_j (0T_j)⁻¹ (joint j's Q carried to the base
 frame), d_pj = 0T_j Q_j jT_p = Δ_j 0T_p, and eq. (16) reads
 d²T_p/dq_j dq_k = 0T_j Q_j jT_k Q_k kT_p = Δ_j Δ_k 0T_p for j <= k <= p.
-This is how the products are computed: one Δ per joint, one T per body.
 
-Everything is vectorised over states: batch shape B is flattened to N
-states, processed in chunks of :data:`CHUNK` as (N, ..., 4, 4) stacks.
-This module imports numpy only; it reads the chain's joints, bodies, tip and
-gravity and nothing else.
+The sums regrouped (what the backend functions evaluate)
+--------------------------------------------------------
+Write W_p = 0T_p J_p 0T_pᵀ, body p's pseudo-inertia in the base frame.
+Since d_pj = Δ_j 0T_p, every term of eq. (11) is Tr(Δ_j W_p Δ_iᵀ), and only
+p >= max(i, j) contribute; the sum over p moves inside the trace::
+
+    M_ij = sum_{p >= max(i,j)} Tr(Δ_j W_p Δ_iᵀ) = Tr(Δ_j Ŵ_max(i,j) Δ_iᵀ),
+    Ŵ_k  = sum_{p >= k} W_p        (the composite pseudo-inertia of bodies k..n)
+
+In the same way T̈_p = A_p 0T_p with A_p = sum_{j<=p} Δ_j a_j +
+sum_{j,k<=p} v_j v_k Δ_min(j,k) Δ_max(j,k) (eqs. 15, 16), so that
+Tr(T̈_p J_p d_piᵀ) = Tr(A_p W_p Δ_iᵀ) and::
+
+    M a + h   (row i) = sum_{p >= i} Tr(A_p W_p Δ_iᵀ) = Tr(Ŝ_i Δ_iᵀ),   Ŝ_i = sum_{p >= i} A_p W_p
+    G_i       = -sum_{p >= i} m_p gᵀ Δ_i 0T_p r_p   = -gᵀ Δ_i ŵ_i,      ŵ_i = sum_{p >= i} m_p 0T_p r_p
+
+(ŵ_i is the last column of Ŵ_i: the composite first moment of mass.)  The
+velocity part of A_p follows body by body, as :func:`d2_along` does: with
+Ω_p = sum_{j<=p} v_j Δ_j, the pairs with max(j, k) = p add
+(Ω_{p-1} + Ω_p) v_p Δ_p.  Nothing is approximated: the terms are those of
+eqs. (11)-(16), added in another order; the cost is O(n) 4x4 products per
+state instead of O(n³) (M) and O(n²) (h).
+
+How it is evaluated
+-------------------
+* Each body frame is turned once, by a constant rotation, so that its joint
+  axis is z (as in the paper's DH frames): then every Q_j is the paper's Q,
+  Rot(z, q) touches two columns of a transform, and Δ_j = [[skew(u_j),
+  o_j × u_j], [0, 0]] with u_j, o_j the z axis and origin of 0T_j (columns
+  2 and 3; Q conjugated by a rotation about the point o_j).  The
+  pseudo-inertias J_p are expressed in these frames once per chain.
+* A trace with a generator, Tr(P Δᵀ), reads six numbers of P: its 3x3 block
+  less the transpose (as a vector ρ) and its last column τ
+  (:func:`generator_part`); so of A_p W_p = T̈_p J_p 0T_pᵀ only those six are
+  formed, body by body, and summed into Ŝ_i.
+* A batch of 4x4 matrices is an array (4, r, N): its four columns, each r
+  rows of N states (r = 3 when the last row is (0, 0, 0, 1) or 0, which is
+  not stored).  Products with a constant matrix (origin transforms, J_p, the
+  tip point) are one BLAS product (:func:`times_constant`); A_p 0T_p is a sum
+  of outer products of columns (:func:`times_transform`); products with Δ_j
+  use its two 3-vectors.
+* ``cos q`` and ``sin q`` come from ``tan(q/2)`` (:func:`cos_sin`).
+
+Batch shape B is flattened to N states, processed in chunks of
+:data:`CHUNK`.  This module imports numpy only; it reads the chain's joints,
+bodies, tip and gravity and nothing else.
 """
 
 from __future__ import annotations
@@ -72,7 +117,11 @@ from __future__ import annotations
 import numpy as np
 
 TAKES = "chain"
-CHUNK = 4096  # states per chunk: bounds memory at about n² · CHUNK · 128 bytes
+# States per chunk: numpy's per-call overhead (~0.3 µs, about 300 calls per
+# chunk) against the cache.  For tau with a tip force at 100,000 states
+# (backhoe / z1): 1024 ran at 0.97 / 1.7 µs per state, 2048 at 0.86 / 1.4,
+# 4096 at 0.62 / 1.1, 8192 at 0.61 / -.
+CHUNK = 4096
 
 
 # --------------------------------------------------------------------------
@@ -107,8 +156,8 @@ def pseudo_inertia(mass: float, com: np.ndarray, inertia_com: np.ndarray) -> np.
     return out
 
 
-def _constants(chain):
-    """Q_j (n, 4, 4), J_p (n, 4, 4), m_p r_p (n, 4), g (4,) homogeneous."""
+def _literal_constants(chain):
+    """Q_j (n, 4, 4), J_p (n, 4, 4), m_p r_p (n, 4), g (4,) homogeneous, in the chain's own frames."""
     q_mats = np.array([q_matrix(j.axis) for j in chain.joints])
     pseudo = np.array([pseudo_inertia(b.mass, b.com, b.inertia) for b in chain.bodies])
     mass_com = pseudo[:, :, 3]  # (m c, m) = m_p r_p, eq. (13)
@@ -116,8 +165,323 @@ def _constants(chain):
     return q_mats, pseudo, mass_com, g
 
 
+def aligning_rotation(axis):
+    """A rotation A with A e_z = axis (unit), shape (3, 3); a signed permutation for a coordinate axis."""
+    z = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    x = np.eye(3)[int(np.argmin(np.abs(z)))]
+    x = x - (x @ z) * z
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+class _Constants:
+    """What the regrouped sums need of a chain, with every joint axis turned to z.
+
+    ``origins[p]``: the joint origin of body p in body p-1's frame; ``pseudo[p]``:
+    J_p; ``tip``: the tip point in the tip body's frame, homogeneous (4,).
+    """
+
+    def __init__(self, chain):
+        frames = [np.eye(4)]
+        for joint in chain.joints:
+            frame = np.eye(4)
+            frame[:3, :3] = aligning_rotation(joint.axis)
+            frames.append(frame)
+        # body p's frame turned by A_p: origin_p <- A_{p-1}ᵀ origin_p A_p, J_p <- A_pᵀ J_p A_p
+        self.origins = np.array([frames[p].T @ np.asarray(joint.origin, dtype=float) @ frames[p + 1]
+                                 for p, joint in enumerate(chain.joints)])
+        self.pseudo = np.array([frames[p + 1].T @ pseudo_inertia(b.mass, b.com, b.inertia) @ frames[p + 1]
+                                for p, b in enumerate(chain.bodies)])
+        self.masses = self.pseudo[:, 3, 3].copy()
+        self.tip_body = chain.tip_body
+        self.tip = frames[chain.tip_body + 1].T @ np.asarray(chain.tip_origin, dtype=float)[:, 3]
+        self.gravity = np.asarray(chain.gravity, dtype=float)
+
+
+_CACHE: dict = {}  # id(chain) -> (chain, constants), the few most recent chains
+
+
+def _constants(chain) -> _Constants:
+    """The chain's constants, built on first use (chains are immutable)."""
+    entry = _CACHE.get(id(chain))
+    if entry is None or entry[0] is not chain:
+        entry = _CACHE[id(chain)] = (chain, _Constants(chain))
+        while len(_CACHE) > 8:
+            del _CACHE[next(iter(_CACHE))]
+    return entry[1]
+
+
 # --------------------------------------------------------------------------
-# Kinematics of one chunk of N states
+# Batched algebra.  A vector is (..., 3, N): components second to last, N states
+# last.  A 4x4 matrix is (..., 4, r, N) in column layout: X[..., b, :, :] is its
+# column b (r = 3: last row (0, 0, 0, 1) for transforms, 0 for generators and
+# accelerations, not stored).  A leading axis, where there is one, is the body.
+
+
+def cos_sin(q):
+    """cos q and sin q, from t = tan(q/2): cos = (1 - t²)/(1 + t²), sin = 2t/(1 + t²).
+
+    numpy evaluates ``tan`` with SIMD code and ``sin``, ``cos`` one element at
+    a time (about 1.5 against 5-15 ns per angle here); the result is within
+    3e-16 of ``np.cos``, ``np.sin``.
+    """
+    t = np.tan(0.5 * q)
+    u = 2.0 / (1.0 + t * t)
+    return u - 1.0, t * u
+
+
+def cross(a, b, out=None):
+    """a × b for vectors (..., 3, N) that broadcast."""
+    if out is None:
+        out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    for k, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):
+        np.multiply(a[..., i, :], b[..., j, :], out=out[..., k, :])
+        out[..., k, :] -= a[..., j, :] * b[..., i, :]
+    return out
+
+
+def dot(a, b):
+    """a · b for vectors (..., 3, N) that broadcast -> (..., N)."""
+    out = a[..., 0, :] * b[..., 0, :]
+    out += a[..., 1, :] * b[..., 1, :]
+    out += a[..., 2, :] * b[..., 2, :]
+    return out
+
+
+def times_constant(X, C, out=None):
+    """X C for matrices X (..., 4, 3, N) and constants C (..., 4, 4): column b is sum_c X[c] C[c, b].
+
+    One BLAS product (per body); the top rows only, which is all of it when
+    X's last row is 0 or (0, 0, 0, 1) and C's is (0, 0, 0, 1).
+    """
+    flat = X.reshape(X.shape[:-3] + (4, -1))
+    if out is None:
+        return np.matmul(np.swapaxes(C, -1, -2), flat).reshape(X.shape)
+    np.matmul(np.swapaxes(C, -1, -2), flat, out=out.reshape(flat.shape))
+    return out
+
+
+def times_transform(A, T, out):
+    """out = A T for A (4, 3, N) with last row 0 and a transform T (4, 3, N).
+
+    Column b is sum_{c<3} A[c] T_cb, plus A[3] for b = 3 (T's last row is e_4).
+    """
+    np.multiply(A[0][None], T[:, 0, None], out=out)
+    for c in (1, 2):
+        out += A[c][None] * T[:, c, None]
+    out[3] += A[3]
+    return out
+
+
+def add_generator_product(X, u1, u2, m2):
+    """X += Δ1 Δ2 for Δ_k = [[skew(u_k), m_k], [0, 0]]: [[skew(u1) skew(u2), u1 × m2], [0, 0]].
+
+    X (4, 3, N); u1, u2, m2 (3, N).  skew(u1) skew(u2) = u2 u1ᵀ - (u1 · u2) 1:
+    its column k is u2 u1_k - (u1 · u2) e_k.
+    """
+    X[:3] += u1[:, None] * u2[None]
+    u1_u2 = dot(u1, u2)
+    for k in range(3):
+        X[k, k] -= u1_u2
+    X[3] += cross(u1, m2)
+
+
+def add_generator(X, u, m):
+    """X += [[skew(u), m], [0, 0]] in place; X (4, 3, N), u, m (3, N)."""
+    X[0, 1] += u[2]
+    X[0, 2] -= u[1]
+    X[1, 0] -= u[2]
+    X[1, 2] += u[0]
+    X[2, 0] += u[1]
+    X[2, 1] -= u[0]
+    X[3] += m
+
+
+def generator_times(u, m, X):
+    """Δ X for Δ = [[skew(u), m], [0, 0]] and X (..., 4, 4, N): column b is u × X[b, :3] + m X[b, 3]."""
+    return cross(u[..., None, :, :], X[..., :, :3, :]) + m[..., None, :, :] * X[..., :, 3, None, :]
+
+
+def generator_part(P, out=None):
+    """The six numbers (ρ, τ) of P (..., 4, 3, N) that Tr(P Δᵀ) sees, (..., 2, 3, N).
+
+    For Δ = [[skew(u), m], [0, 0]], Tr(P Δᵀ) = sum_ab P_ab Δ_ab = u · ρ + m · τ
+    with ρ = (P_21 - P_12, P_02 - P_20, P_10 - P_01) (P's 3x3 block less its
+    transpose, as a vector) and τ = P[:3, 3].
+    """
+    if out is None:
+        out = np.empty(P.shape[:-3] + (2, 3, P.shape[-1]))
+    np.subtract(P[..., 1, 2, :], P[..., 2, 1, :], out=out[..., 0, 0, :])
+    np.subtract(P[..., 2, 0, :], P[..., 0, 2, :], out=out[..., 0, 1, :])
+    np.subtract(P[..., 0, 1, :], P[..., 1, 0, :], out=out[..., 0, 2, :])
+    out[..., 1, :, :] = P[..., 3, :, :]
+    return out
+
+
+def trace_with_generator(part, u, m):
+    """Tr(P Δᵀ) = u · ρ + m · τ from ``part`` = (ρ, τ) of P (:func:`generator_part`)."""
+    return dot(u, part[..., 0, :, :]) + dot(m, part[..., 1, :, :])
+
+
+def suffix_sums(X):
+    """X[k] <- sum_{p >= k} X[p] for every k, in place along axis 0."""
+    for k in reversed(range(X.shape[0] - 1)):
+        X[k] += X[k + 1]
+    return X
+
+
+# --------------------------------------------------------------------------
+# The regrouped sums on one chunk of N states
+
+
+class _Kinematics:
+    """0T_p and Δ_p = [[skew(u_p), m_p], [0, 0]] of every body for a chunk of states (N, n).
+
+    ``T`` (n, 4, 3, N): 0T_p in column layout; ``u`` (n, 3, N): joint p's axis
+    (column z of 0T_p); ``m`` (n, 3, N): o_p × u_p, o_p the origin of 0T_p.
+    """
+
+    def __init__(self, consts: _Constants, q):
+        n, N = q.shape[1], q.shape[0]
+        c, s = cos_sin(np.ascontiguousarray(q.T))
+        T = np.empty((n, 4, 3, N))
+        previous = np.zeros((4, 3, N))  # 0T_{-1} = 1
+        previous[0, 0] = previous[1, 1] = previous[2, 2] = 1.0
+        for p in range(n):
+            # 0T_p = 0T_{p-1} origin_p Rz(q_p); Rz(q) mixes columns x and y only
+            times_constant(previous, consts.origins[p], out=T[p])
+            x, y = T[p, 0], T[p, 1]
+            s_x = s[p] * x
+            x *= c[p]
+            x += s[p] * y
+            y *= c[p]
+            y -= s_x
+            previous = T[p]
+        self.consts = consts
+        self.T = T
+        self.u = T[:, 2]
+        self.m = cross(T[:, 3], self.u)
+
+    def pseudo_inertias(self):
+        """W_p = 0T_p J_p 0T_pᵀ, (n, 4, 4, N): the 3x3 block is sum_c (T J)[:, c] ⊗ T[:, c]."""
+        T = self.T
+        W = np.empty(T.shape[:1] + (4, 4) + T.shape[-1:])
+        for p in range(T.shape[0]):
+            TJ = times_constant(T[p], self.consts.pseudo[p])
+            block = W[p, :3, :3]
+            np.multiply(TJ[0, :, None], T[p, 0, None], out=block)
+            for c in range(1, 4):
+                block += TJ[c, :, None] * T[p, c, None]
+            W[p, 3, :3] = W[p, :3, 3] = TJ[3]          # (T J)[:3, 3]: T's last row is e_4
+        W[:, 3, 3] = self.consts.masses[:, None]
+        return W
+
+    def first_moments(self):
+        """m_p 0T_p r_p (n, 3, N): the last column of W_p, without forming W_p."""
+        n, N = self.T.shape[0], self.T.shape[-1]
+        out = np.empty((n, 3, N))
+        for p in range(n):
+            np.matmul(self.consts.pseudo[p][:, 3], self.T[p].reshape(4, -1), out=out[p].reshape(-1))
+        return out
+
+
+def _sums_seen_by_generators(kin: _Kinematics, v, a):
+    """(ρ, τ) of Ŝ_i = sum_{p>=i} T̈_p J_p 0T_pᵀ for every i, (n, 2, 3, N): all Tr(Ŝ_i Δ_iᵀ) needs.
+
+    ``v``, ``a``: (N, n); ``a`` may be None (h alone).  Body by body:
+    T̈_p = A_p 0T_p with A_p = sum_{j<=p} Δ_j a_j + sum_{j,k<=p} v_j v_k
+    Δ_min(j,k) Δ_max(j,k) (eqs. 15, 16); with Ω_p = sum_{j<=p} v_j Δ_j, body p
+    adds a_p Δ_p and the pairs with max(j, k) = p, (Ω_{p-1} + Ω_p) v_p Δ_p.
+    Of Y_p = T̈_p J_p 0T_pᵀ = X 0T_pᵀ = sum_c x_c t_cᵀ (X = T̈_p J_p; x_c, t_c
+    the columns of X and 0T_p): ρ = sum_c t_c × x_c, τ = x_3.
+    """
+    T, u, m, pseudo = kin.T, kin.u, kin.m, kin.consts.pseudo
+    n, N = T.shape[0], T.shape[-1]
+    v = np.ascontiguousarray(v.T)
+    a = None if a is None else np.ascontiguousarray(a.T)
+    parts = np.empty((n, 2, 3, N))
+    A = np.zeros((4, 3, N))
+    omega_u = np.zeros((3, N))                        # the skew part of Ω_{p-1}
+    T_dd, X, t_x = np.empty((4, 3, N)), np.empty((4, 3, N)), np.empty((4, 3, N))
+    for p in range(n):
+        v_u, v_m = u[p] * v[p], m[p] * v[p]           # v_p Δ_p
+        both = 2.0 * omega_u
+        both += v_u                                   # Ω_{p-1} + Ω_p
+        add_generator_product(A, both, v_u, v_m)
+        omega_u += v_u                                # Ω_p
+        if a is not None:
+            add_generator(A, u[p] * a[p], m[p] * a[p])
+        times_transform(A, T[p], out=T_dd)           # T̈_p = A_p 0T_p
+        times_constant(T_dd, pseudo[p], out=X)        # T̈_p J_p
+        cross(T[p], X, out=t_x)
+        rho = parts[p, 0]
+        np.add(t_x[0], t_x[1], out=rho)
+        rho += t_x[2]
+        rho += t_x[3]
+        parts[p, 1] = X[3]
+    return suffix_sums(parts)
+
+
+def _gravity_rows(kin: _Kinematics):
+    """G_i = -gᵀ Δ_i ŵ_i, ŵ_i = (y_i, μ_i) = sum_{p>=i} m_p 0T_p r_p: (n, N)."""
+    y = suffix_sums(kin.first_moments())
+    mu = suffix_sums(kin.consts.masses.copy())
+    delta_w = cross(kin.u, y)                          # Δ_i ŵ_i = u_i × y_i + m_i μ_i
+    delta_w += kin.m * mu[:, None, None]
+    return -dot(kin.consts.gravity[:, None], delta_w)
+
+
+def _tip_columns(kin: _Kinematics):
+    """J_tip[:, j] = Δ_j 0T_tip r_tip = u_j × p + m_j (j <= tip body, else 0), (n, 3, N)."""
+    consts = kin.consts
+    point = (consts.tip @ kin.T[consts.tip_body].reshape(4, -1)).reshape(3, -1)  # 0T_tip r_tip
+    columns = cross(kin.u, point)
+    columns += kin.m
+    columns[consts.tip_body + 1:] = 0.0
+    return columns
+
+
+def _tau_chunk(consts, q, v, a, force):
+    """Eq. (10) on one chunk, regrouped: Tr(Ŝ_i Δ_iᵀ) + G_i, less J_tipᵀ F when a force is given."""
+    kin = _Kinematics(consts, q)
+    tau = trace_with_generator(_sums_seen_by_generators(kin, v, a), kin.u, kin.m)
+    tau += _gravity_rows(kin)
+    if force is not None:
+        tau -= dot(_tip_columns(kin), np.ascontiguousarray(force.T))
+    return tau.T
+
+
+def _mass_matrix_chunk(consts, q):
+    """M_ij = Tr(Δ_j Ŵ_k Δ_iᵀ), k = max(i, j), eq. (11) regrouped: (N, n, n)."""
+    kin = _Kinematics(consts, q)
+    W_hat = suffix_sums(kin.pseudo_inertias())                   # Ŵ_k = sum_{p>=k} W_p
+    n, N = q.shape[1], q.shape[0]
+    M = np.empty((n, n, N))
+    for k in range(n):
+        part = generator_part(generator_times(kin.u[k], kin.m[k], W_hat[k]))  # of Δ_k Ŵ_k
+        M[:k + 1, k] = trace_with_generator(part, kin.u[:k + 1], kin.m[:k + 1])
+        M[k, :k] = M[:k, k]
+    return M.transpose(2, 0, 1)
+
+
+def _velocity_chunk(consts, q, v):
+    """h_i = Tr(Ŝ_i Δ_iᵀ) with the velocity part of A_p only, eqs. (12), (16) regrouped: (N, n)."""
+    kin = _Kinematics(consts, q)
+    return trace_with_generator(_sums_seen_by_generators(kin, v, None), kin.u, kin.m).T
+
+
+def _gravity_chunk(consts, q):
+    """G_i = -gᵀ Δ_i ŵ_i, eq. (13) regrouped (sign of eq. 8): (N, n)."""
+    return _gravity_rows(_Kinematics(consts, q)).T
+
+
+def _tip_jacobian_chunk(consts, q):
+    """J_tip, (N, 3, n)."""
+    return _tip_columns(_Kinematics(consts, q)).transpose(2, 1, 0)
+
+
+# --------------------------------------------------------------------------
+# The sums term by term, as printed (the check of the regrouping; O(n³) per state)
 
 
 def joint_rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
@@ -162,7 +526,7 @@ def d_matrices(delta: np.ndarray, t: np.ndarray) -> np.ndarray:
     """
     n = t.shape[1]
     d = delta[:, None, :] @ t[:, :, None]  # [:, p, j] = Δ_j 0T_p
-    return d * _lower(n)[None, :, :, None, None]
+    return d * np.tril(np.ones((n, n), dtype=bool))[None, :, :, None, None]
 
 
 def d2_along(delta: np.ndarray, t: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -184,61 +548,29 @@ def d2_along(delta: np.ndarray, t: np.ndarray, v: np.ndarray) -> np.ndarray:
     return out
 
 
-def _lower(n: int) -> np.ndarray:
-    """Boolean (n, n) mask of [p, j] with j <= p."""
-    return np.tril(np.ones((n, n), dtype=bool))
-
-
 def tip_point(chain, t: np.ndarray) -> np.ndarray:
     """Tip frame origin in the base frame, homogeneous, shape (N, 4)."""
     return (t[:, chain.tip_body] @ chain.tip_origin)[:, :, 3]
 
 
-# --------------------------------------------------------------------------
-# The equations of one chunk
+def literal_terms(chain, q, v):
+    """M (N, n, n), h (N, n), G (N, n) and J_tip (N, 3, n), each sum of eqs. (11)-(16) term by term.
 
-
-def _mass_matrix(d, pseudo):
-    """M_ij = sum_p Tr(d_pj J_p d_piᵀ), eq. (11); d_pj = 0 for j > p gives p >= max(i, j)."""
-    d_j = d @ pseudo[None, :, None]  # d_pj J_p
-    return np.einsum("npjab,npiab->nij", d_j, d)  # Tr(A Bᵀ) = sum_ab A_ab B_ab
-
-
-def _velocity_term(d, d2v, pseudo):
-    """h_i = sum_p Tr((sum_jk d²T_p/dq_j dq_k v_j v_k) J_p d_piᵀ), eqs. (12), (16)."""
-    return np.einsum("npab,npiab->ni", d2v @ pseudo[None], d)  # Tr(A Bᵀ) = sum_ab A_ab B_ab
-
-
-def _gravity(d, mass_com, g):
-    """G_i = -sum_p m_p gᵀ d_pi r_p, eq. (13) with the sign of eq. (8)."""
-    return -np.einsum("a,npiab,pb->ni", g, d, mass_com)
-
-
-def _tip_jacobian(chain, delta, t):
-    """Column j = d_tip,j r_tip = Δ_j 0T_tip (0,0,0,1)ᵀ for j <= tip body, else 0; (N, 3, n)."""
-    n = t.shape[1]
-    columns = np.einsum("njab,nb->naj", delta[..., :3, :], tip_point(chain, t))
-    return columns * (np.arange(n) <= chain.tip_body)
-
-
-def _kinematics(chain, q, q_mats):
-    """0T_p (N, n, 4, 4) and Δ_j (N, n, 4, 4) of a chunk of states."""
+    q, v: shape (N, n).  M_ij = sum_p Tr(d_pj J_p d_piᵀ); h_i = sum_p
+    Tr(d2v_p J_p d_piᵀ); G_i = -sum_p m_p gᵀ d_pi r_p; J_tip[:, j] = d_tip,j r_tip.
+    """
+    q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+    q_mats, pseudo, mass_com, g = _literal_constants(chain)
     t = transforms(chain, q)
     delta = base_q_matrices(t, q_mats)
-    return t, delta
-
-
-def _tau_chunk(chain, constants, q, v, a, force):
-    """Eq. (10) on one chunk: M a + h + G, less J_tipᵀ F when a force is given."""
-    q_mats, pseudo, mass_com, g = constants
-    t, delta = _kinematics(chain, q, q_mats)
     d = d_matrices(delta, t)
-    tau = (np.einsum("nij,nj->ni", _mass_matrix(d, pseudo), a)
-           + _velocity_term(d, d2_along(delta, t, v), pseudo)
-           + _gravity(d, mass_com, g))
-    if force is not None:
-        tau -= np.einsum("naj,na->nj", _tip_jacobian(chain, delta, t), force)
-    return tau
+    d_j = d @ pseudo[None, :, None]                                    # d_pj J_p
+    M = np.einsum("npjab,npiab->nij", d_j, d)                          # Tr(A Bᵀ) = sum_ab A_ab B_ab
+    h = np.einsum("npab,npiab->ni", d2_along(delta, t, v) @ pseudo[None], d)
+    G = -np.einsum("a,npiab,pb->ni", g, d, mass_com)
+    n = q.shape[1]
+    J = np.einsum("njab,nb->naj", delta[..., :3, :], tip_point(chain, t)) * (np.arange(n) <= chain.tip_body)
+    return M, h, G, J
 
 
 # --------------------------------------------------------------------------
@@ -263,46 +595,29 @@ def inverse_dynamics(chain, q, v, a, tip_force=None):
     ``tip_force`` F, shape (B..., 3) in world axes, N, acts on the tip body at
     the tip frame origin; None for no load.
     """
-    constants = _constants(chain)
-    return _chunked(lambda *x: _tau_chunk(chain, constants, *x),
-                    [q, v, a, tip_force], (chain.nq,))
+    consts = _constants(chain)
+    return _chunked(lambda *x: _tau_chunk(consts, *x), [q, v, a, tip_force], (chain.nq,))
 
 
 def mass_matrix(chain, q):
     """M(q), eq. (11), shape (B..., nq, nq), kg·m²."""
-    q_mats, pseudo, _, _ = _constants(chain)
-
-    def chunk(qs):
-        t, delta = _kinematics(chain, qs, q_mats)
-        return _mass_matrix(d_matrices(delta, t), pseudo)
-    return _chunked(chunk, [q], (chain.nq, chain.nq))
+    consts = _constants(chain)
+    return _chunked(lambda qs: _mass_matrix_chunk(consts, qs), [q], (chain.nq, chain.nq))
 
 
 def gravity(chain, q):
     """G(q) = dP_E/dq, eq. (13) with the sign of eq. (8), shape (B..., nq), N·m."""
-    q_mats, _, mass_com, g = _constants(chain)
-
-    def chunk(qs):
-        t, delta = _kinematics(chain, qs, q_mats)
-        return _gravity(d_matrices(delta, t), mass_com, g)
-    return _chunked(chunk, [q], (chain.nq,))
+    consts = _constants(chain)
+    return _chunked(lambda qs: _gravity_chunk(consts, qs), [q], (chain.nq,))
 
 
 def velocity_term(chain, q, v):
     """h(q, v) = C(q, v) v = sum_jk h_ijk v_j v_k, eqs. (12), (16), shape (B..., nq), N·m."""
-    q_mats, pseudo, _, _ = _constants(chain)
-
-    def chunk(qs, vs):
-        t, delta = _kinematics(chain, qs, q_mats)
-        return _velocity_term(d_matrices(delta, t), d2_along(delta, t, vs), pseudo)
-    return _chunked(chunk, [q, v], (chain.nq,))
+    consts = _constants(chain)
+    return _chunked(lambda qs, vs: _velocity_chunk(consts, qs, vs), [q, v], (chain.nq,))
 
 
 def tip_jacobian(chain, q):
     """Linear Jacobian of the tip frame origin in world axes, shape (B..., 3, nq), m/rad."""
-    q_mats = _constants(chain)[0]
-
-    def chunk(qs):
-        t, delta = _kinematics(chain, qs, q_mats)
-        return _tip_jacobian(chain, delta, t)
-    return _chunked(chunk, [q], (3, chain.nq))
+    consts = _constants(chain)
+    return _chunked(lambda qs: _tip_jacobian_chunk(consts, qs), [q], (3, chain.nq))

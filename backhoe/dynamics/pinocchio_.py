@@ -9,7 +9,15 @@ the tip frame's name.  A URDF ``continuous`` joint is nq = 2 in Pinocchio
 The tip force ``F`` (world frame, acting on the body at the tip frame's
 origin ``p``) enters ``rnea`` as ``fext[j] = oMi[j].actInv(Force(F, p x F))``
 for the tip's parent joint ``j``: the force *on* that body, in the joint's
-local frame, moment about the joint origin.  States are evaluated in a loop.
+local frame, moment about the joint origin.  With ``R`` the joint's
+orientation after ``forwardKinematics`` and ``r`` the tip frame's origin in
+the joint frame (a constant of the model), that is ``Force(Rᵀ F, r × Rᵀ F)``:
+the same force without the world position of the tip.
+
+States are evaluated in a Python loop (``rneaInParallel`` takes no external
+forces): the configurations are converted for all states at once, one
+``fext`` vector is reused, and each state costs ``forwardKinematics``, one
+force and ``rnea``.
 """
 
 from __future__ import annotations
@@ -20,6 +28,7 @@ import pinocchio as pin
 from ..exceptions import URDFError
 
 TAKES = "model"
+_NO_MOMENT = np.zeros(3)
 
 
 class PinModel:
@@ -32,7 +41,8 @@ class PinModel:
         self.tip_joint = model.frames[self.tip_id].parentJoint
         self.idx_q = [model.joints[j].idx_q for j in range(1, model.njoints)]
         self.is_unbounded = [model.joints[j].nq == 2 for j in range(1, model.njoints)]
-
+        # the tip frame's origin in its joint's frame, as a translation-only placement
+        self.tip_in_joint = pin.SE3(np.eye(3), model.frames[self.tip_id].placement.translation.copy())
     def config(self, q: np.ndarray) -> np.ndarray:
         """Pinocchio configuration of joint angles q, shape (nq_pin,)."""
         out = np.empty(self.model.nq)
@@ -41,6 +51,18 @@ class PinModel:
                 out[start:start + 2] = (np.cos(angle), np.sin(angle))
             else:
                 out[start] = angle
+        return out
+
+    def configs(self, qs: np.ndarray) -> np.ndarray:
+        """Pinocchio configurations of joint angles qs (N, nq), shape (N, nq_pin)."""
+        if not any(self.is_unbounded):
+            return qs
+        out = np.empty((qs.shape[0], self.model.nq))
+        for i, (start, unbounded) in enumerate(zip(self.idx_q, self.is_unbounded)):
+            if unbounded:
+                out[:, start], out[:, start + 1] = np.cos(qs[:, i]), np.sin(qs[:, i])
+            else:
+                out[:, start] = qs[:, i]
         return out
 
 
@@ -72,20 +94,30 @@ def tip_external_forces(pm: PinModel, force_world: np.ndarray) -> list:
     return fext
 
 
+def _zero_forces(pm: PinModel):
+    fext = pin.StdVec_Force()
+    for _ in range(pm.model.njoints):
+        fext.append(pin.Force.Zero())
+    return fext
+
+
 def inverse_dynamics(model, q, v, a, tip_force=None):
     """tau = M a + h + g - J_tipᵀ F, shape (B..., nq)."""
     pm = model.pin_model
     batch, (qs, vs, accs) = _states(q, v, a)
-    forces = None if tip_force is None else tip_force.reshape(-1, 3)
+    configs = pm.configs(qs)
     out = np.empty_like(qs)
-    for k in range(qs.shape[0]):
-        config = pm.config(qs[k])
-        if forces is None:
-            out[k] = pin.rnea(pm.model, pm.data, config, vs[k], accs[k])
-        else:
-            pin.framesForwardKinematics(pm.model, pm.data, config)
-            fext = tip_external_forces(pm, forces[k])
-            out[k] = pin.rnea(pm.model, pm.data, config, vs[k], accs[k], fext)
+    mdl, data, rnea = pm.model, pm.data, pin.rnea
+    if tip_force is None:
+        for k, (config, vk, ak) in enumerate(zip(configs, vs, accs)):
+            out[k] = rnea(mdl, data, config, vk, ak)
+    else:
+        forces = tip_force.reshape(-1, 3)
+        fext, joint, tip, oMi = _zero_forces(pm), pm.tip_joint, pm.tip_in_joint, data.oMi
+        for k, (config, vk, ak, force) in enumerate(zip(configs, vs, accs, forces)):
+            pin.forwardKinematics(mdl, data, config)
+            fext[joint] = tip.act(pin.Force(force @ oMi[joint].rotation, _NO_MOMENT))  # (Rᵀ F, r × Rᵀ F)
+            out[k] = rnea(mdl, data, config, vk, ak, fext)
     return out.reshape(batch + (q.shape[-1],))
 
 
@@ -94,9 +126,10 @@ def mass_matrix(model, q):
     pm = model.pin_model
     batch, (qs,) = _states(q)
     out = np.empty((qs.shape[0], qs.shape[1], qs.shape[1]))
-    for k in range(qs.shape[0]):
-        upper = np.triu(pin.crba(pm.model, pm.data, pm.config(qs[k])))
-        out[k] = upper + np.triu(upper, 1).T
+    for k, config in enumerate(pm.configs(qs)):
+        out[k] = pin.crba(pm.model, pm.data, config)
+    upper = np.triu(out)
+    out = upper + np.swapaxes(np.triu(upper, 1), -1, -2)
     return out.reshape(batch + out.shape[1:])
 
 
@@ -104,7 +137,9 @@ def gravity(model, q):
     """g(q) = dV/dq, shape (B..., nq)."""
     pm = model.pin_model
     batch, (qs,) = _states(q)
-    out = np.array([pin.computeGeneralizedGravity(pm.model, pm.data, pm.config(x)) for x in qs])
+    out = np.empty_like(qs)
+    for k, config in enumerate(pm.configs(qs)):
+        out[k] = pin.computeGeneralizedGravity(pm.model, pm.data, config)
     return out.reshape(q.shape)
 
 
@@ -113,9 +148,8 @@ def velocity_term(model, q, v):
     pm = model.pin_model
     batch, (qs, vs) = _states(q, v)
     out = np.empty_like(qs)
-    for k in range(qs.shape[0]):
-        config = pm.config(qs[k])
-        out[k] = (pin.nonLinearEffects(pm.model, pm.data, config, vs[k])
+    for k, (config, vk) in enumerate(zip(pm.configs(qs), vs)):
+        out[k] = (pin.nonLinearEffects(pm.model, pm.data, config, vk)
                   - pin.computeGeneralizedGravity(pm.model, pm.data, config))
     return out.reshape(q.shape)
 
@@ -125,8 +159,7 @@ def tip_jacobian(model, q):
     pm = model.pin_model
     batch, (qs,) = _states(q)
     out = np.empty((qs.shape[0], 3, qs.shape[1]))
-    for k in range(qs.shape[0]):
-        config = pm.config(qs[k])
+    for k, config in enumerate(pm.configs(qs)):
         pin.computeJointJacobians(pm.model, pm.data, config)
         pin.updateFramePlacements(pm.model, pm.data)
         out[k] = pin.getFrameJacobian(pm.model, pm.data, pm.tip_id,
@@ -139,7 +172,7 @@ def tip_position(model, q):
     pm = model.pin_model
     batch, (qs,) = _states(q)
     out = np.empty((qs.shape[0], 3))
-    for k in range(qs.shape[0]):
-        pin.framesForwardKinematics(pm.model, pm.data, pm.config(qs[k]))
+    for k, config in enumerate(pm.configs(qs)):
+        pin.framesForwardKinematics(pm.model, pm.data, config)
         out[k] = pm.data.oMf[pm.tip_id].translation
     return out.reshape(batch + (3,))
