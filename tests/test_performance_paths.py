@@ -1,0 +1,185 @@
+"""The fast paths of issue 7 against the plain ones (equivalence only; nothing here is timed).
+
+* Lagrange-Euler: the regrouped sums (composite pseudo-inertias Ŵ_k, body
+  accelerations A_p, the six numbers a trace with Δ reads) against eqs.
+  (11)-(16) evaluated term by term (``literal_terms``), on every model.
+* Chunks: Newton-Euler and Lagrange-Euler give the same numbers whatever
+  ``CHUNK`` is, including 1 and sizes that do not divide the batch.
+* ``cos_sin`` (from the half-angle tangent) against ``np.cos``, ``np.sin``.
+* ``aligning_rotation``: a rotation taking e_z to the joint axis, a signed
+  permutation for a coordinate axis.
+* The per-chain constants: built once per chain object, never mixed up
+  between chains, still right after the cache has turned over.
+* Pinocchio backend: the reused ``fext`` holding the force moved with the
+  joint rotation only, against the loop a user writes (frame kinematics,
+  ``actInv`` of the world force at the world tip point, a fresh list).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from backhoe.dynamics import lagrange_euler as le
+from backhoe.dynamics import newton_euler as ne
+from backhoe.dynamics import pinocchio_
+
+from conftest import MODEL_NAMES, load_named, random_forces, random_states, rel_diff
+
+MODULES = {"newton_euler": ne, "lagrange_euler": le}
+
+
+# --------------------------------------------------------------------------
+# Lagrange-Euler: regrouped sums = the printed sums
+
+
+def test_regrouped_lagrange_euler_equals_literal_sums(any_model):
+    chain = any_model.chain
+    q, v, a = random_states(chain.nq, 7, seed=21)
+    force = random_forces(7, seed=22)
+    M, h, G, J = le.literal_terms(chain, q, v)
+    assert rel_diff(le.mass_matrix(chain, q), M) < 1e-12
+    assert rel_diff(le.velocity_term(chain, q, v), h) < 1e-12
+    assert rel_diff(le.gravity(chain, q), G) < 1e-12
+    assert rel_diff(le.tip_jacobian(chain, q), J) < 1e-12
+    tau = np.einsum("nij,nj->ni", M, a) + h + G - np.einsum("naj,na->nj", J, force)
+    assert rel_diff(le.inverse_dynamics(chain, q, v, a, force), tau) < 1e-12
+
+
+def test_literal_mass_matrix_is_the_sum_over_bodies_of_eq_11():
+    """literal_terms' M is sum_p Tr(d_pj J_p d_piᵀ), written out for one state with explicit loops."""
+    chain = load_named("patel2014").chain
+    q, v, _ = random_states(chain.nq, 1, seed=23)
+    q_mats, pseudo, _, _ = le._literal_constants(chain)
+    t = le.transforms(chain, q)[0]
+    n = chain.nq
+    M = np.zeros((n, n))
+    for i in range(n):
+        for j in range(n):
+            for p in range(max(i, j), n):
+                d_pj = t[j] @ q_mats[j] @ np.linalg.inv(t[j]) @ t[p]
+                d_pi = t[i] @ q_mats[i] @ np.linalg.inv(t[i]) @ t[p]
+                M[i, j] += np.trace(d_pj @ pseudo[p] @ d_pi.T)
+    assert rel_diff(le.literal_terms(chain, q, v)[0][0], M) < 1e-12
+
+
+def test_regrouped_mass_matrix_is_exactly_symmetric():
+    chain = load_named("z1").chain
+    q, _, _ = random_states(chain.nq, 5, seed=24)
+    M = le.mass_matrix(chain, q)
+    np.testing.assert_array_equal(M, np.swapaxes(M, -1, -2))
+
+
+# --------------------------------------------------------------------------
+# Chunk boundaries
+
+
+@pytest.mark.parametrize("chunk", [1, 3, 7])
+@pytest.mark.parametrize("method", list(MODULES))
+@pytest.mark.parametrize("name", ["patel2014", "ur5", "skewed_chain"])
+def test_chunk_size_does_not_change_results(monkeypatch, name, method, chunk):
+    module = MODULES[method]
+    chain = load_named(name).chain
+    q, v, a = random_states(chain.nq, 17, seed=25)
+    force = random_forces(17, seed=26)
+
+    def outputs():
+        return {"tau": module.inverse_dynamics(chain, q, v, a, force),
+                "tau_unloaded": module.inverse_dynamics(chain, q, v, a, None),
+                "M": module.mass_matrix(chain, q), "g": module.gravity(chain, q),
+                "h": module.velocity_term(chain, q, v)}
+    whole = outputs()
+    monkeypatch.setattr(module, "CHUNK", chunk)
+    for key, value in outputs().items():
+        assert rel_diff(value, whole[key]) < 1e-14, key
+
+
+# --------------------------------------------------------------------------
+# Building blocks
+
+
+@pytest.mark.parametrize("method", list(MODULES))
+def test_cos_sin_from_half_angle_tangent(method):
+    special = np.array([0.0, -0.0, np.pi, -np.pi, np.pi / 2, -np.pi / 2, 2 * np.pi, 3 * np.pi,
+                        1e-300, 5.1569, 6.2832, np.nextafter(np.pi, 4.0), np.nextafter(np.pi, 0.0)])
+    q = np.concatenate([special, np.random.default_rng(27).uniform(-50.0, 50.0, 10_010)])
+    c, s = MODULES[method].cos_sin(q)
+    assert np.max(np.abs(c - np.cos(q))) <= 4e-16
+    assert np.max(np.abs(s - np.sin(q))) <= 4e-16
+    c, s = MODULES[method].cos_sin(q.reshape(-1, 13))  # any shape
+    assert c.shape == s.shape == (q.size // 13, 13)
+
+
+AXES = [(1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1),
+        (0.6, 0.8, 0.0), (0.0, -0.6, 0.8), (1 / 3, -2 / 3, 2 / 3)]
+
+
+@pytest.mark.parametrize("method", list(MODULES))
+@pytest.mark.parametrize("axis", AXES)
+def test_aligning_rotation_takes_z_to_the_axis(method, axis):
+    axis = np.asarray(axis, dtype=float)
+    A = MODULES[method].aligning_rotation(axis)
+    assert np.allclose(A @ [0.0, 0.0, 1.0], axis, rtol=0, atol=1e-15)
+    assert np.allclose(A.T @ A, np.eye(3), rtol=0, atol=1e-15)
+    assert np.isclose(np.linalg.det(A), 1.0, rtol=0, atol=1e-15)
+    if np.count_nonzero(axis) == 1:  # a coordinate axis: a signed permutation, exactly
+        assert set(np.unique(A)) <= {-1.0, 0.0, 1.0}
+
+
+@pytest.mark.parametrize("method", list(MODULES))
+def test_constants_are_per_chain_and_survive_the_cache_turning_over(method):
+    module = MODULES[method]
+    chain = load_named("patel2014").chain
+    q, v, a = random_states(chain.nq, 4, seed=28)
+    first = module.inverse_dynamics(chain, q, v, a, None)
+    assert module._constants(chain) is module._constants(chain)
+    others = [load_named(name).chain for name in MODEL_NAMES * 2]  # more chains than the cache holds
+    for other in others:
+        assert module._constants(other) is not module._constants(chain)
+        qo, vo, ao = random_states(other.nq, 2, seed=29)
+        module.inverse_dynamics(other, qo, vo, ao, None)
+    np.testing.assert_array_equal(module.inverse_dynamics(chain, q, v, a, None), first)
+
+
+def test_newton_euler_skips_an_identity_joint_rotation_and_keeps_others():
+    """The backhoe's arm and bucket have R0 = 1 in the aligned frames; a skewed chain has none."""
+    backhoe_joints = ne._constants(load_named("patel2014").chain).joints
+    assert [j.R0 is None for j in backhoe_joints] == [True, False, True, True]
+    skewed_joints = ne._constants(load_named("skewed_chain").chain).joints
+    assert all(j.R0 is not None for j in skewed_joints)
+
+
+# --------------------------------------------------------------------------
+# Pinocchio backend
+
+
+def _user_loop(model, q, v, a, forces):
+    """What a user writes: frame kinematics, a fresh fext list, actInv of (F, p × F) at the world tip point."""
+    pm = model.pin_model
+    out = []
+    for qk, vk, ak, force in zip(q, v, a, forces):
+        config = pm.config(qk)
+        pin.framesForwardKinematics(pm.model, pm.data, config)
+        fext = [pin.Force.Zero() for _ in range(pm.model.njoints)]
+        point = pm.data.oMf[pm.tip_id].translation
+        fext[pm.tip_joint] = pm.data.oMi[pm.tip_joint].actInv(pin.Force(force, np.cross(point, force)))
+        out.append(pin.rnea(pm.model, pm.data, config, vk, ak, fext))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("name", ["patel2014", "ur5", "kinova", "skewed_chain"])
+def test_pinocchio_backend_equals_the_user_loop(name):
+    model = load_named(name)
+    q, v, a = random_states(model.nq, 9, seed=30)
+    forces = random_forces(9, seed=31)
+    ours = pinocchio_.inverse_dynamics(model, q, v, a, forces)
+    assert rel_diff(ours, _user_loop(model, q, v, a, forces)) < 1e-13
+
+
+def test_pinocchio_configs_equal_config_row_by_row():
+    model = load_named("skewed_chain")  # has a continuous joint: (cos, sin) in Pinocchio
+    pm = model.pin_model
+    assert any(pm.is_unbounded)
+    q, _, _ = random_states(model.nq, 6, seed=32)
+    np.testing.assert_array_equal(pm.configs(q), np.stack([pm.config(x) for x in q]))
