@@ -13,6 +13,9 @@
 * Pinocchio backend: the reused ``fext`` holding the force moved with the
   joint rotation only, against the loop a user writes (frame kinematics,
   ``actInv`` of the world force at the world tip point, a fresh list).
+* The printed closed form: the backend (coefficients read off the printed
+  functions, BLAS) against the printed functions evaluated directly; a
+  printed expression that is not affine in its trig terms is refused.
 """
 
 from __future__ import annotations
@@ -23,7 +26,8 @@ import pytest
 
 from backhoe.dynamics import lagrange_euler as le
 from backhoe.dynamics import newton_euler as ne
-from backhoe.dynamics import pinocchio_
+from backhoe.dynamics import paper, pinocchio_
+from backhoe.compare import random_states as backhoe_states
 
 from conftest import MODEL_NAMES, load_named, random_forces, random_states, rel_diff
 
@@ -99,15 +103,16 @@ def test_chunk_size_does_not_change_results(monkeypatch, name, method, chunk):
 # Building blocks
 
 
-@pytest.mark.parametrize("method", list(MODULES))
+@pytest.mark.parametrize("method", list(MODULES) + ["paper"])
 def test_cos_sin_from_half_angle_tangent(method):
     special = np.array([0.0, -0.0, np.pi, -np.pi, np.pi / 2, -np.pi / 2, 2 * np.pi, 3 * np.pi,
                         1e-300, 5.1569, 6.2832, np.nextafter(np.pi, 4.0), np.nextafter(np.pi, 0.0)])
     q = np.concatenate([special, np.random.default_rng(27).uniform(-50.0, 50.0, 10_010)])
-    c, s = MODULES[method].cos_sin(q)
+    module = paper if method == "paper" else MODULES[method]
+    c, s = module.cos_sin(q)
     assert np.max(np.abs(c - np.cos(q))) <= 4e-16
     assert np.max(np.abs(s - np.sin(q))) <= 4e-16
-    c, s = MODULES[method].cos_sin(q.reshape(-1, 13))  # any shape
+    c, s = module.cos_sin(q.reshape(-1, 13))  # any shape
     assert c.shape == s.shape == (q.size // 13, 13)
 
 
@@ -183,3 +188,51 @@ def test_pinocchio_configs_equal_config_row_by_row():
     assert any(pm.is_unbounded)
     q, _, _ = random_states(model.nq, 6, seed=32)
     np.testing.assert_array_equal(pm.configs(q), np.stack([pm.config(x) for x in q]))
+
+
+# --------------------------------------------------------------------------
+# The printed closed form
+
+
+@pytest.mark.parametrize("name", ["patel2014", "patel2014-literal"])
+def test_paper_backend_equals_the_printed_functions(name):
+    chain = load_named(name).chain
+    q, v, a, forces = backhoe_states(load_named(name), 40, seed=33, swing_at_rest=True)
+    q[:, 0] = np.random.default_rng(34).uniform(-2.0, 2.0, 40)  # a turned boom plane
+    pp = paper.paper_parameters(chain)
+    theta = q[:, 1:]
+    M = paper.mass_matrix_3(pp, theta)
+    h = paper.velocity_term_3(pp, theta, v[:, 1:])
+    g = paper.gravity_3(pp, theta)
+    load = paper.load_torque_3(pp, theta, paper.boom_plane_force(chain, q, forces))
+    tau = np.einsum("nij,nj->ni", M, a[:, 1:]) + h + g + load
+    assert rel_diff(paper.inverse_dynamics(chain, q, v, a, forces)[:, 1:], tau) < 1e-13
+    assert rel_diff(paper.inverse_dynamics(chain, q, v, a)[:, 1:], tau - load) < 1e-13
+    assert rel_diff(paper.mass_matrix(chain, q)[:, 1:, 1:], M) < 1e-13
+    assert rel_diff(paper.velocity_term(chain, q, v)[:, 1:], h) < 1e-13
+    assert rel_diff(paper.gravity(chain, q)[:, 1:], g) < 1e-13
+    for result in (paper.inverse_dynamics(chain, q, v, a, forces), paper.gravity(chain, q)):
+        np.testing.assert_array_equal(result[:, 0], 0.0)
+    np.testing.assert_array_equal(paper.mass_matrix(chain, q)[:, 0], 0.0)
+
+
+@pytest.mark.parametrize("chunk", [1, 3])
+def test_paper_chunk_size_does_not_change_results(monkeypatch, chunk):
+    model = load_named("patel2014")
+    q, v, a, forces = backhoe_states(model, 11, seed=35, swing_at_rest=True)
+    whole = (paper.inverse_dynamics(model.chain, q, v, a, forces), paper.mass_matrix(model.chain, q))
+    monkeypatch.setattr(paper, "CHUNK", chunk)
+    chunked = (paper.inverse_dynamics(model.chain, q, v, a, forces), paper.mass_matrix(model.chain, q))
+    for x, y in zip(chunked, whole):
+        assert rel_diff(x, y) < 1e-14
+
+
+def test_paper_coefficients_refuse_an_expression_that_is_not_affine(monkeypatch):
+    printed = paper._mass_matrix_of
+
+    def with_a_square(pp, t, batch):
+        return printed(pp, t, batch) + (t["3"][0] ** 2)[..., None, None]
+    monkeypatch.setattr(paper, "_mass_matrix_of", with_a_square)
+    chain = load_named("patel2014").chain
+    with pytest.raises(ValueError, match="not affine"):
+        paper._ClosedForm(chain)

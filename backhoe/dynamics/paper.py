@@ -49,6 +49,15 @@ Same protocol as the other backends, on 4-DOF arrays (swing first):
   gives no torque on joints 2-4.  Eq. (14) as printed is
   :func:`inverse_dynamics_eq14`, used by the audit.
 
+The backend functions evaluate the printed expressions through their
+coefficients: every printed entry of M, H (through P, Q, R), G and the
+teeth Jacobian is a fixed combination of 1 and the cos and sin of a few
+angle sums, so the coefficients are read off the printed functions once per
+chain (each evaluated with one trig term at 1 and the others at 0, then
+checked on random angles) and applied to all states with BLAS products
+(:class:`_ClosedForm`).  The printed functions stay the only statement of
+the formulas; the audit and :func:`printed_terms` call them directly.
+
 Departures from the print, and how they are resolved
 ----------------------------------------------------
 Checked term by term against the trace formulation by
@@ -195,9 +204,13 @@ def _trig(theta):
 def mass_matrix_3(pp: PaperParameters, theta) -> np.ndarray:
     """M(θ) of section VIII-F as printed, shape (..., 3, 3), kg·m²."""
     theta = np.asarray(theta, dtype=float)
+    return _mass_matrix_of(pp, _trig(theta), theta.shape[:-1])
+
+
+def _mass_matrix_of(pp: PaperParameters, t, batch) -> np.ndarray:
+    """M of section VIII-F as printed, from the cos and sin ``t`` of :func:`_trig`; shape batch + (3, 3)."""
     (a2, a3, a4), (m2, m3, m4) = pp.length, pp.mass
     (x2, x3, x4), (y2, y3, y4), (i2, i3, i4) = pp.x_bar, pp.y_bar, pp.izz
-    t = _trig(theta)
     c3, s3 = t["3"]
     c4, s4 = t["4"]
     c34, s34 = t["34"]
@@ -213,7 +226,7 @@ def mass_matrix_3(pp: PaperParameters, theta) -> np.ndarray:
     m33 = (i3 + i4 + m3 * (x3 * (2 * a3) + a3 ** 2)
            + m4 * (x4 * (2 * a4 + 2 * a3 * c4) - y4 * (2 * a3 * s4) + a3 ** 2 + a4 ** 2 + 2 * a3 * a4 * c4))
     m34 = i4 + m4 * (x4 * (2 * a4 + a3 * c4) - y4 * (a3 * s4) + a4 ** 2 + a3 * a4 * c4)
-    m44 = np.broadcast_to(i4 + m4 * (x4 * (2 * a4) + a4 ** 2), theta.shape[:-1])
+    m44 = np.broadcast_to(i4 + m4 * (x4 * (2 * a4) + a4 ** 2), batch)
     rows = [[m22, m23, m24], [m23, m33, m34], [m24, m34, m44]]
     return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
 
@@ -223,9 +236,13 @@ def _pqr(pp: PaperParameters, theta):
 
     P = -½ ∂M22/∂θ3, Q = -½ ∂M22/∂θ4, R = -½ ∂M33/∂θ4 (as printed in H).
     """
+    return _pqr_of(pp, _trig(theta))
+
+
+def _pqr_of(pp: PaperParameters, t):
+    """P, Q, R of :func:`_pqr` from the cos and sin ``t`` of :func:`_trig`."""
     (a2, a3, a4), (_, m3, m4) = pp.length, pp.mass
     (_, x3, x4), (_, y3, y4) = pp.x_bar, pp.y_bar
-    t = _trig(theta)
     c3, s3 = t["3"]
     c4, s4 = t["4"]
     c34, s34 = t["34"]
@@ -241,12 +258,16 @@ def h_matrix_3(pp: PaperParameters, theta, theta_dot) -> np.ndarray:
     """H(θ, θ̇) of section VIII-F as printed, shape (..., 3, 3)."""
     theta, theta_dot = np.asarray(theta, dtype=float), np.asarray(theta_dot, dtype=float)
     p, q, r = _pqr(pp, theta)
-    d2, d3, d4 = theta_dot[..., 0], theta_dot[..., 1], theta_dot[..., 2]
-    zero = np.zeros(np.broadcast_shapes(p.shape, d2.shape))
-    rows = [[-p * d3 - q * d4, -p * d2 - p * d3 - q * d4, -q * d2 - q * d3 - q * d4],
+    rows = _h_rows(p, q, r, theta_dot[..., 0], theta_dot[..., 1], theta_dot[..., 2])
+    return np.stack([np.stack(np.broadcast_arrays(*row), axis=-1) for row in rows], axis=-2)
+
+
+def _h_rows(p, q, r, d2, d3, d4):
+    """The entries of H as printed, from P, Q, R and θ̇ = (d2, d3, d4): three rows of three."""
+    zero = np.zeros(np.broadcast_shapes(np.shape(p), np.shape(d2)))
+    return [[-p * d3 - q * d4, -p * d2 - p * d3 - q * d4, -q * d2 - q * d3 - q * d4],
             [p * d2 - r * d4, zero - r * d4, -r * d2 - r * d3 - r * d4],
             [q * d2 + r * d3, r * d2 + r * d3, zero]]
-    return np.stack([np.stack(np.broadcast_arrays(*row), axis=-1) for row in rows], axis=-2)
 
 
 def velocity_term_3(pp: PaperParameters, theta, theta_dot,
@@ -266,10 +287,13 @@ def printed_gravity_3(pp: PaperParameters, theta) -> np.ndarray:
 
     This is -dV/dθ (see misprint 2 of the module docstring).
     """
-    theta = np.asarray(theta, dtype=float)
+    return _printed_gravity_of(pp, _trig(np.asarray(theta, dtype=float)))
+
+
+def _printed_gravity_of(pp: PaperParameters, t) -> np.ndarray:
+    """G as printed, from the cos and sin ``t`` of :func:`_trig`, shape (..., 3)."""
     (a2, a3, a4), (m2, m3, m4), g = pp.length, pp.mass, pp.g
     (x2, x3, x4), (y2, y3, y4) = pp.x_bar, pp.y_bar
-    t = _trig(theta)
     c2, s2 = t["2"]
     c23, s23 = t["23"]
     c234, s234 = t["234"]
@@ -294,7 +318,12 @@ def tip_jacobian(pp: PaperParameters, theta) -> np.ndarray:
     """
     theta = np.asarray(theta, dtype=float)
     phi = np.cumsum(theta, axis=-1)  # θ2, θ23, θ234
-    seg_x, seg_y = pp.length * np.cos(phi), pp.length * np.sin(phi)
+    return _tip_jacobian_of(pp, np.cos(phi), np.sin(phi))
+
+
+def _tip_jacobian_of(pp: PaperParameters, cos_phi, sin_phi) -> np.ndarray:
+    """:func:`tip_jacobian` from cos and sin of (θ2, θ23, θ234), each shape (..., 3)."""
+    seg_x, seg_y = pp.length * cos_phi, pp.length * sin_phi
     tail_x = np.flip(np.cumsum(np.flip(seg_x, -1), -1), -1)  # Σ_{k>=j} a_k cos θ_2..k
     tail_y = np.flip(np.cumsum(np.flip(seg_y, -1), -1), -1)
     return np.stack([-tail_y, tail_x], axis=-2)
@@ -315,6 +344,228 @@ def load_torque_3(pp: PaperParameters, theta, force_plane) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------
+# The batched path: the printed expressions as fixed combinations of their trig terms
+
+# Each printed entry of M, and P, Q, R (hence H), is a fixed combination of the
+# "relative" terms 1, cos θ3, cos θ4, cos θ34, sin θ3, sin θ4, sin θ34; each
+# entry of G and of the teeth Jacobian one of the "absolute" terms 1, cos θ2,
+# cos θ23, cos θ234, sin θ2, sin θ23, sin θ234 (the coefficients are sums of
+# products of a_i, m_i, x̄_i, ȳ_i, Izz_i, g).  :class:`_ClosedForm` reads the
+# coefficients off the printed functions above, by evaluating them with one
+# term at 1 and the others at 0, and checks them on random angles; the
+# backend applies them to all states with one BLAS product per group.
+RELATIVE = ("3", "4", "34")
+ABSOLUTE = ("2", "23", "234")
+CHUNK = 8192  # states per pass (the work arrays of a pass stay in cache)
+
+
+def cos_sin(q, out_cos=None, out_sin=None):
+    """cos q and sin q, from t = tan(q/2): cos = (1 - t²)/(1 + t²), sin = 2t/(1 + t²).
+
+    numpy evaluates ``tan`` with SIMD code and ``sin``, ``cos`` one element at
+    a time (about 1.5 against 5-15 ns per angle here); the result is within
+    3e-16 of ``np.cos``, ``np.sin``.
+    """
+    t = np.tan(0.5 * q)
+    u = t * t
+    u += 1.0
+    np.divide(2.0, u, out=u)
+    out_cos = np.subtract(u, 1.0, out=out_cos)
+    out_sin = np.multiply(t, u, out=out_sin)
+    return out_cos, out_sin
+
+
+def _terms_basis(keys):
+    """``t`` of :func:`_trig` for 7 samples: all 0 in sample 0; sample 1 + k: term k of (cos..., sin...) at 1."""
+    t = {}
+    for k, key in enumerate(keys):
+        cos, sin = np.zeros(7), np.zeros(7)
+        cos[1 + k] = sin[1 + len(keys) + k] = 1.0
+        t[key] = (cos, sin)
+    return t
+
+
+def _terms(t, keys):
+    """(1, cos..., sin...) of the angles ``keys``, shape (7, ...)."""
+    cos = [t[k][0] for k in keys]
+    return np.stack([np.ones_like(cos[0])] + cos + [t[k][1] for k in keys])
+
+
+def _coefficients(values):
+    """Coefficients (rows, 7) of affine expressions from their values (rows, 7) on :func:`_terms_basis`."""
+    out = values - values[:, :1]
+    out[:, 0] = values[:, 0]
+    return out
+
+
+def _h_times_velocity(pqr, d):
+    """H θ̇ as printed, for P, Q, R = ``pqr`` and θ̇ = ``d`` (3,)."""
+    rows = _h_rows(*pqr, *d)
+    return np.array([sum(h * x for h, x in zip(row, d)) for row in rows])
+
+
+def _quadratic_map(f):
+    """C, shape (3, 6), with f(d) = C @ (d2², d3², d4², d2 d3, d3 d4, d4 d2) for a quadratic f."""
+    e = np.eye(3)
+    columns = [f(e[k]) for k in range(3)]
+    columns += [f(e[a] + e[b]) - f(e[a]) - f(e[b]) for a, b in ((0, 1), (1, 2), (2, 0))]
+    return np.stack(columns, axis=1)
+
+
+class _ClosedForm:
+    """The printed expressions of one chain as coefficients of their trig terms.
+
+    ``relative`` (12, 7): the columns of M (rows 3j .. 3j+2: M[:, j]), then
+    P, Q, R, on the relative terms; ``gravity`` (3, 7): dV/dθ2..4 (the
+    printed G, sign corrected) and ``jacobian`` (6, 7): the teeth Jacobian's
+    forward row then its up row, on the absolute terms; ``velocity`` (9, 6):
+    row 3f + i, times the velocity products, is the part of (H θ̇)_i that
+    multiplies (P, Q, R)_f.
+    """
+
+    def __init__(self, chain):
+        pp = self.pp = paper_parameters(chain)
+        relative = _terms_basis(RELATIVE)
+        m = _mass_matrix_of(pp, relative, (7,))                          # (7, 3, 3)
+        self.relative = _coefficients(np.vstack([m.transpose(2, 1, 0).reshape(9, 7),
+                                                 np.stack(_pqr_of(pp, relative))]))
+        absolute = _terms_basis(ABSOLUTE)
+        cos_phi, sin_phi = (np.stack([absolute[k][i] for k in ABSOLUTE], axis=-1) for i in (0, 1))
+        self.gravity = _coefficients(-_printed_gravity_of(pp, absolute).T)
+        self.jacobian = _coefficients(_tip_jacobian_of(pp, cos_phi, sin_phi).reshape(7, 6).T)
+        self.velocity = np.vstack([_quadratic_map(lambda d: _h_times_velocity(f, d)) for f in np.eye(3)])
+        self._check()
+
+    def _check(self):
+        """The coefficients reproduce the printed functions on random angles (else they are not affine)."""
+        rng = np.random.default_rng(0)
+        theta, theta_dot = rng.uniform(-4.0, 4.0, (5, 3)), rng.uniform(-1.0, 1.0, (5, 3))
+        t = _trig(theta)
+        m_columns, pqr = np.split(self.relative @ _terms(t, RELATIVE), [9])
+        absolute = _terms(t, ABSOLUTE)
+        h = (self.velocity @ _velocity_products(theta_dot.T)).reshape(3, 3, -1)
+        pairs = [(m_columns, mass_matrix_3(self.pp, theta).transpose(2, 1, 0).reshape(9, -1)),
+                 (pqr, np.stack(_pqr(self.pp, theta))),
+                 (self.gravity @ absolute, gravity_3(self.pp, theta).T),
+                 (self.jacobian @ absolute, tip_jacobian(self.pp, theta).reshape(-1, 6).T),
+                 ((h * pqr[:, None]).sum(axis=0), velocity_term_3(self.pp, theta, theta_dot).T)]
+        for ours, direct in pairs:
+            if not np.allclose(ours, direct, rtol=1e-12, atol=1e-12 * np.max(np.abs(direct))):
+                raise ValueError("the printed expressions are not affine in their trig terms")
+
+
+def _velocity_products(d, out=None):
+    """(d2², d3², d4², d2 d3, d3 d4, d4 d2) of rows d (3, N), shape (6, N)."""
+    out = np.empty((6,) + d.shape[1:]) if out is None else out
+    np.multiply(d, d, out=out[0:3])
+    np.multiply(d[0:2], d[1:3], out=out[3:5])
+    np.multiply(d[2], d[0], out=out[5])
+    return out
+
+
+_CACHE: dict = {}  # id(chain) -> (chain, closed form), the few most recent chains
+
+
+def _closed_form(chain) -> _ClosedForm:
+    """The chain's coefficients, built on first use (chains are immutable)."""
+    entry = _CACHE.get(id(chain))
+    if entry is None or entry[0] is not chain:
+        entry = _CACHE[id(chain)] = (chain, _ClosedForm(chain))
+        while len(_CACHE) > 8:
+            del _CACHE[next(iter(_CACHE))]
+    return entry[1]
+
+
+def _chunk_terms(q, absolute=None):
+    """cos, sin of the swing angle; the relative and absolute terms (7, N) each; for angles q (4, N).
+
+    ``absolute``: where to write the absolute terms, (7, N), or None.
+    """
+    N = q.shape[1]
+    relative = np.empty((7, N))
+    absolute = np.empty((7, N)) if absolute is None else absolute
+    relative[0] = absolute[0] = 1.0
+    cos_sin(q[2:4], relative[1:3], relative[4:6])                     # θ3, θ4
+    c, s = cos_sin(q[0:2])                                            # swing, θ2
+    c2, s2 = c[1], s[1]
+    c3, c4, s3, s4 = relative[1], relative[2], relative[4], relative[5]
+    # cos and sin of θ34, θ23, θ234 by the addition formulas
+    np.multiply(c3, c4, out=relative[3])
+    relative[3] -= s3 * s4
+    np.multiply(s3, c4, out=relative[6])
+    relative[6] += c3 * s4
+    absolute[1], absolute[4] = c2, s2
+    c23, s23 = absolute[2], absolute[5]
+    np.multiply(c2, c3, out=c23)
+    c23 -= s2 * s3
+    np.multiply(s2, c3, out=s23)
+    s23 += c2 * s3
+    np.multiply(c23, c4, out=absolute[3])
+    absolute[3] -= s23 * s4
+    np.multiply(s23, c4, out=absolute[6])
+    absolute[6] += c23 * s4
+    return (c[0], s[0]), relative, absolute
+
+
+_SUM_3 = np.hstack([np.eye(3)] * 3)  # adds three blocks of 3 rows
+
+
+def _chunk(cf: _ClosedForm, q, v=None, a=None, force=None, gravity=True):
+    """M a + H θ̇ + G - Jᵀ F for joints 2-4 on one chunk: q (4, N), θ̇, θ̈ (3, N), force (3, N); rows (3, N).
+
+    ``v``, ``a``, ``force`` may be None (terms left out); ``gravity=False``
+    leaves out G.  Each term is written as rows of a stack whose sum is one
+    BLAS product: M a as M[:, j] θ̈_j (three blocks), H θ̇ as its parts in
+    P, Q and R times them, -Jᵀ F as the Jacobian's rows times (F_forward,
+    F_up), G as its coefficients on the absolute terms.
+    """
+    N = q.shape[1]
+    blocks = [a is not None, v is not None, force is not None, gravity]
+    sizes = np.array([9, 9, 6, 7]) * blocks
+    stack = np.empty((sizes.sum(), N))
+    start = np.concatenate([[0], np.cumsum(sizes)])
+    rows = [stack[start[k]:start[k + 1]] for k in range(4)]
+    swing, relative, absolute = _chunk_terms(q, rows[3] if gravity else None)
+    m_columns_pqr = cf.relative @ relative
+    sums = []
+    if a is not None:                                  # M a = sum_j M[:, j] θ̈_j
+        np.multiply(m_columns_pqr[:9].reshape(3, 3, N), a[:, None], out=rows[0].reshape(3, 3, N))
+        sums.append(_SUM_3)
+    if v is not None:                                  # H θ̇ = sum_f (P, Q, R)_f (its part of H θ̇)
+        np.matmul(cf.velocity, _velocity_products(v), out=rows[1])
+        rows[1].reshape(3, 3, N)[...] *= m_columns_pqr[9:12, None]
+        sums.append(_SUM_3)
+    if force is not None:                              # -Jᵀ F, F in the boom plane
+        forward = swing[0] * force[0]
+        forward += swing[1] * force[1]
+        jacobian = rows[2].reshape(2, 3, N)
+        np.matmul(cf.jacobian, absolute, out=rows[2])
+        jacobian[0] *= forward
+        jacobian[1] *= force[2]
+        sums.append(-_SUM_3[:, :6])
+    if gravity:                                        # G
+        sums.append(cf.gravity)
+    return np.hstack(sums) @ stack
+
+
+def _batched(chain, arrays, **options):
+    """tau (B..., 4) of :func:`_chunk` over batches: arrays q, v, a, force (B..., k) or None."""
+    cf = _closed_form(chain)
+    q = np.asarray(arrays[0], dtype=float)
+    batch = q.shape[:-1]
+    flat = [None if x is None else np.asarray(x, dtype=float).reshape(-1, x.shape[-1]) for x in arrays]
+    out = np.empty((flat[0].shape[0], 4))
+    out[:, 0] = 0.0
+    for start in range(0, out.shape[0], CHUNK):
+        part = slice(start, start + CHUNK)
+        # as rows (k, N): all of q, the last three of v and a (the swing is at rest), the force
+        rows = [None if x is None else np.ascontiguousarray(x[part, -3:].T if k in (1, 2) else x[part].T)
+                for k, x in enumerate(flat)]
+        out[part, 1:] = _chunk(cf, *rows, **options).T
+    return out.reshape(batch + (4,))
+
+
+# --------------------------------------------------------------------------
 # The backend protocol (4 DOF, swing first)
 
 
@@ -326,21 +577,25 @@ def _embed_vector(x3: np.ndarray) -> np.ndarray:
 
 def mass_matrix(chain, q):
     """M(q), shape (B..., 4, 4): the printed 3x3 M, swing row and column 0."""
-    pp = paper_parameters(chain)
-    m3 = mass_matrix_3(pp, q[..., 1:])
-    out = np.zeros(m3.shape[:-2] + (4, 4))
-    out[..., 1:, 1:] = m3
-    return out
+    cf = _closed_form(chain)
+    q = np.asarray(q, dtype=float)
+    qs = q.reshape(-1, 4)
+    out = np.zeros((qs.shape[0], 4, 4))
+    for start in range(0, qs.shape[0], CHUNK):
+        part = slice(start, start + CHUNK)
+        columns = cf.relative[:9] @ _chunk_terms(np.ascontiguousarray(qs[part].T))[1]  # M[:, j], j = 0..2
+        out[part, 1:, 1:] = columns.reshape(3, 3, -1).transpose(2, 1, 0)
+    return out.reshape(q.shape[:-1] + (4, 4))
 
 
 def gravity(chain, q):
     """dV/dq, shape (B..., 4), swing 0 (the printed G with its sign corrected)."""
-    return _embed_vector(gravity_3(paper_parameters(chain), q[..., 1:]))
+    return _batched(chain, [q])
 
 
 def velocity_term(chain, q, v):
     """H(θ, θ̇) θ̇ with θ̇ = v[..., 1:], shape (B..., 4), swing 0 (v[..., 0] ignored)."""
-    return _embed_vector(velocity_term_3(paper_parameters(chain), q[..., 1:], v[..., 1:]))
+    return _batched(chain, [q, v], gravity=False)
 
 
 def inverse_dynamics(chain, q, v, a, tip_force=None):
@@ -349,13 +604,7 @@ def inverse_dynamics(chain, q, v, a, tip_force=None):
     The tip force enters as -Jᵀ F (eq. 14 switched off), its out-of-plane
     component ignored (it gives no torque on joints 2-4).
     """
-    pp = paper_parameters(chain)
-    theta, theta_dot = q[..., 1:], v[..., 1:]
-    tau = (np.einsum("...ij,...j->...i", mass_matrix_3(pp, theta), a[..., 1:])
-           + velocity_term_3(pp, theta, theta_dot) + gravity_3(pp, theta))
-    if tip_force is not None:
-        tau = tau + load_torque_3(pp, theta, boom_plane_force(chain, q, tip_force))
-    return _embed_vector(tau)
+    return _batched(chain, [q, v, a, tip_force])
 
 
 def inverse_dynamics_eq14(chain, q, v, a, load: SoilLoad, printed_gravity: bool = False,
