@@ -173,6 +173,21 @@ def markdown(rows, command: str) -> str:
     for robot, n, bare, user in loops:
         lines.append(f"| {robot} | {n:,} | Pinocchio loop, bare `rnea` | {bare:.3g} | 1 | {bare / user:.3g} | |")
         lines.append(f"| {robot} | {n:,} | Pinocchio loop, `rnea` + fext | {user:.3g} | {user / bare:.3g} | 1 | |")
+    robots = list(dict.fromkeys((r["robot"], r["nq"]) for r in rows))
+    if len(robots) > 1:  # growth with the number of joints, at the largest N
+        n_max = max(r["N"] for r in rows)
+        cell = {(r["method"], r["robot"]): r for r in rows if r["N"] == n_max}
+        robots.sort(key=lambda x: x[1])
+        lines += ["", f"tau with load, µs per state at N = {n_max:,} (ratio to the bare `rnea` loop), "
+                      "against the number of joints:", "",
+                  "| method | " + " | ".join(f"{robot} ({nq})" for robot, nq in robots) + " |",
+                  "|---|" + "---:|" * len(robots)]
+        for method in dict.fromkeys(r["method"] for r in rows):
+            cells = [cell.get((method, robot)) for robot, _ in robots]
+            lines.append(f"| {method} | " + " | ".join(
+                "-" if c is None else f"{c['tau_us']:.3g} ({c['tau_vs_bare']:.2g})" for c in cells) + " |")
+        bare = {r["robot"]: r["pin_bare_us"] for r in rows if r["N"] == n_max}
+        lines.append("| Pinocchio bare loop | " + " | ".join(f"{bare[robot]:.3g} (1)" for robot, _ in robots) + " |")
     info = machine()
     lines += ["", f"Measured on {info['processor']}, {info['cpus']} CPUs, Python {info['python']}, "
               f"numpy {info['numpy']}, pin {info['pin']}, best of the repeats, all figures from one run of:",
