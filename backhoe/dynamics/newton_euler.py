@@ -160,11 +160,15 @@ def cos_sin(q):
 
     numpy evaluates ``tan`` with SIMD code and ``sin``, ``cos`` one element at
     a time (about 1.5 against 5-15 ns per angle here); the result is within
-    3e-16 of ``np.cos``, ``np.sin``.
+    3e-16 of ``np.cos``, ``np.sin``.  The results are C-contiguous whatever
+    the layout of ``q``.
     """
-    t = np.tan(0.5 * q)
-    u = 2.0 / (1.0 + t * t)
-    return u - 1.0, t * u
+    t = np.multiply(q, 0.5, order="C")
+    np.tan(t, out=t)
+    u = t * t
+    u += 1.0
+    np.divide(2.0, u, out=u)
+    return u - 1.0, np.multiply(t, u, out=t)
 
 
 def velocity_products(w):
@@ -214,8 +218,9 @@ def _turn_in_place(x, y, c, s):
 def _turn_back(x, y, c, s):
     """(x, y) <- (c x + s y, c y - s x) in place: x, y components turned by Rz(q)ᵀ."""
     s_x = s * x
+    s_y = s * y
     x *= c
-    x += s * y
+    x += s_y
     y *= c
     y -= s_x
 
@@ -389,10 +394,11 @@ def _velocity_products(w, out):
     np.multiply(w[2], w[0], out=out[5])
 
 
-def _rnea(consts: _Constants, q, qd, qdd, g, F, work):
+def _rnea(consts: _Constants, q, qd, qdd, g, F, work, tau=None):
     """tau (nq, N) for one chunk: q, qd, qdd (nq, N); g (3,) gravity; F (3, N) world, or None.
 
-    ``work``, shape (nq, K_ROWS, >= N), holds every body's rows K.
+    ``work``, shape (nq, K_ROWS, >= N), holds every body's rows K; ``tau``,
+    (nq, N), where to write the torques (any strides), or None.
     """
     joints, tip_body = consts.joints, consts.tip_body
     nq, N = q.shape
@@ -406,7 +412,7 @@ def _rnea(consts: _Constants, q, qd, qdd, g, F, work):
 
     # Inward: (f_i, n_i) = one product of the constant map with body i's rows, written into the
     # parent's rows, then turned by Rz(q_i) there (R0_i and p_i are in the parent's map).
-    tau = np.empty((nq, N))
+    tau = np.empty((nq, N)) if tau is None else tau
     last = np.empty((6, N))
     for i in reversed(range(nq)):
         K = Ks[i]
@@ -502,8 +508,9 @@ def _evaluate(chain, q, v, a, g, tip_force):
     out = np.empty(qs.shape)
     work = np.empty((nq, K_ROWS, min(CHUNK, qs.shape[0])))
     for part in _chunks(qs.shape[0]):
-        F = None if forces is None else _columns(forces[part])
-        out[part] = _rnea(consts, _columns(qs[part]), _columns(vs[part]), _columns(accs[part]), g, F, work).T
+        # as (k, N) views; only qd is read often enough to be worth a contiguous copy
+        F = None if forces is None else forces[part].T
+        _rnea(consts, qs[part].T, _columns(vs[part]), accs[part].T, g, F, work, tau=out[part].T)
     return out.reshape(batch + (nq,))
 
 
