@@ -162,14 +162,17 @@ def growth_table(rows) -> str:
 
 
 def markdown(rows, command: str) -> str:
-    """The README table: method, µs per state, ratios to the two Pinocchio loops, per robot and N."""
+    """The README tables: the first robot's methods against the two Pinocchio loops, per N; then,
+    with several robots, tau against the number of joints at the largest N."""
     lines = ["| robot | N | method | tau with load, µs/state | ratio to bare `rnea` loop | "
              "ratio to `rnea` + fext loop | M, µs/state |",
              "|---|---:|---|---:|---:|---:|---:|"]
-    for r in rows:
+    first = rows[0]["robot"]
+    for r in (r for r in rows if r["robot"] == first):
         lines.append(f"| {r['robot']} | {r['N']:,} | {r['method']} | {r['tau_us']:.3g} | "
                      f"{r['tau_vs_bare']:.3g} | {r['tau_vs_user']:.3g} | {r['mass_us']:.3g} |")
-    loops = list(dict.fromkeys((r["robot"], r["N"], r["pin_bare_us"], r["pin_user_us"]) for r in rows))
+    loops = list(dict.fromkeys((r["robot"], r["N"], r["pin_bare_us"], r["pin_user_us"])
+                               for r in rows if r["robot"] == first))
     for robot, n, bare, user in loops:
         lines.append(f"| {robot} | {n:,} | Pinocchio loop, bare `rnea` | {bare:.3g} | 1 | {bare / user:.3g} | |")
         lines.append(f"| {robot} | {n:,} | Pinocchio loop, `rnea` + fext | {user:.3g} | {user / bare:.3g} | 1 | |")
