@@ -420,7 +420,7 @@ class _ClosedForm:
     printed G, sign corrected) and ``jacobian`` (6, 7): the teeth Jacobian's
     forward row then its up row, on the absolute terms; ``velocity`` (9, 6):
     row 3f + i, times the velocity products, is the part of (H θ̇)_i that
-    multiplies (P, Q, R)_f.
+    multiplies (P, Q, R)_f; ``gravity_jacobian`` (9, 7): ``gravity`` over ``jacobian``.
     """
 
     def __init__(self, chain):
@@ -434,6 +434,7 @@ class _ClosedForm:
         self.gravity = _coefficients(-_printed_gravity_of(pp, absolute).T)
         self.jacobian = _coefficients(_tip_jacobian_of(pp, cos_phi, sin_phi).reshape(7, 6).T)
         self.velocity = np.vstack([_quadratic_map(lambda d: _h_times_velocity(f, d)) for f in np.eye(3)])
+        self.gravity_jacobian = np.vstack([self.gravity, self.jacobian])
         self._check()
 
     def _check(self):
@@ -507,45 +508,39 @@ def _chunk_terms(q, absolute=None):
     return (c[0], s[0]), relative, absolute
 
 
-_SUM_3 = np.hstack([np.eye(3)] * 3)  # adds three blocks of 3 rows
-
-
 def _chunk(cf: _ClosedForm, q, v=None, a=None, force=None, gravity=True):
     """M a + H θ̇ + G - Jᵀ F for joints 2-4 on one chunk: q (4, N), θ̇, θ̈ (3, N), force (3, N); rows (3, N).
 
     ``v``, ``a``, ``force`` may be None (terms left out); ``gravity=False``
-    leaves out G.  Each term is written as rows of a stack whose sum is one
-    BLAS product: M a as M[:, j] θ̈_j (three blocks), H θ̇ as its parts in
-    P, Q and R times them, -Jᵀ F as the Jacobian's rows times (F_forward,
-    F_up), G as its coefficients on the absolute terms.
+    leaves out G.  M a is summed as M[:, j] θ̈_j, H θ̇ as its parts in P, Q
+    and R times them, -Jᵀ F as the Jacobian's rows times (F_forward, F_up).
     """
     N = q.shape[1]
-    blocks = [a is not None, v is not None, force is not None, gravity]
-    sizes = np.array([9, 9, 6, 7]) * blocks
-    stack = np.empty((sizes.sum(), N))
-    start = np.concatenate([[0], np.cumsum(sizes)])
-    rows = [stack[start[k]:start[k + 1]] for k in range(4)]
-    swing, relative, absolute = _chunk_terms(q, rows[3] if gravity else None)
+    swing, relative, absolute = _chunk_terms(q)
     m_columns_pqr = cf.relative @ relative
-    sums = []
+    gravity_jacobian = cf.gravity_jacobian @ absolute                  # G (3 rows), J (2 x 3 rows)
+    tau = gravity_jacobian[:3] if gravity else np.zeros((3, N))
+    work = np.empty((3, 3, N))
     if a is not None:                                  # M a = sum_j M[:, j] θ̈_j
-        np.multiply(m_columns_pqr[:9].reshape(3, 3, N), a[:, None], out=rows[0].reshape(3, 3, N))
-        sums.append(_SUM_3)
+        np.multiply(m_columns_pqr[:9].reshape(3, 3, N), a[:, None], out=work)
+        tau += work[0]
+        tau += work[1]
+        tau += work[2]
     if v is not None:                                  # H θ̇ = sum_f (P, Q, R)_f (its part of H θ̇)
-        np.matmul(cf.velocity, _velocity_products(v), out=rows[1])
-        rows[1].reshape(3, 3, N)[...] *= m_columns_pqr[9:12, None]
-        sums.append(_SUM_3)
+        np.matmul(cf.velocity, _velocity_products(v), out=work.reshape(9, N))
+        work *= m_columns_pqr[9:12, None]
+        tau += work[0]
+        tau += work[1]
+        tau += work[2]
     if force is not None:                              # -Jᵀ F, F in the boom plane
         forward = swing[0] * force[0]
         forward += swing[1] * force[1]
-        jacobian = rows[2].reshape(2, 3, N)
-        np.matmul(cf.jacobian, absolute, out=rows[2])
+        jacobian = gravity_jacobian[3:].reshape(2, 3, N)
         jacobian[0] *= forward
         jacobian[1] *= force[2]
-        sums.append(-_SUM_3[:, :6])
-    if gravity:                                        # G
-        sums.append(cf.gravity)
-    return np.hstack(sums) @ stack
+        tau -= jacobian[0]
+        tau -= jacobian[1]
+    return tau
 
 
 def _batched(chain, arrays, **options):
