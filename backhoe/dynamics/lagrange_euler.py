@@ -401,7 +401,7 @@ def _sums_seen_by_generators(kin: _Kinematics, v, a):
     a = None if a is None else np.ascontiguousarray(a.T)
     parts = np.empty((n, 2, 3, N))
     A = np.zeros((4, 3, N))
-    omega_u = np.zeros((3, N))                        # the skew part of Ω_{p-1}
+    omega_u = np.zeros((3, N))                        # Ω_{p-1}: its skew block, as a vector
     T_dd, X, t_x = np.empty((4, 3, N)), np.empty((4, 3, N)), np.empty((4, 3, N))
     for p in range(n):
         v_u, v_m = u[p] * v[p], m[p] * v[p]           # v_p Δ_p

@@ -171,9 +171,13 @@ def cos_sin(q):
     return u - 1.0, np.multiply(t, u, out=t)
 
 
-def velocity_products(w):
-    """W = (wx², wy², wz², wx wy, wy wz, wz wx) of a vector w (3,) or rows (3, N)."""
-    return np.stack([w[0] * w[0], w[1] * w[1], w[2] * w[2], w[0] * w[1], w[1] * w[2], w[2] * w[0]])
+def velocity_products(w, out=None):
+    """W = (wx², wy², wz², wx wy, wy wz, wz wx) of a vector w (3,) or rows (3, N); ``out`` (6, ...)."""
+    out = np.empty((6,) + np.shape(w)[1:]) if out is None else out
+    np.multiply(w, w, out=out[0:3])
+    np.multiply(w[:2], w[1:], out=out[3:5])
+    np.multiply(w[2], w[0], out=out[5])
+    return out
 
 
 def quadratic_map(f):
@@ -304,7 +308,7 @@ def _build_constants(chain: Chain) -> _Constants:
             np.hstack([-m * skew(c), m * np.eye(3), m * quadratic_map(lambda w: np.cross(w, np.cross(w, c)))]),
             np.hstack([I_O, m * skew(c), quadratic_map(lambda w: np.cross(w, I_O @ w))])])
         tip = np.vstack([-np.eye(3), -skew(r_tip)])
-        to_parent = np.block([[R0, np.zeros((3, 3))], [skew(p) @ R0, R0]])
+        to_parent = _to_parent_of(R0s[i], p)
         child = [] if i + 1 == n else [_to_parent_of(R0s[i + 1], ps[i + 1])]
         inward = np.hstack([body] + child)
         inward_tip = np.hstack([tip, np.zeros((6, 3)), body] + child)
@@ -315,9 +319,8 @@ def _build_constants(chain: Chain) -> _Constants:
             p_next = ps[i + 1]
             own = own + encode_composite(mass_beyond * p_next,
                                          mass_beyond * ((p_next @ p_next) * np.eye(3) - np.outer(p_next, p_next)))
-        R0_self = np.eye(3) if R0s[i] is None else R0s[i]
-        basis = np.eye(9)
-        composite_map = np.column_stack([encode_composite(*_moved(*decode_composite(e), R0_self, p)) for e in basis])
+        composite_map = np.column_stack([encode_composite(*_moved(*decode_composite(e), R0, p))
+                                         for e in np.eye(9)])
         joints.append(_Joint(R0=R0s[i], outward_dv=outward_dv, inward=inward, inward_tip=inward_tip,
                              to_parent=to_parent, composite=own, composite_map=composite_map))
     column = np.zeros((6, 9))
@@ -363,7 +366,7 @@ def _outward(joint: _Joint, prev, c, s, qd, qdd, carry_force: bool, K):
     K[7] -= w[0] * qd
     K[8] += qdd                                           # dw += z qdd
     K[5] += qd                                            # w += z qd
-    _velocity_products(w, K[K_WW])
+    velocity_products(w, out=K[K_WW])            # W
 
 
 def _outward_first(joint: _Joint, g, F, c, s, qd, qdd, K):
@@ -386,12 +389,6 @@ def _outward_first(joint: _Joint, g, F, c, s, qd, qdd, K):
     np.multiply(qd, qd, out=K[14])
     K[15:18] = 0.0
 
-
-def _velocity_products(w, out):
-    """out = W = (wx², wy², wz², wx wy, wy wz, wz wx) for rows w (3, N); out (6, N)."""
-    np.multiply(w, w, out=out[0:3])
-    np.multiply(w[:2], w[1:], out=out[3:5])
-    np.multiply(w[2], w[0], out=out[5])
 
 
 def _rnea(consts: _Constants, q, qd, qdd, g, F, work, tau=None):
@@ -443,8 +440,9 @@ def _crba(consts: _Constants, q):
         if j + 1 < nq:
             k = j + 1
             # composite of bodies j.. in {j}: own + moved (composite of bodies j+1.., turned by Rz(q_{j+1}))
-            _turn(composite[0:4:2], composite[1:4:2], c[k], s[k], turned[0:4:2], turned[1:4:2])
-            _turn(composite[4], composite[5], c2[k], s2[k], turned[4], turned[5])
+            (x, y), (x2, y2) = COMPOSITE_TURN_Q, COMPOSITE_TURN_2Q
+            _turn(composite[x], composite[y], c[k], s[k], turned[x], turned[y])
+            _turn(composite[x2], composite[y2], c2[k], s2[k], turned[x2], turned[y2])
             turned[6:9] = composite[6:9]
             composite = joints[k].composite_map @ turned
             composite += joints[j].composite[:, None]
