@@ -23,6 +23,8 @@ def as_state(value, name: str, nq: int, per: str = "one value per joint") -> np.
         raise StateError(name, repr(value), f"numbers, shape (..., {nq})") from None
     if array.ndim == 0 or array.shape[-1] != nq:
         raise StateError(name, f"shape {array.shape}", f"shape (..., {nq}), {per}")
+    if np.isfinite(array.sum()):  # cheap test first: a sum is finite only if every entry is
+        return array
     bad = ~np.isfinite(array)
     if np.any(bad):
         where = np.argwhere(bad)[:3]

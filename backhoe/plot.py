@@ -159,7 +159,8 @@ def cycle_figure_png(result, chain, poses: int = 6) -> bytes:
     if idle:
         names = ", ".join(joints[j] for j in idle)
         worst = max(float(np.max(np.abs(result.tau[m][:, idle]))) for m in methods)
-        force_ax.text(0.99, 0.92, f"not shown: {names} torque (|τ| <= {worst:.2g} N·m throughout)",
+        bound = "0 N·m" if worst == 0.0 else f"within ±{worst:.2g} N·m"
+        force_ax.text(0.99, 0.92, f"not shown: {names} torque, {bound} throughout",
                       transform=force_ax.transAxes, ha="right", va="top", fontsize=7.5, color="#555555")
 
     _draw_poses(fig.add_subplot(grid[: rows - 1, 1]), result, chain, poses)
