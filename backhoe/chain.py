@@ -68,9 +68,12 @@ class Body:
     inertia: np.ndarray
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Chain:
     """A serial chain: ``joints[i]`` moves ``bodies[i]``.
+
+    Immutable and hashed by identity, so that a backend can cache what it
+    derives from a chain (``functools.lru_cache`` on the chain).
 
     Attributes
     ----------

@@ -59,7 +59,7 @@ def _align_z(vector: np.ndarray) -> np.ndarray:
 
 
 def _visuals(chain: Chain, index: int) -> list:
-    body, joint = chain.bodies[index], chain.joints[index]
+    joint = chain.joints[index]
     color = _COLORS[index % 2]
     cylinder = np.eye(4)
     cylinder[:3, :3] = _align_z(joint.axis)

@@ -27,6 +27,35 @@ def erd_urdf(name: str) -> Path:
     return Path(str(robots)) / ERD_ROBOTS[name]
 
 
+def imported_modules(module) -> set:
+    """Names a module imports, read from its source (``from ..chain`` gives ``..chain``)."""
+    import ast
+    import inspect
+    imported = set()
+    for node in ast.walk(ast.parse(inspect.getsource(module))):
+        if isinstance(node, ast.Import):
+            imported.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            imported.add("." * node.level + (node.module or ""))
+    return imported
+
+
+DELETE = object()  # with set_field: remove the field
+
+
+def set_field(data: dict, path: str, value) -> dict:
+    """Set (or with value DELETE, remove) the dotted field ``path`` of a nested dict."""
+    *parents, last = path.split(".")
+    node = data
+    for key in parents:
+        node = node[key]
+    if value is DELETE:
+        del node[last]
+    else:
+        node[last] = value
+    return data
+
+
 def random_states(nq: int, n: int, seed: int, scale: float = 1.0):
     """Seeded q, v, a of shape (n, nq): q uniform in [-pi, pi], v and a normal."""
     rng = np.random.default_rng(seed)

@@ -23,7 +23,6 @@ first value after ``--q``, an absurd ``--samples``.
 
 from __future__ import annotations
 
-import copy
 import json
 import subprocess
 import sys
@@ -34,6 +33,7 @@ import pytest
 import backhoe
 from backhoe import presets
 from backhoe.cli import main
+from conftest import DELETE, set_field
 
 # --------------------------------------------------------------------------
 # Helpers
@@ -71,20 +71,6 @@ def warning_lines(err: str) -> list:
     return [line for line in err.splitlines() if line.startswith("warning: ")]
 
 
-def _set(data: dict, path: str, value) -> dict:
-    """Set (or with value DELETE, remove) the dotted field ``path`` of a nested dict."""
-    *parents, last = path.split(".")
-    node = data
-    for key in parents:
-        node = node[key]
-    if value is DELETE:
-        del node[last]
-    else:
-        node[last] = value
-    return data
-
-
-DELETE = object()
 
 
 def params_file(tmp_path, text: str, name: str = "p.json"):
@@ -95,7 +81,7 @@ def params_file(tmp_path, text: str, name: str = "p.json"):
 
 def edited_params(tmp_path, field: str, value):
     """A parameter file: the default preset with one field changed (or removed)."""
-    return params_file(tmp_path, json.dumps(_set(presets.patel2014(), field, value), indent=2))
+    return params_file(tmp_path, json.dumps(set_field(presets.patel2014(), field, value), indent=2))
 
 
 # --------------------------------------------------------------------------

@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import ast
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,7 +14,7 @@ from backhoe.consistency import chain_findings
 from backhoe.dynamics import lagrange_euler as le
 from backhoe.dynamics import pinocchio_
 
-from conftest import load_named, random_forces, random_states, rel_diff
+from conftest import imported_modules, load_named, random_forces, random_states, rel_diff
 
 RTOL = 1e-10  # measured ~1e-15; anything near this is a bug, not round-off
 N_STATES = 20
@@ -223,14 +221,8 @@ def test_gravity_at_rest_stretched_out_equals_hand_moments():
 
 
 def test_module_imports_numpy_only():
-    source = Path(le.__file__).read_text(encoding="utf-8")
-    imported = set()
-    for node in ast.walk(ast.parse(source)):
-        if isinstance(node, ast.Import):
-            imported.update(alias.name for alias in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            imported.add("." * node.level + (node.module or ""))
-    assert imported <= {"__future__", "numpy", "backhoe.chain", "..chain"}, imported
+    imported = imported_modules(le)
+    assert imported <= {"__future__", "functools", "numpy", "backhoe.chain", "..chain"}, imported
 
 
 def test_importing_does_not_load_pinocchio():

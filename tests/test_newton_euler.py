@@ -15,9 +15,7 @@
 
 from __future__ import annotations
 
-import ast
 import importlib.util
-import inspect
 import subprocess
 import sys
 
@@ -27,7 +25,7 @@ import pytest
 import backhoe
 from backhoe.dynamics import newton_euler as ne
 from backhoe.soil import PAPER_LOAD, soil_force_at
-from conftest import load_named, random_forces, random_states, rel_diff
+from conftest import imported_modules, load_named, random_forces, random_states, rel_diff
 
 RTOL = 1e-11        # against Pinocchio and within the module; measured differences are ~1e-15
 FD_RTOL = 1e-9      # against central finite differences (step 1e-5: measured ~2e-11)
@@ -248,14 +246,8 @@ def test_random_tip_force_on_ur5_is_minus_jacobian_transpose():
 
 
 def test_module_imports_only_numpy_and_chain():
-    tree = ast.parse(inspect.getsource(ne))
-    imported = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            imported.update(alias.name for alias in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            imported.add("." * node.level + (node.module or ""))
-    assert imported <= {"__future__", "dataclasses", "numpy", "..chain"}, imported
+    imported = imported_modules(ne)
+    assert imported <= {"__future__", "dataclasses", "functools", "numpy", "..chain"}, imported
 
 
 def test_runs_without_pinocchio_loaded():

@@ -365,4 +365,4 @@ def test_reads_only_the_neutral_chain():
     tree = ast.parse(inspect.getsource(paper))
     imported = {n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
     imported |= {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
-    assert imported <= {"__future__", "dataclasses", "numpy", "soil"}, imported
+    assert imported <= {"__future__", "dataclasses", "functools", "numpy", "soil"}, imported

@@ -12,28 +12,16 @@ import backhoe
 from backhoe import params, presets
 from backhoe.consistency import chain_findings
 from backhoe.chain import from_params
+from conftest import DELETE, set_field
 
 
 def _good() -> dict:
     return presets.patel2014()
 
 
-def _set(data: dict, path: str, value):
-    *parents, last = path.split(".")
-    node = data
-    for key in parents:
-        node = node[key]
-    if value is _DELETE:
-        del node[last]
-    else:
-        node[last] = value
-    return data
-
-
-_DELETE = object()
 
 BAD_CASES = [  # (field path, value, message fragment)
-    ("links.boom.mass", _DELETE, r"links\.boom\.mass: got missing, expected a value"),
+    ("links.boom.mass", DELETE, r"links\.boom\.mass: got missing, expected a value"),
     ("links.arm.colour", "red", r"links\.arm\.colour: got 'red', expected no such field"),
     ("colour", "red", r"colour: got 'red', expected no such field"),
     ("links.bucket.mass", "heavy", r"links\.bucket\.mass: got 'heavy', expected a number"),
@@ -58,7 +46,7 @@ BAD_CASES = [  # (field path, value, message fragment)
 
 @pytest.mark.parametrize("field, value, message", BAD_CASES, ids=[c[0] + ":" + repr(c[1])[:12] for c in BAD_CASES])
 def test_malformed_field_is_an_error_naming_it(field, value, message):
-    data = _set(_good(), field, value)
+    data = set_field(_good(), field, value)
     with pytest.raises(backhoe.ParameterError, match=message) as info:
         params.from_dict(data)
     assert info.value.field.startswith(field)
@@ -66,7 +54,7 @@ def test_malformed_field_is_an_error_naming_it(field, value, message):
 
 def test_parameter_error_through_a_file(tmp_path):
     path = tmp_path / "bad.json"
-    path.write_text(json.dumps(_set(_good(), "links.boom.mass", -1)))
+    path.write_text(json.dumps(set_field(_good(), "links.boom.mass", -1)))
     with pytest.raises(backhoe.ParameterError, match="links.boom.mass"):
         backhoe.load_model(params=path)
 

@@ -114,6 +114,8 @@ bodies, tip and gravity and nothing else.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 TAKES = "chain"
@@ -198,17 +200,10 @@ class _Constants:
         self.gravity = np.asarray(chain.gravity, dtype=float)
 
 
-_CACHE: dict = {}  # id(chain) -> (chain, constants), the few most recent chains
-
-
+@functools.lru_cache(maxsize=8)
 def _constants(chain) -> _Constants:
-    """The chain's constants, built on first use (chains are immutable)."""
-    entry = _CACHE.get(id(chain))
-    if entry is None or entry[0] is not chain:
-        entry = _CACHE[id(chain)] = (chain, _Constants(chain))
-        while len(_CACHE) > 8:
-            del _CACHE[next(iter(_CACHE))]
-    return entry[1]
+    """The chain's constants, built on first use (chains are immutable, hashed by identity)."""
+    return _Constants(chain)
 
 
 # --------------------------------------------------------------------------

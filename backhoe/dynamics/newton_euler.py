@@ -121,6 +121,8 @@ once per chain.
 
 from __future__ import annotations
 
+import functools
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -334,17 +336,10 @@ def _to_parent_of(R0, p):
     return np.block([[R0, np.zeros((3, 3))], [skew(p) @ R0, R0]])
 
 
-_CACHE: dict = {}  # id(chain) -> (chain, constants), the few most recent chains
-
-
+@functools.lru_cache(maxsize=8)
 def _constants(chain: Chain) -> _Constants:
-    """The chain's constants, built on first use (chains are immutable)."""
-    entry = _CACHE.get(id(chain))
-    if entry is None or entry[0] is not chain:
-        entry = _CACHE[id(chain)] = (chain, _build_constants(chain))
-        while len(_CACHE) > 8:
-            del _CACHE[next(iter(_CACHE))]
-    return entry[1]
+    """The chain's constants, built on first use (chains are immutable, hashed by identity)."""
+    return _build_constants(chain)
 
 
 # --------------------------------------------------------------------------

@@ -107,6 +107,8 @@ formulation term by term, and the printed G is its exact negative
 
 from __future__ import annotations
 
+import functools
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -464,17 +466,10 @@ def _velocity_products(d, out=None):
     return out
 
 
-_CACHE: dict = {}  # id(chain) -> (chain, closed form), the few most recent chains
-
-
+@functools.lru_cache(maxsize=8)
 def _closed_form(chain) -> _ClosedForm:
-    """The chain's coefficients, built on first use (chains are immutable)."""
-    entry = _CACHE.get(id(chain))
-    if entry is None or entry[0] is not chain:
-        entry = _CACHE[id(chain)] = (chain, _ClosedForm(chain))
-        while len(_CACHE) > 8:
-            del _CACHE[next(iter(_CACHE))]
-    return entry[1]
+    """The chain's constants, built on first use (chains are immutable, hashed by identity)."""
+    return _ClosedForm(chain)
 
 
 def _chunk_terms(q, absolute=None):
