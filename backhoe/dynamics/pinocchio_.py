@@ -144,13 +144,16 @@ def gravity(model, q):
 
 
 def velocity_term(model, q, v):
-    """h(q, v) = C(q, v) v (non-linear effects less gravity), shape (B..., nq)."""
+    """h(q, v) = C(q, v) v, shape (B..., nq), from Pinocchio's Coriolis matrix.
+
+    (``nonLinearEffects - computeGeneralizedGravity`` would give the same
+    number, less accurately: h is small beside g at slow speeds.)
+    """
     pm = model.pin_model
     batch, (qs, vs) = _states(q, v)
     out = np.empty_like(qs)
     for k, (config, vk) in enumerate(zip(pm.configs(qs), vs)):
-        out[k] = (pin.nonLinearEffects(pm.model, pm.data, config, vk)
-                  - pin.computeGeneralizedGravity(pm.model, pm.data, config))
+        out[k] = pin.computeCoriolisMatrix(pm.model, pm.data, config, vk) @ vk
     return out.reshape(q.shape)
 
 
