@@ -163,8 +163,13 @@ def _is_translation_along_x(origin) -> bool:
             and abs(origin[1, 3]) <= _TOL and abs(origin[2, 3]) <= _TOL and origin[0, 3] > 0.0)
 
 
+@functools.lru_cache(maxsize=8)
 def supports(chain) -> bool:
-    """True for a chain of the backhoe's shape (see :data:`SUPPORTS_TEXT`)."""
+    """True for a chain of the backhoe's shape (see :data:`SUPPORTS_TEXT`).
+
+    Cached per chain (chains are immutable, hashed by identity): every call
+    of the public API asks.
+    """
     if tuple(chain.joint_names) != _JOINTS or chain.tip_body != 3:
         return False
     swing, boom, arm, bucket = chain.joints
@@ -438,6 +443,7 @@ class _ClosedForm:
         self.velocity = np.vstack([_quadratic_map(lambda d: _h_times_velocity(f, d)) for f in np.eye(3)])
         self.gravity_jacobian = np.vstack([self.gravity, self.jacobian])
         self._check()
+        self.pass_coefficients = _pass_coefficients(self)
 
     def _check(self):
         """The coefficients reproduce the printed functions on random angles (else they are not affine)."""
@@ -472,86 +478,155 @@ def _closed_form(chain) -> _ClosedForm:
     return _ClosedForm(chain)
 
 
-def _chunk_terms(q, absolute=None):
-    """cos, sin of the swing angle; the relative and absolute terms (7, N) each; for angles q (4, N).
+# The work of one pass lives in preallocated buffers (:class:`_Work`), so that
+# a pass allocates nothing and its arrays stay in cache.  The terms of a pass
+# sit in one array of rows (``_Work.terms``), in the order ``TERM_ROWS``:
+# the relative terms are rows 0-6, the absolute ones (with the swing's cos
+# and sin, coefficient 0) rows 6-14, each block one operand of a BLAS product.
+TERM_ROWS = ("c3", "c4", "s3", "s4", "c34", "s34", "1", "c2", "cs", "s2", "ss", "c23", "s23", "c234", "s234")
+_RELATIVE_ROWS = slice(0, 7)
+_ABSOLUTE_ROWS = slice(6, 15)
 
-    ``absolute``: where to write the absolute terms, (7, N), or None.
+
+def _columns_in_rows(coefficients, keys, rows):
+    """Coefficients on (1, cos keys..., sin keys...) rearranged onto the term rows ``rows`` (0 elsewhere)."""
+    names = ["1"] + [f"c{k}" for k in keys] + [f"s{k}" for k in keys]
+    out = np.zeros((coefficients.shape[0], len(rows)))
+    for column, name in enumerate(names):
+        out[:, rows.index(name)] = coefficients[:, column]
+    return out
+
+
+def _pass_coefficients(cf: _ClosedForm):
+    """The coefficients of :func:`_pass`, read off ``cf``.
+
+    ``relative`` (12, 7) and ``absolute`` (9, 9) on the term rows (absolute:
+    G, then -J forward, -J up); H θ̇ as ``combinations`` (k, 6), the distinct
+    rows (up to sign) of ``cf.velocity``, and ``velocity_terms``, tuples
+    (i, f, j, sign): (H θ̇)_i has sign · (P, Q, R)_f · (combinations @ products)_j.
     """
-    N = q.shape[1]
-    relative = np.empty((7, N))
-    absolute = np.empty((7, N)) if absolute is None else absolute
-    relative[0] = absolute[0] = 1.0
-    cos_sin(q[2:4], relative[1:3], relative[4:6])                     # θ3, θ4
-    c, s = cos_sin(q[0:2])                                            # swing, θ2
-    c2, s2 = c[1], s[1]
-    c3, c4, s3, s4 = relative[1], relative[2], relative[4], relative[5]
+    relative = _columns_in_rows(cf.relative, RELATIVE, TERM_ROWS[_RELATIVE_ROWS])
+    absolute = _columns_in_rows(np.vstack([cf.gravity, -cf.jacobian]), ABSOLUTE, TERM_ROWS[_ABSOLUTE_ROWS])
+    combinations, velocity_terms = [], []
+    for f in range(3):
+        for i in range(3):
+            row = cf.velocity[3 * f + i]
+            if not row.any():
+                continue
+            for j, combination in enumerate(combinations):
+                if np.array_equal(row, combination) or np.array_equal(row, -combination):
+                    velocity_terms.append((i, f, j, 1.0 if np.array_equal(row, combination) else -1.0))
+                    break
+            else:
+                velocity_terms.append((i, f, len(combinations), 1.0))
+                combinations.append(row)
+    return relative, absolute, np.array(combinations).reshape(-1, 6), tuple(velocity_terms)
+
+
+class _Work:
+    """The buffers of passes of ``n`` states (``k`` velocity combinations)."""
+
+    def __init__(self, n, k):
+        self.half = np.empty((4, n))        # q / 2, then tan(q / 2)
+        self.scale = np.empty((4, n))       # 2 / (1 + tan²(q / 2))
+        self.terms = np.empty((len(TERM_ROWS), n))
+        self.terms[TERM_ROWS.index("1")] = 1.0
+        self.row = np.empty(n)
+        self.m_pqr = np.empty((12, n))      # M[:, 0], M[:, 1], M[:, 2], P, Q, R
+        self.absolute = np.empty((9, n))    # G, -J forward, -J up
+        self.products = np.empty((6, n))    # the velocity products
+        self.combinations = np.empty((k, n))
+        self.m_a = np.empty((3, 3, n))      # M[:, j] θ̈_j
+        self.tau = np.empty((3, n))
+
+
+def _fill_terms(w: _Work, q):
+    """The term rows of ``w`` for angles q (N, 4) (any strides): cos, sin by :func:`cos_sin`'s formula."""
+    half, scale, t = w.half, w.scale, w.terms
+    np.multiply(q.T, 0.5, out=half)                                  # rows swing, θ2, θ3, θ4
+    np.tan(half, out=half)
+    np.multiply(half, half, out=scale)
+    scale += 1.0
+    np.divide(2.0, scale, out=scale)
+    np.subtract(scale[2:4], 1.0, out=t[0:2])                          # c3, c4
+    np.multiply(half[2:4], scale[2:4], out=t[2:4])                    # s3, s4
+    np.subtract(scale[1::-1], 1.0, out=t[7:9])                        # c2, c(swing)
+    np.multiply(half[1::-1], scale[1::-1], out=t[9:11])               # s2, s(swing)
+    c3, c4, s3, s4, c2, s2 = t[0], t[1], t[2], t[3], t[7], t[9]
+    row = w.row
     # cos and sin of θ34, θ23, θ234 by the addition formulas
-    np.multiply(c3, c4, out=relative[3])
-    relative[3] -= s3 * s4
-    np.multiply(s3, c4, out=relative[6])
-    relative[6] += c3 * s4
-    absolute[1], absolute[4] = c2, s2
-    c23, s23 = absolute[2], absolute[5]
-    np.multiply(c2, c3, out=c23)
-    c23 -= s2 * s3
-    np.multiply(s2, c3, out=s23)
-    s23 += c2 * s3
-    np.multiply(c23, c4, out=absolute[3])
-    absolute[3] -= s23 * s4
-    np.multiply(s23, c4, out=absolute[6])
-    absolute[6] += c23 * s4
-    return (c[0], s[0]), relative, absolute
+    for (ca, sa), (cb, sb), (c, s) in (((c3, s3), (c4, s4), (t[4], t[5])),
+                                       ((c2, s2), (c3, s3), (t[11], t[12])),
+                                       ((t[11], t[12]), (c4, s4), (t[13], t[14]))):
+        np.multiply(ca, cb, out=c)
+        c -= np.multiply(sa, sb, out=row)
+        np.multiply(sa, cb, out=s)
+        s += np.multiply(ca, sb, out=row)
 
 
-def _chunk(cf: _ClosedForm, q, v=None, a=None, force=None, gravity=True):
-    """M a + H θ̇ + G - Jᵀ F for joints 2-4 on one chunk: q (4, N), θ̇, θ̈ (3, N), force (3, N); rows (3, N).
+def _pass(coefficients, w: _Work, q, v=None, a=None, force=None, gravity=True):
+    """M a + H θ̇ + G - Jᵀ F for joints 2-4 on one pass: q (N, 4), θ̇, θ̈ (N, 3), force (N, 3), any strides.
 
-    ``v``, ``a``, ``force`` may be None (terms left out); ``gravity=False``
-    leaves out G.  M a is summed as M[:, j] θ̈_j, H θ̇ as its parts in P, Q
-    and R times them, -Jᵀ F as the Jacobian's rows times (F_forward, F_up).
+    Rows (3, N), in a buffer of ``w``.  ``v``, ``a``, ``force`` may be None
+    (terms left out); ``gravity=False`` leaves out G.  M a is summed as
+    M[:, j] θ̈_j, H θ̇ as its terms (P, Q, R)_f times combinations of the
+    velocity products, -Jᵀ F as the Jacobian's rows times (F_forward, F_up).
     """
-    N = q.shape[1]
-    swing, relative, absolute = _chunk_terms(q)
-    m_columns_pqr = cf.relative @ relative
-    gravity_jacobian = cf.gravity_jacobian @ absolute                  # G (3 rows), J (2 x 3 rows)
-    tau = gravity_jacobian[:3] if gravity else np.zeros((3, N))
-    work = np.empty((3, 3, N))
+    relative, absolute, combinations, velocity_terms = coefficients
+    N = q.shape[0]
+    _fill_terms(w, q)
+    t = w.terms
+    np.matmul(relative, t[_RELATIVE_ROWS], out=w.m_pqr)
+    np.matmul(absolute, t[_ABSOLUTE_ROWS], out=w.absolute)             # G, -J forward, -J up
+    if gravity:
+        tau = w.absolute[0:3]
+    else:
+        tau = w.tau
+        tau[...] = 0.0
     if a is not None:                                  # M a = sum_j M[:, j] θ̈_j
-        np.multiply(m_columns_pqr[:9].reshape(3, 3, N), a[:, None], out=work)
-        tau += work[0]
-        tau += work[1]
-        tau += work[2]
-    if v is not None:                                  # H θ̇ = sum_f (P, Q, R)_f (its part of H θ̇)
-        np.matmul(cf.velocity, _velocity_products(v), out=work.reshape(9, N))
-        work *= m_columns_pqr[9:12, None]
-        tau += work[0]
-        tau += work[1]
-        tau += work[2]
+        m_a = np.multiply(w.m_pqr[:9].reshape(3, 3, N), a.T[:, None], out=w.m_a)
+        tau += m_a[0]
+        tau += m_a[1]
+        tau += m_a[2]
+    if v is not None:                                  # H θ̇ = sum of sign (P, Q, R)_f combination_j
+        np.matmul(combinations, _velocity_products(v.T, out=w.products), out=w.combinations)
+        pqr, row = w.m_pqr[9:12], w.row
+        for i, f, j, sign in velocity_terms:
+            np.multiply(pqr[f], w.combinations[j], out=row)
+            if sign > 0:
+                tau[i] += row
+            else:
+                tau[i] -= row
     if force is not None:                              # -Jᵀ F, F in the boom plane
-        forward = swing[0] * force[0]
-        forward += swing[1] * force[1]
-        jacobian = gravity_jacobian[3:].reshape(2, 3, N)
+        forward = np.multiply(t[8], force[:, 0], out=w.row)
+        forward += t[10] * force[:, 1]
+        jacobian = w.absolute[3:9].reshape(2, 3, N)
         jacobian[0] *= forward
-        jacobian[1] *= force[2]
-        tau -= jacobian[0]
-        tau -= jacobian[1]
+        jacobian[1] *= force[:, 2]
+        tau += jacobian[0]
+        tau += jacobian[1]
     return tau
 
 
 def _batched(chain, arrays, **options):
-    """tau (B..., 4) of :func:`_chunk` over batches: arrays q, v, a, force (B..., k) or None."""
+    """tau (B..., 4) of :func:`_pass` over batches: arrays q, v, a, force (B..., k) or None."""
     cf = _closed_form(chain)
+    coefficients = cf.pass_coefficients
     q = np.asarray(arrays[0], dtype=float)
     batch = q.shape[:-1]
     flat = [None if x is None else np.asarray(x, dtype=float).reshape(-1, x.shape[-1]) for x in arrays]
-    out = np.empty((flat[0].shape[0], 4))
+    n = flat[0].shape[0]
+    out = np.empty((n, 4))
     out[:, 0] = 0.0
-    for start in range(0, out.shape[0], CHUNK):
+    k = len(coefficients[2])
+    work = _Work(min(CHUNK, n), k)
+    for start in range(0, n, CHUNK):
         part = slice(start, start + CHUNK)
-        # as rows (k, N): all of q, the last three of v and a (the swing is at rest), the force
-        rows = [None if x is None else np.ascontiguousarray(x[part, -3:].T if k in (1, 2) else x[part].T)
-                for k, x in enumerate(flat)]
-        out[part, 1:] = _chunk(cf, *rows, **options).T
+        if n - start < CHUNK and start > 0:
+            work = _Work(n - start, k)
+        # all of q, the last three of v and a (the swing is at rest), the force
+        rows = [None if x is None else (x[part, 1:] if k in (1, 2) else x[part]) for k, x in enumerate(flat)]
+        out[part, 1:] = _pass(coefficients, work, *rows, **options).T
     return out.reshape(batch + (4,))
 
 
@@ -568,12 +643,18 @@ def _embed_vector(x3: np.ndarray) -> np.ndarray:
 def mass_matrix(chain, q):
     """M(q), shape (B..., 4, 4): the printed 3x3 M, swing row and column 0."""
     cf = _closed_form(chain)
+    relative = cf.pass_coefficients[0][:9]
     q = np.asarray(q, dtype=float)
     qs = q.reshape(-1, 4)
-    out = np.zeros((qs.shape[0], 4, 4))
-    for start in range(0, qs.shape[0], CHUNK):
+    n = qs.shape[0]
+    out = np.zeros((n, 4, 4))
+    work = _Work(min(CHUNK, n), 0)
+    for start in range(0, n, CHUNK):
         part = slice(start, start + CHUNK)
-        columns = cf.relative[:9] @ _chunk_terms(np.ascontiguousarray(qs[part].T))[1]  # M[:, j], j = 0..2
+        if n - start < CHUNK and start > 0:
+            work = _Work(n - start, 0)
+        _fill_terms(work, qs[part])
+        columns = relative @ work.terms[_RELATIVE_ROWS]                # M[:, j], j = 0..2
         out[part, 1:, 1:] = columns.reshape(3, 3, -1).transpose(2, 1, 0)
     return out.reshape(q.shape[:-1] + (4, 4))
 
