@@ -427,7 +427,8 @@ class _ClosedForm:
     printed G, sign corrected) and ``jacobian`` (6, 7): the teeth Jacobian's
     forward row then its up row, on the absolute terms; ``velocity`` (9, 6):
     row 3f + i, times the velocity products, is the part of (H θ̇)_i that
-    multiplies (P, Q, R)_f; ``gravity_jacobian`` (9, 7): ``gravity`` over ``jacobian``.
+    multiplies (P, Q, R)_f; ``pass_coefficients``: the same, arranged for
+    :func:`_pass` (:func:`_pass_coefficients`).
     """
 
     def __init__(self, chain):
@@ -441,7 +442,6 @@ class _ClosedForm:
         self.gravity = _coefficients(-_printed_gravity_of(pp, absolute).T)
         self.jacobian = _coefficients(_tip_jacobian_of(pp, cos_phi, sin_phi).reshape(7, 6).T)
         self.velocity = np.vstack([_quadratic_map(lambda d: _h_times_velocity(f, d)) for f in np.eye(3)])
-        self.gravity_jacobian = np.vstack([self.gravity, self.jacobian])
         self._check()
         self.pass_coefficients = _pass_coefficients(self)
 
@@ -536,8 +536,8 @@ class _Work:
         self.absolute = np.empty((9, n))    # G, -J forward, -J up
         self.products = np.empty((6, n))    # the velocity products
         self.combinations = np.empty((k, n))
-        self.m_a = np.empty((3, 3, n))      # M[:, j] θ̈_j
         self.tau = np.empty((3, n))
+        self.input = np.empty((3, n))      # θ̇ or θ̈ as rows
 
 
 def _fill_terms(w: _Work, q):
@@ -584,12 +584,15 @@ def _pass(coefficients, w: _Work, q, v=None, a=None, force=None, gravity=True):
         tau = w.tau
         tau[...] = 0.0
     if a is not None:                                  # M a = sum_j M[:, j] θ̈_j
-        m_a = np.multiply(w.m_pqr[:9].reshape(3, 3, N), a.T[:, None], out=w.m_a)
+        m_a = w.m_pqr[:9].reshape(3, 3, N)
+        np.copyto(w.input, a.T)                        # as rows: contiguous operands are faster
+        m_a *= w.input[:, None]
         tau += m_a[0]
         tau += m_a[1]
         tau += m_a[2]
     if v is not None:                                  # H θ̇ = sum of sign (P, Q, R)_f combination_j
-        np.matmul(combinations, _velocity_products(v.T, out=w.products), out=w.combinations)
+        np.copyto(w.input, v.T)
+        np.matmul(combinations, _velocity_products(w.input, out=w.products), out=w.combinations)
         pqr, row = w.m_pqr[9:12], w.row
         for i, f, j, sign in velocity_terms:
             np.multiply(pqr[f], w.combinations[j], out=row)
@@ -599,7 +602,7 @@ def _pass(coefficients, w: _Work, q, v=None, a=None, force=None, gravity=True):
                 tau[i] -= row
     if force is not None:                              # -Jᵀ F, F in the boom plane
         forward = np.multiply(t[8], force[:, 0], out=w.row)
-        forward += t[10] * force[:, 1]
+        forward += np.multiply(t[10], force[:, 1], out=w.input[0])
         jacobian = w.absolute[3:9].reshape(2, 3, N)
         jacobian[0] *= forward
         jacobian[1] *= force[:, 2]
