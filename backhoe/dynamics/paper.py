@@ -479,13 +479,14 @@ def _closed_form(chain) -> _ClosedForm:
 
 
 # The work of one pass lives in preallocated buffers (:class:`_Work`), so that
-# a pass allocates nothing and its arrays stay in cache.  The terms of a pass
-# sit in one array of rows (``_Work.terms``), in the order ``TERM_ROWS``:
-# the relative terms are rows 0-6, the absolute ones (with the swing's cos
-# and sin, coefficient 0) rows 6-14, each block one operand of a BLAS product.
-TERM_ROWS = ("c3", "c4", "s3", "s4", "c34", "s34", "1", "c2", "cs", "s2", "ss", "c23", "s23", "c234", "s234")
-_RELATIVE_ROWS = slice(0, 7)
-_ABSOLUTE_ROWS = slice(6, 15)
+# a pass allocates nothing.  The terms of a pass sit in one array of rows
+# (``_Work.terms``), in the order ``TERM_ROWS``: the swing's cos and sin, the
+# relative terms (rows 2-8), the absolute ones (rows 8-14), then the force
+# features (an absolute term times F_forward or F_up), each block one operand
+# of a BLAS product: G - Jᵀ F is one product over rows 8 onwards.
+TERM_ROWS = ("cs", "ss", "c3", "c4", "s3", "s4", "c34", "s34", "1", "c2", "s2", "c23", "s23", "c234", "s234")
+_RELATIVE_ROWS = slice(2, 9)
+_ABSOLUTE_ROWS = slice(8, 15)
 
 
 def _columns_in_rows(coefficients, keys, rows):
@@ -497,16 +498,42 @@ def _columns_in_rows(coefficients, keys, rows):
     return out
 
 
-def _pass_coefficients(cf: _ClosedForm):
-    """The coefficients of :func:`_pass`, read off ``cf``.
+@dataclass(frozen=True)
+class _PassCoefficients:
+    """The coefficients of :func:`_pass`, read off a :class:`_ClosedForm` (:func:`_pass_coefficients`).
 
-    ``relative`` (12, 7) and ``absolute`` (9, 9) on the term rows (absolute:
-    G, then -J forward, -J up); H θ̇ as ``combinations`` (k, 6), the distinct
-    rows (up to sign) of ``cf.velocity``, and ``velocity_terms``, tuples
-    (i, f, j, sign): (H θ̇)_i has sign · (P, Q, R)_f · (combinations @ products)_j.
+    ``relative`` (12, 7): M[:, 0..2], P, Q, R on the relative term rows.
+    ``features``: (term row, component) pairs, component 0 for F_forward and
+    1 for F_up, the products of an absolute term and a force component that
+    -Jᵀ F is made of; ``load`` (3, 7 + len(features)): G on the absolute
+    term rows, then -Jᵀ F on the features; ``unloaded`` the same without
+    the features, ``load_only`` without G.  H θ̇ as ``combinations`` (k, 6),
+    the distinct rows (up to sign) of ``cf.velocity``, and
+    ``velocity_terms``, tuples (i, f, j, sign): (H θ̇)_i has
+    sign · (P, Q, R)_f · (combinations @ products)_j.
     """
+
+    relative: np.ndarray
+    features: tuple
+    load: np.ndarray
+    unloaded: np.ndarray
+    load_only: np.ndarray
+    combinations: np.ndarray
+    velocity_terms: tuple
+
+
+def _pass_coefficients(cf: _ClosedForm) -> _PassCoefficients:
+    """:class:`_PassCoefficients` of ``cf``."""
     relative = _columns_in_rows(cf.relative, RELATIVE, TERM_ROWS[_RELATIVE_ROWS])
-    absolute = _columns_in_rows(np.vstack([cf.gravity, -cf.jacobian]), ABSOLUTE, TERM_ROWS[_ABSOLUTE_ROWS])
+    gravity = _columns_in_rows(cf.gravity, ABSOLUTE, TERM_ROWS[_ABSOLUTE_ROWS])
+    jacobian = _columns_in_rows(cf.jacobian, ABSOLUTE, TERM_ROWS[_ABSOLUTE_ROWS]).reshape(2, 3, -1)
+    features, columns = [], []
+    for component in range(2):                          # -Jᵀ F = -sum J[component] F[component]
+        for r in range(jacobian.shape[2]):
+            if jacobian[component, :, r].any():
+                features.append((_ABSOLUTE_ROWS.start + r, component))
+                columns.append(-jacobian[component, :, r])
+    load_part = np.stack(columns, axis=1)
     combinations, velocity_terms = [], []
     for f in range(3):
         for i in range(3):
@@ -520,24 +547,25 @@ def _pass_coefficients(cf: _ClosedForm):
             else:
                 velocity_terms.append((i, f, len(combinations), 1.0))
                 combinations.append(row)
-    return relative, absolute, np.array(combinations).reshape(-1, 6), tuple(velocity_terms)
+    return _PassCoefficients(relative, tuple(features), np.hstack([gravity, load_part]), gravity,
+                             np.hstack([np.zeros_like(gravity), load_part]),
+                             np.array(combinations).reshape(-1, 6), tuple(velocity_terms))
 
 
 class _Work:
-    """The buffers of passes of ``n`` states (``k`` velocity combinations)."""
+    """The buffers of passes of ``n`` states for coefficients ``c`` (:class:`_PassCoefficients`)."""
 
-    def __init__(self, n, k):
+    def __init__(self, n, c: _PassCoefficients):
         self.half = np.empty((4, n))        # q / 2, then tan(q / 2)
         self.scale = np.empty((4, n))       # 2 / (1 + tan²(q / 2))
-        self.terms = np.empty((len(TERM_ROWS), n))
+        self.terms = np.empty((len(TERM_ROWS) + len(c.features), n))
         self.terms[TERM_ROWS.index("1")] = 1.0
         self.row = np.empty(n)
         self.m_pqr = np.empty((12, n))      # M[:, 0], M[:, 1], M[:, 2], P, Q, R
-        self.absolute = np.empty((9, n))    # G, -J forward, -J up
         self.products = np.empty((6, n))    # the velocity products
-        self.combinations = np.empty((k, n))
+        self.combinations = np.empty((len(c.combinations), n))
         self.tau = np.empty((3, n))
-        self.input = np.empty((3, n))      # θ̇ or θ̈ as rows
+        self.input = np.empty((3, n))       # θ̇ or θ̈ as rows
 
 
 def _fill_terms(w: _Work, q):
@@ -548,14 +576,14 @@ def _fill_terms(w: _Work, q):
     np.multiply(half, half, out=scale)
     scale += 1.0
     np.divide(2.0, scale, out=scale)
-    np.subtract(scale[2:4], 1.0, out=t[0:2])                          # c3, c4
-    np.multiply(half[2:4], scale[2:4], out=t[2:4])                    # s3, s4
-    np.subtract(scale[1::-1], 1.0, out=t[7:9])                        # c2, c(swing)
-    np.multiply(half[1::-1], scale[1::-1], out=t[9:11])               # s2, s(swing)
-    c3, c4, s3, s4, c2, s2 = t[0], t[1], t[2], t[3], t[7], t[9]
+    np.subtract(scale[2:4], 1.0, out=t[2:4])                          # c3, c4
+    np.multiply(half[2:4], scale[2:4], out=t[4:6])                    # s3, s4
+    np.subtract(scale[1::-1], 1.0, out=t[9::-9])                      # c2, c(swing)
+    np.multiply(half[1::-1], scale[1::-1], out=t[10::-9])             # s2, s(swing)
+    c3, c4, s3, s4, c2, s2 = t[2], t[3], t[4], t[5], t[9], t[10]
     row = w.row
     # cos and sin of θ34, θ23, θ234 by the addition formulas
-    for (ca, sa), (cb, sb), (c, s) in (((c3, s3), (c4, s4), (t[4], t[5])),
+    for (ca, sa), (cb, sb), (c, s) in (((c3, s3), (c4, s4), (t[6], t[7])),
                                        ((c2, s2), (c3, s3), (t[11], t[12])),
                                        ((t[11], t[12]), (c4, s4), (t[13], t[14]))):
         np.multiply(ca, cb, out=c)
@@ -564,25 +592,31 @@ def _fill_terms(w: _Work, q):
         s += np.multiply(ca, sb, out=row)
 
 
-def _pass(coefficients, w: _Work, q, v=None, a=None, force=None, gravity=True):
+def _pass(c: _PassCoefficients, w: _Work, q, v=None, a=None, force=None, gravity=True):
     """M a + H θ̇ + G - Jᵀ F for joints 2-4 on one pass: q (N, 4), θ̇, θ̈ (N, 3), force (N, 3), any strides.
 
     Rows (3, N), in a buffer of ``w``.  ``v``, ``a``, ``force`` may be None
-    (terms left out); ``gravity=False`` leaves out G.  M a is summed as
-    M[:, j] θ̈_j, H θ̇ as its terms (P, Q, R)_f times combinations of the
-    velocity products, -Jᵀ F as the Jacobian's rows times (F_forward, F_up).
+    (terms left out); ``gravity=False`` leaves out G.  G - Jᵀ F is one
+    product over the absolute terms and the force features, M a is summed
+    as M[:, j] θ̈_j, H θ̇ as its terms (P, Q, R)_f times combinations of the
+    velocity products.
     """
-    relative, absolute, combinations, velocity_terms = coefficients
     N = q.shape[0]
     _fill_terms(w, q)
-    t = w.terms
-    np.matmul(relative, t[_RELATIVE_ROWS], out=w.m_pqr)
-    np.matmul(absolute, t[_ABSOLUTE_ROWS], out=w.absolute)             # G, -J forward, -J up
-    if gravity:
-        tau = w.absolute[0:3]
+    t, tau = w.terms, w.tau
+    if force is not None:                              # the features, F in the boom plane
+        forward = np.multiply(t[0], force[:, 0], out=w.input[0])
+        forward += np.multiply(t[1], force[:, 1], out=w.row)
+        for k, (r, component) in enumerate(c.features):
+            np.multiply(t[r], forward if component == 0 else force[:, 2], out=t[len(TERM_ROWS) + k])
+        np.matmul(c.load if gravity else c.load_only, t[_ABSOLUTE_ROWS.start:], out=tau)
+    elif gravity:
+        np.matmul(c.unloaded, t[_ABSOLUTE_ROWS], out=tau)
     else:
-        tau = w.tau
         tau[...] = 0.0
+    if a is None and v is None:
+        return tau
+    np.matmul(c.relative, t[_RELATIVE_ROWS], out=w.m_pqr)
     if a is not None:                                  # M a = sum_j M[:, j] θ̈_j
         m_a = w.m_pqr[:9].reshape(3, 3, N)
         np.copyto(w.input, a.T)                        # as rows: contiguous operands are faster
@@ -592,22 +626,14 @@ def _pass(coefficients, w: _Work, q, v=None, a=None, force=None, gravity=True):
         tau += m_a[2]
     if v is not None:                                  # H θ̇ = sum of sign (P, Q, R)_f combination_j
         np.copyto(w.input, v.T)
-        np.matmul(combinations, _velocity_products(w.input, out=w.products), out=w.combinations)
+        np.matmul(c.combinations, _velocity_products(w.input, out=w.products), out=w.combinations)
         pqr, row = w.m_pqr[9:12], w.row
-        for i, f, j, sign in velocity_terms:
+        for i, f, j, sign in c.velocity_terms:
             np.multiply(pqr[f], w.combinations[j], out=row)
             if sign > 0:
                 tau[i] += row
             else:
                 tau[i] -= row
-    if force is not None:                              # -Jᵀ F, F in the boom plane
-        forward = np.multiply(t[8], force[:, 0], out=w.row)
-        forward += np.multiply(t[10], force[:, 1], out=w.input[0])
-        jacobian = w.absolute[3:9].reshape(2, 3, N)
-        jacobian[0] *= forward
-        jacobian[1] *= force[:, 2]
-        tau += jacobian[0]
-        tau += jacobian[1]
     return tau
 
 
@@ -621,12 +647,11 @@ def _batched(chain, arrays, **options):
     n = flat[0].shape[0]
     out = np.empty((n, 4))
     out[:, 0] = 0.0
-    k = len(coefficients[2])
-    work = _Work(min(CHUNK, n), k)
+    work = _Work(min(CHUNK, n), coefficients)
     for start in range(0, n, CHUNK):
         part = slice(start, start + CHUNK)
         if n - start < CHUNK and start > 0:
-            work = _Work(n - start, k)
+            work = _Work(n - start, coefficients)
         # all of q, the last three of v and a (the swing is at rest), the force
         rows = [None if x is None else (x[part, 1:] if k in (1, 2) else x[part]) for k, x in enumerate(flat)]
         out[part, 1:] = _pass(coefficients, work, *rows, **options).T
@@ -646,16 +671,17 @@ def _embed_vector(x3: np.ndarray) -> np.ndarray:
 def mass_matrix(chain, q):
     """M(q), shape (B..., 4, 4): the printed 3x3 M, swing row and column 0."""
     cf = _closed_form(chain)
-    relative = cf.pass_coefficients[0][:9]
+    coefficients = cf.pass_coefficients
+    relative = coefficients.relative[:9]
     q = np.asarray(q, dtype=float)
     qs = q.reshape(-1, 4)
     n = qs.shape[0]
     out = np.zeros((n, 4, 4))
-    work = _Work(min(CHUNK, n), 0)
+    work = _Work(min(CHUNK, n), coefficients)
     for start in range(0, n, CHUNK):
         part = slice(start, start + CHUNK)
         if n - start < CHUNK and start > 0:
-            work = _Work(n - start, 0)
+            work = _Work(n - start, coefficients)
         _fill_terms(work, qs[part])
         columns = relative @ work.terms[_RELATIVE_ROWS]                # M[:, j], j = 0..2
         out[part, 1:, 1:] = columns.reshape(3, 3, -1).transpose(2, 1, 0)
