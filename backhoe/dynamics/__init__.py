@@ -18,6 +18,7 @@ first use, so that Pinocchio is loaded only when it is asked for.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import importlib.util
 
@@ -27,6 +28,7 @@ METHODS = ("lagrange_euler", "newton_euler", "pinocchio", "paper")
 _MODULES = {name: f"{__name__}.{'pinocchio_' if name == 'pinocchio' else name}" for name in METHODS}
 
 
+@functools.lru_cache(maxsize=1)
 def available_methods() -> tuple:
     """The registered methods whose module is present, in :data:`METHODS` order."""
     return tuple(n for n in METHODS if importlib.util.find_spec(_MODULES[n]) is not None)
