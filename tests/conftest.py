@@ -27,6 +27,18 @@ def erd_urdf(name: str) -> Path:
     return Path(str(robots)) / ERD_ROBOTS[name]
 
 
+def pinocchio_terms(bh, q, v):
+    """M (symmetrised), h = nle - g and g straight from Pinocchio's API at one state."""
+    import pinocchio as pin
+    pm = bh.pin_model
+    config = pm.config(q)
+    mass = pin.crba(pm.model, pm.data, config)
+    mass = np.triu(mass) + np.triu(mass, 1).T
+    grav = pin.computeGeneralizedGravity(pm.model, pm.data, config).copy()
+    h = pin.nonLinearEffects(pm.model, pm.data, config, v) - grav
+    return mass, h, grav
+
+
 def imported_modules(module) -> set:
     """Names a module imports, read from its source (``from ..chain`` gives ``..chain``)."""
     import ast

@@ -21,6 +21,7 @@ import backhoe
 from backhoe import audit, cli
 from backhoe.presets import PAPER_A, PAPER_Q, PAPER_V, PUBLISHED_TAU, TABLE_I
 from backhoe.soil import PAPER_LOAD
+from conftest import pinocchio_terms
 
 Q, V, A = (np.array(x) for x in (PAPER_Q, PAPER_V, PAPER_A))
 LINKS = ("boom", "arm", "bucket")
@@ -55,10 +56,7 @@ def pinocchio_at(name, q=Q, v=V):
     bh = backhoe.load_model(name)
     pm = bh.pin_model
     config = pm.config(q)
-    mass = pin.crba(pm.model, pm.data, config)
-    mass = np.triu(mass) + np.triu(mass, 1).T
-    grav = pin.computeGeneralizedGravity(pm.model, pm.data, config).copy()
-    h = pin.nonLinearEffects(pm.model, pm.data, config, v) - grav
+    mass, h, grav = pinocchio_terms(bh, q, v)
     pin.computeJointJacobians(pm.model, pm.data, config)
     pin.updateFramePlacements(pm.model, pm.data)
     jac = pin.getFrameJacobian(pm.model, pm.data, pm.tip_id, pin.LOCAL_WORLD_ALIGNED)[:3, 1:].copy()

@@ -12,13 +12,13 @@
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 sp = pytest.importorskip("sympy")
 
 import backhoe  # noqa: E402
 from backhoe.dynamics import paper  # noqa: E402
+from conftest import pinocchio_terms  # noqa: E402
 
 symbolic = pytest.importorskip("backhoe.symbolic")
 
@@ -105,12 +105,7 @@ def evaluate(expr, subs):
 
 
 def pinocchio_reference(bh, q, v):
-    pm = bh.pin_model
-    config = pm.config(q)
-    mass = pin.crba(pm.model, pm.data, config)
-    mass = np.triu(mass) + np.triu(mass, 1).T
-    grav = pin.computeGeneralizedGravity(pm.model, pm.data, config).copy()
-    h = pin.nonLinearEffects(pm.model, pm.data, config, v) - grav
+    mass, h, grav = pinocchio_terms(bh, q, v)
     return mass[1:, 1:], h[1:], grav[1:]
 
 
