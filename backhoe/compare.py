@@ -55,16 +55,15 @@ def _restrict(x: np.ndarray, index: np.ndarray, batch_ndim: int) -> np.ndarray:
     return x
 
 
-def pairwise(results: dict, batch_ndim: int, model=None) -> dict:
+def pairwise(results: dict, batch_ndim: int, model) -> dict:
     """'a vs b' -> {'abs': ..., 'rel': ...} for every pair of methods in ``results``.
 
-    With ``model``, a pair is compared on the joints both methods evaluate.
+    A pair is compared on the joints both methods evaluate on ``model``.
     """
     out = {}
     for (name_a, x), (name_b, y) in itertools.combinations(results.items(), 2):
-        if model is not None:
-            common = np.intersect1d(evaluated_joints(name_a, model), evaluated_joints(name_b, model))
-            x, y = _restrict(x, common, batch_ndim), _restrict(y, common, batch_ndim)
+        common = np.intersect1d(evaluated_joints(name_a, model), evaluated_joints(name_b, model))
+        x, y = _restrict(x, common, batch_ndim), _restrict(y, common, batch_ndim)
         abs_diff, rel_diff = differences(x, y, batch_ndim)
         out[f"{name_a} vs {name_b}"] = {"abs": abs_diff, "rel": rel_diff}
     return out

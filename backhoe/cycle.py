@@ -57,7 +57,6 @@ from __future__ import annotations
 import math
 import sys
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -289,7 +288,7 @@ def evaluate_cycle(model, methods, samples: int, cycle: Cycle = None, load: Soil
                                             np.max(np.abs(a_b - cycle.breakout_a)))),
                 "force_world_N": f_b, "teeth_position_m": teeth, "teeth_velocity_m_s": teeth_v,
                 "soil_power_W": float(np.dot(f_b, teeth_v)), "tau": tau_b}
-    pairs = pairwise(tau, batch_ndim=1)
+    pairs = pairwise(tau, batch_ndim=1, model=model)
     published = {i + 1: value for i, value in enumerate(PUBLISHED_TAU["lagrange_euler"])}
     return CycleResult(model.name, tuple(model.joint_names), methods, cycle, profile, time, q, v, a,
                        force, tau, breakout, pairs,
@@ -324,23 +323,16 @@ def peak_torques(result: CycleResult) -> dict:
     return out
 
 
-def _check_folder(path, option: str):
-    if path is None:
-        return
-    folder = Path(path).parent
-    if str(folder) and not folder.is_dir():
-        raise BackhoeError(f"{option} {path}: folder {folder} does not exist")
-
-
 def cycle_report(model, methods, samples: int, plot=None, csv_path=None, progress=None):
     """The ``backhoe cycle`` report; writes the CSV to ``csv_path`` and the PNG to ``plot`` if given."""
-    from .fileio import write_bytes_atomic, write_text_atomic
+    from .fileio import check_writable, write_bytes_atomic, write_text_atomic
     from .report import Report, table, to_csv
     if plot is not None:
         from .plot import require_matplotlib
         require_matplotlib()  # before any work: BackhoeError with the install hint
-    _check_folder(plot, "--plot")
-    _check_folder(csv_path, "--csv")
+    for path in (plot, csv_path):  # before any work
+        if path is not None:
+            check_writable(path)
 
     result = evaluate_cycle(model, methods, samples, progress=progress)
     joints, methods = list(result.joint_names), list(result.methods)

@@ -23,17 +23,23 @@ def _mode_for(path: Path) -> int:
         return 0o666 & ~_umask()
 
 
+def check_writable(path) -> None:
+    """BackhoeError unless ``path`` names a file in an existing folder (checked before long work too)."""
+    path = Path(path)
+    if not path.parent.is_dir():
+        raise BackhoeError(f"cannot write {path}: folder {path.parent} does not exist")
+    if path.is_dir():
+        raise BackhoeError(f"cannot write {path}: it is a directory, expected a file name")
+
+
 def write_bytes_atomic(path, data: bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file in the same folder and a rename.
 
     Raises BackhoeError when the folder does not exist or cannot be written.
     """
     path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise BackhoeError(f"cannot write {path}: folder {folder} does not exist")
-    if path.is_dir():
-        raise BackhoeError(f"cannot write {path}: it is a directory, expected a file name")
+    check_writable(path)
+    folder = path.parent
     try:
         handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
         try:

@@ -43,15 +43,10 @@ class PinModel:
         self.is_unbounded = [model.joints[j].nq == 2 for j in range(1, model.njoints)]
         # the tip frame's origin in its joint's frame, as a translation-only placement
         self.tip_in_joint = pin.SE3(np.eye(3), model.frames[self.tip_id].placement.translation.copy())
+
     def config(self, q: np.ndarray) -> np.ndarray:
-        """Pinocchio configuration of joint angles q, shape (nq_pin,)."""
-        out = np.empty(self.model.nq)
-        for angle, start, unbounded in zip(q, self.idx_q, self.is_unbounded):
-            if unbounded:
-                out[start:start + 2] = (np.cos(angle), np.sin(angle))
-            else:
-                out[start] = angle
-        return out
+        """Pinocchio configuration of joint angles q (nq,), shape (nq_pin,)."""
+        return self.configs(np.asarray(q, dtype=float)[None])[0]
 
     def configs(self, qs: np.ndarray) -> np.ndarray:
         """Pinocchio configurations of joint angles qs (N, nq), shape (N, nq_pin)."""
@@ -83,15 +78,6 @@ def _states(*arrays):
     """Flatten (B..., n) arrays to (N, n) and return the batch shape."""
     batch = arrays[0].shape[:-1]
     return batch, [a.reshape(-1, a.shape[-1]) for a in arrays]
-
-
-def tip_external_forces(pm: PinModel, force_world: np.ndarray) -> list:
-    """``fext`` for rnea: the tip force, after ``framesForwardKinematics`` ran."""
-    fext = [pin.Force.Zero() for _ in range(pm.model.njoints)]
-    point = pm.data.oMf[pm.tip_id].translation
-    fext[pm.tip_joint] = pm.data.oMi[pm.tip_joint].actInv(
-        pin.Force(force_world, np.cross(point, force_world)))
-    return fext
 
 
 def _zero_forces(pm: PinModel):
