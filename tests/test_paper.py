@@ -18,6 +18,8 @@ import dataclasses
 import json
 import math
 
+from pathlib import Path
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -362,7 +364,12 @@ def test_batch_shapes_follow_the_input():
 def test_reads_only_the_neutral_chain():
     import ast
     import inspect
+    import re
     tree = ast.parse(inspect.getsource(paper))
-    imported = {n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+    imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
+    imported |= {a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and not n.module
+                 for a in n.names}
     imported |= {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
-    assert imported <= {"__future__", "dataclasses", "functools", "numpy", "soil"}, imported
+    assert imported <= {"__future__", "dataclasses", "functools", "numpy", "soil", "_paper_kernel"}, imported
+    kernel = Path(paper.__file__).with_name("_paper_kernel.c").read_text()
+    assert re.findall(r"#include\s*(\S+)", kernel) == ["<Python.h>"]

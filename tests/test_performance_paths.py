@@ -14,8 +14,10 @@
   joint rotation only, against the loop a user writes (frame kinematics,
   ``actInv`` of the world force at the world tip point, a fresh list).
 * The printed closed form: the backend (coefficients read off the printed
-  functions, BLAS) against the printed functions evaluated directly; a
-  printed expression that is not affine in its trig terms is refused.
+  functions, applied by the compiled loop of ``_paper_kernel.c``) against the
+  printed functions evaluated directly, at random and at special angles, over
+  chunk boundaries and empty batches; the loop's argument checks; a printed
+  expression that is not affine in its trig terms is refused.
 """
 
 from __future__ import annotations
@@ -103,16 +105,17 @@ def test_chunk_size_does_not_change_results(monkeypatch, name, method, chunk):
 # Building blocks
 
 
-@pytest.mark.parametrize("method", list(MODULES) + ["paper"])
+SPECIAL_ANGLES = np.array([0.0, -0.0, np.pi, -np.pi, np.pi / 2, -np.pi / 2, 2 * np.pi, 3 * np.pi,
+                           1e-300, 5.1569, 6.2832, np.nextafter(np.pi, 4.0), np.nextafter(np.pi, 0.0)])
+
+
+@pytest.mark.parametrize("method", list(MODULES))
 def test_cos_sin_from_half_angle_tangent(method):
-    special = np.array([0.0, -0.0, np.pi, -np.pi, np.pi / 2, -np.pi / 2, 2 * np.pi, 3 * np.pi,
-                        1e-300, 5.1569, 6.2832, np.nextafter(np.pi, 4.0), np.nextafter(np.pi, 0.0)])
-    q = np.concatenate([special, np.random.default_rng(27).uniform(-50.0, 50.0, 10_010)])
-    module = paper if method == "paper" else MODULES[method]
-    c, s = module.cos_sin(q)
+    q = np.concatenate([SPECIAL_ANGLES, np.random.default_rng(27).uniform(-50.0, 50.0, 10_010)])
+    c, s = MODULES[method].cos_sin(q)
     assert np.max(np.abs(c - np.cos(q))) <= 4e-16
     assert np.max(np.abs(s - np.sin(q))) <= 4e-16
-    c, s = module.cos_sin(q.reshape(-1, 13))  # any shape
+    c, s = MODULES[method].cos_sin(q.reshape(-1, 13))  # any shape
     assert c.shape == s.shape == (q.size // 13, 13)
 
 
@@ -225,6 +228,61 @@ def test_paper_chunk_size_does_not_change_results(monkeypatch, chunk):
     chunked = (paper.inverse_dynamics(model.chain, q, v, a, forces), paper.mass_matrix(model.chain, q))
     for x, y in zip(chunked, whole):
         assert rel_diff(x, y) < 1e-14
+
+
+def printed_tau(chain, q, v, a, forces):
+    """M a + H θ̇ + G - Jᵀ F of joints 2-4 from the printed functions (np.cos, np.sin), shape (N, 3)."""
+    pp = paper.paper_parameters(chain)
+    theta = q[:, 1:]
+    load = paper.load_torque_3(pp, theta, paper.boom_plane_force(chain, q, forces))
+    return (np.einsum("nij,nj->ni", paper.mass_matrix_3(pp, theta), a[:, 1:])
+            + paper.velocity_term_3(pp, theta, v[:, 1:]) + paper.gravity_3(pp, theta) + load)
+
+
+def test_paper_backend_at_special_angles():
+    """The loop's cos and sin from tan(q/2) at 0, ±π/2, ±π (tan(π/2) is 1.6e16), multiples of 2π, 1e-300."""
+    model = load_named("patel2014")
+    rng = np.random.default_rng(36)
+    q = rng.choice(SPECIAL_ANGLES, size=(200, 4))
+    _, v, a, forces = backhoe_states(model, 200, seed=37, swing_at_rest=True)
+    tau = paper.inverse_dynamics(model.chain, q, v, a, forces)
+    assert np.all(np.isfinite(tau))
+    assert rel_diff(tau[:, 1:], printed_tau(model.chain, q, v, a, forces)) < 1e-13
+
+
+def test_paper_backend_on_empty_and_odd_batches(monkeypatch):
+    model = load_named("patel2014")
+    q, v, a, forces = backhoe_states(model, 10, seed=38, swing_at_rest=True)
+    assert paper.inverse_dynamics(model.chain, q[:0], v[:0], a[:0], forces[:0]).shape == (0, 4)
+    assert paper.mass_matrix(model.chain, q[:0]).shape == (0, 4, 4)
+    monkeypatch.setattr(paper, "CHUNK", 4)     # chunks of 4, 4, 2 states, strided input columns
+    q_f, v_f, a_f = (np.asfortranarray(x) for x in (q, v, a))
+    tau = paper.inverse_dynamics(model.chain, q_f, v_f, a_f, forces[:, ::-1][:, ::-1])
+    assert rel_diff(tau[:, 1:], printed_tau(model.chain, q, v, a, forces)) < 1e-13
+
+
+def test_paper_kernel_checks_its_arrays():
+    from backhoe.dynamics import _paper_kernel
+    cf = paper._closed_form(load_named("patel2014").chain)
+    n = 5
+    rows = [np.zeros((4, n)), np.zeros((3, n)), np.zeros((3, n)), np.zeros((3, n))]
+    constants = [cf.relative, cf.load, cf.velocity]
+    _paper_kernel.tau(*rows, *constants, np.empty((3, n)))
+    with pytest.raises(ValueError, match="theta_dot: expected 15 contiguous float64 values, got 32 bytes"):
+        _paper_kernel.tau(rows[0], np.zeros((4, 1)), *rows[2:], *constants, np.empty((3, n)))
+    with pytest.raises(ValueError, match="relative: expected 84 contiguous float64 values"):
+        _paper_kernel.tau(*rows, cf.relative.astype(np.float32), *constants[1:], np.empty((3, n)))
+    with pytest.raises(ValueError, match="not C-contiguous"):
+        _paper_kernel.tau(*rows, cf.relative.T, *constants[1:], np.empty((3, n)))
+    with pytest.raises(TypeError, match="takes 8 arguments"):
+        _paper_kernel.tau(*rows)
+    with pytest.raises((TypeError, BufferError)):                             # tau must be writable
+        _paper_kernel.tau(*rows, *constants, bytes(8 * 3 * n))
+    _paper_kernel.mass_matrix(rows[0], cf.relative, np.empty((9, n)))
+    with pytest.raises(ValueError, match="half_tan: expected 20 contiguous float64 values, got 24 bytes"):
+        _paper_kernel.mass_matrix(np.zeros(3), cf.relative, np.empty((9, n)))
+    with pytest.raises(TypeError, match=r"mass_matrix\(\) takes 3 arguments \(2 given\)"):
+        _paper_kernel.mass_matrix(rows[0], cf.relative)
 
 
 def test_paper_coefficients_refuse_an_expression_that_is_not_affine(monkeypatch):

@@ -54,8 +54,9 @@ coefficients: every printed entry of M, H (through P, Q, R), G and the
 teeth Jacobian is a fixed combination of 1 and the cos and sin of a few
 angle sums, so the coefficients are read off the printed functions once per
 chain (each evaluated with one trig term at 1 and the others at 0, then
-checked on random angles) and applied to all states with BLAS products
-(:class:`_ClosedForm`).  The printed functions stay the only statement of
+checked on random angles) and applied to all states by a compiled loop
+(:class:`_ClosedForm`, ``_paper_kernel.c``: one pass over the states,
+nothing in memory between the steps of a state).  The printed functions stay the only statement of
 the formulas; the audit and :func:`printed_terms` call them directly.
 
 Departures from the print, and how they are resolved
@@ -114,6 +115,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..soil import SoilLoad, paper_load_vector, soil_force_at
+from . import _paper_kernel
 
 TAKES = "chain"
 SUPPORTS_TEXT = ("the printed closed form needs a chain of the backhoe's shape: joints swing "
@@ -360,26 +362,11 @@ def load_torque_3(pp: PaperParameters, theta, force_plane) -> np.ndarray:
 # products of a_i, m_i, x̄_i, ȳ_i, Izz_i, g).  :class:`_ClosedForm` reads the
 # coefficients off the printed functions above, by evaluating them with one
 # term at 1 and the others at 0, and checks them on random angles; the
-# backend applies them to all states with one BLAS product per group.
+# compiled loop of ``_paper_kernel.c`` applies them to all states, one pass
+# over the states with nothing in memory between the steps of a state.
 RELATIVE = ("3", "4", "34")
 ABSOLUTE = ("2", "23", "234")
-CHUNK = 8192  # states per pass (the work arrays of a pass stay in cache)
-
-
-def cos_sin(q, out_cos=None, out_sin=None):
-    """cos q and sin q, from t = tan(q/2): cos = (1 - t²)/(1 + t²), sin = 2t/(1 + t²).
-
-    numpy evaluates ``tan`` with SIMD code and ``sin``, ``cos`` one element at
-    a time (about 1.5 against 5-15 ns per angle here); the result is within
-    3e-16 of ``np.cos``, ``np.sin``.
-    """
-    t = np.tan(0.5 * q)
-    u = t * t
-    u += 1.0
-    np.divide(2.0, u, out=u)
-    out_cos = np.subtract(u, 1.0, out=out_cos)
-    out_sin = np.multiply(t, u, out=out_sin)
-    return out_cos, out_sin
+CHUNK = 4096  # states per call of the compiled loop (its input rows stay in cache)
 
 
 def _terms_basis(keys):
@@ -427,8 +414,10 @@ class _ClosedForm:
     printed G, sign corrected) and ``jacobian`` (6, 7): the teeth Jacobian's
     forward row then its up row, on the absolute terms; ``velocity`` (9, 6):
     row 3f + i, times the velocity products, is the part of (H θ̇)_i that
-    multiplies (P, Q, R)_f; ``pass_coefficients``: the same, arranged for
-    :func:`_pass` (:func:`_pass_coefficients`).
+    multiplies (P, Q, R)_f; ``load`` (3, 21): row i is G_i, then -Jᵀ's
+    forward and up rows of joint i, for the compiled loop (``tau_i = load[i] ·
+    (b, b F_forward, b F_up)``, b the absolute terms); ``load_without_gravity``
+    the same with G at 0.
     """
 
     def __init__(self, chain):
@@ -443,7 +432,10 @@ class _ClosedForm:
         self.jacobian = _coefficients(_tip_jacobian_of(pp, cos_phi, sin_phi).reshape(7, 6).T)
         self.velocity = np.vstack([_quadratic_map(lambda d: _h_times_velocity(f, d)) for f in np.eye(3)])
         self._check()
-        self.pass_coefficients = _pass_coefficients(self)
+        # C order: the compiled loop reads them as plain arrays
+        self.load = np.ascontiguousarray(np.hstack([self.gravity, -self.jacobian[:3], -self.jacobian[3:]]))
+        self.load_without_gravity = self.load.copy()
+        self.load_without_gravity[:, :7] = 0.0
 
     def _check(self):
         """The coefficients reproduce the printed functions on random angles (else they are not affine)."""
@@ -478,184 +470,42 @@ def _closed_form(chain) -> _ClosedForm:
     return _ClosedForm(chain)
 
 
-# The work of one pass lives in preallocated buffers (:class:`_Work`), so that
-# a pass allocates nothing.  The terms of a pass sit in one array of rows
-# (``_Work.terms``), in the order ``TERM_ROWS``: the swing's cos and sin, the
-# relative terms (rows 2-8), the absolute ones (rows 8-14), then the force
-# features (an absolute term times F_forward or F_up), each block one operand
-# of a BLAS product: G - Jᵀ F is one product over rows 8 onwards.
-TERM_ROWS = ("cs", "ss", "c3", "c4", "s3", "s4", "c34", "s34", "1", "c2", "s2", "c23", "s23", "c234", "s234")
-_RELATIVE_ROWS = slice(2, 9)
-_ABSOLUTE_ROWS = slice(8, 15)
+def _half_tangents(qs):
+    """(states, tan(q/2) as rows (4, m)) for the states of qs (N, 4), CHUNK states at a time."""
+    half_tan = None
+    for start in range(0, qs.shape[0], CHUNK):
+        part = slice(start, min(qs.shape[0], start + CHUNK))
+        if half_tan is None or half_tan.shape[1] != part.stop - start:
+            half_tan = np.empty((4, part.stop - start))
+        np.multiply(qs[part].T, 0.5, out=half_tan)
+        yield part, np.tan(half_tan, out=half_tan)
 
 
-def _columns_in_rows(coefficients, keys, rows):
-    """Coefficients on (1, cos keys..., sin keys...) rearranged onto the term rows ``rows`` (0 elsewhere)."""
-    names = ["1"] + [f"c{k}" for k in keys] + [f"s{k}" for k in keys]
-    out = np.zeros((coefficients.shape[0], len(rows)))
-    for column, name in enumerate(names):
-        out[:, rows.index(name)] = coefficients[:, column]
-    return out
+def _batched(chain, q, v=None, a=None, force=None, gravity=True):
+    """M a + H θ̇ + G - Jᵀ F with the swing at rest, shape (B..., 4), swing 0, by the compiled loop.
 
-
-@dataclass(frozen=True)
-class _PassCoefficients:
-    """The coefficients of :func:`_pass`, read off a :class:`_ClosedForm` (:func:`_pass_coefficients`).
-
-    ``relative`` (12, 7): M[:, 0..2], P, Q, R on the relative term rows.
-    ``features``: (term row, component) pairs, component 0 for F_forward and
-    1 for F_up, the products of an absolute term and a force component that
-    -Jᵀ F is made of; ``load`` (3, 7 + len(features)): G on the absolute
-    term rows, then -Jᵀ F on the features; ``unloaded`` the same without
-    the features, ``load_only`` without G.  H θ̇ as ``combinations`` (k, 6),
-    the distinct rows (up to sign) of ``cf.velocity``, and
-    ``velocity_terms``, tuples (i, f, j, sign): (H θ̇)_i has
-    sign · (P, Q, R)_f · (combinations @ products)_j.
+    q, v, a (B..., 4) and force (B..., 3), each already of one batch shape;
+    ``v``, ``a``, ``force`` None leave their terms out, ``gravity=False``
+    leaves out G.  The loop takes rows (component, state), CHUNK states at a
+    time: tan(q/2), then θ̇, θ̈ (v and a without the swing) and F.
     """
-
-    relative: np.ndarray
-    features: tuple
-    load: np.ndarray
-    unloaded: np.ndarray
-    load_only: np.ndarray
-    combinations: np.ndarray
-    velocity_terms: tuple
-
-
-def _pass_coefficients(cf: _ClosedForm) -> _PassCoefficients:
-    """:class:`_PassCoefficients` of ``cf``."""
-    relative = _columns_in_rows(cf.relative, RELATIVE, TERM_ROWS[_RELATIVE_ROWS])
-    gravity = _columns_in_rows(cf.gravity, ABSOLUTE, TERM_ROWS[_ABSOLUTE_ROWS])
-    jacobian = _columns_in_rows(cf.jacobian, ABSOLUTE, TERM_ROWS[_ABSOLUTE_ROWS]).reshape(2, 3, -1)
-    features, columns = [], []
-    for component in range(2):                          # -Jᵀ F = -sum J[component] F[component]
-        for r in range(jacobian.shape[2]):
-            if jacobian[component, :, r].any():
-                features.append((_ABSOLUTE_ROWS.start + r, component))
-                columns.append(-jacobian[component, :, r])
-    load_part = np.stack(columns, axis=1)
-    combinations, velocity_terms = [], []
-    for f in range(3):
-        for i in range(3):
-            row = cf.velocity[3 * f + i]
-            if not row.any():
-                continue
-            for j, combination in enumerate(combinations):
-                if np.array_equal(row, combination) or np.array_equal(row, -combination):
-                    velocity_terms.append((i, f, j, 1.0 if np.array_equal(row, combination) else -1.0))
-                    break
-            else:
-                velocity_terms.append((i, f, len(combinations), 1.0))
-                combinations.append(row)
-    return _PassCoefficients(relative, tuple(features), np.hstack([gravity, load_part]), gravity,
-                             np.hstack([np.zeros_like(gravity), load_part]),
-                             np.array(combinations).reshape(-1, 6), tuple(velocity_terms))
-
-
-class _Work:
-    """The buffers of passes of ``n`` states for coefficients ``c`` (:class:`_PassCoefficients`)."""
-
-    def __init__(self, n, c: _PassCoefficients):
-        self.half = np.empty((4, n))        # q / 2, then tan(q / 2)
-        self.scale = np.empty((4, n))       # 2 / (1 + tan²(q / 2))
-        self.terms = np.empty((len(TERM_ROWS) + len(c.features), n))
-        self.terms[TERM_ROWS.index("1")] = 1.0
-        self.row = np.empty(n)
-        self.m_pqr = np.empty((12, n))      # M[:, 0], M[:, 1], M[:, 2], P, Q, R
-        self.products = np.empty((6, n))    # the velocity products
-        self.combinations = np.empty((len(c.combinations), n))
-        self.tau = np.empty((3, n))
-        self.input = np.empty((3, n))       # θ̇ or θ̈ as rows
-
-
-def _fill_terms(w: _Work, q):
-    """The term rows of ``w`` for angles q (N, 4) (any strides): cos, sin by :func:`cos_sin`'s formula."""
-    half, scale, t = w.half, w.scale, w.terms
-    np.multiply(q.T, 0.5, out=half)                                  # rows swing, θ2, θ3, θ4
-    np.tan(half, out=half)
-    np.multiply(half, half, out=scale)
-    scale += 1.0
-    np.divide(2.0, scale, out=scale)
-    np.subtract(scale[2:4], 1.0, out=t[2:4])                          # c3, c4
-    np.multiply(half[2:4], scale[2:4], out=t[4:6])                    # s3, s4
-    np.subtract(scale[1::-1], 1.0, out=t[9::-9])                      # c2, c(swing)
-    np.multiply(half[1::-1], scale[1::-1], out=t[10::-9])             # s2, s(swing)
-    c3, c4, s3, s4, c2, s2 = t[2], t[3], t[4], t[5], t[9], t[10]
-    row = w.row
-    # cos and sin of θ34, θ23, θ234 by the addition formulas
-    for (ca, sa), (cb, sb), (c, s) in (((c3, s3), (c4, s4), (t[6], t[7])),
-                                       ((c2, s2), (c3, s3), (t[11], t[12])),
-                                       ((t[11], t[12]), (c4, s4), (t[13], t[14]))):
-        np.multiply(ca, cb, out=c)
-        c -= np.multiply(sa, sb, out=row)
-        np.multiply(sa, cb, out=s)
-        s += np.multiply(ca, sb, out=row)
-
-
-def _pass(c: _PassCoefficients, w: _Work, q, v=None, a=None, force=None, gravity=True):
-    """M a + H θ̇ + G - Jᵀ F for joints 2-4 on one pass: q (N, 4), θ̇, θ̈ (N, 3), force (N, 3), any strides.
-
-    Rows (3, N), in a buffer of ``w``.  ``v``, ``a``, ``force`` may be None
-    (terms left out); ``gravity=False`` leaves out G.  G - Jᵀ F is one
-    product over the absolute terms and the force features, M a is summed
-    as M[:, j] θ̈_j, H θ̇ as its terms (P, Q, R)_f times combinations of the
-    velocity products.
-    """
-    N = q.shape[0]
-    _fill_terms(w, q)
-    t, tau = w.terms, w.tau
-    if force is not None:                              # the features, F in the boom plane
-        forward = np.multiply(t[0], force[:, 0], out=w.input[0])
-        forward += np.multiply(t[1], force[:, 1], out=w.row)
-        for k, (r, component) in enumerate(c.features):
-            np.multiply(t[r], forward if component == 0 else force[:, 2], out=t[len(TERM_ROWS) + k])
-        np.matmul(c.load if gravity else c.load_only, t[_ABSOLUTE_ROWS.start:], out=tau)
-    elif gravity:
-        np.matmul(c.unloaded, t[_ABSOLUTE_ROWS], out=tau)
-    else:
-        tau[...] = 0.0
-    if a is None and v is None:
-        return tau
-    np.matmul(c.relative, t[_RELATIVE_ROWS], out=w.m_pqr)
-    if a is not None:                                  # M a = sum_j M[:, j] θ̈_j
-        m_a = w.m_pqr[:9].reshape(3, 3, N)
-        np.copyto(w.input, a.T)                        # as rows: contiguous operands are faster
-        m_a *= w.input[:, None]
-        tau += m_a[0]
-        tau += m_a[1]
-        tau += m_a[2]
-    if v is not None:                                  # H θ̇ = sum of sign (P, Q, R)_f combination_j
-        np.copyto(w.input, v.T)
-        np.matmul(c.combinations, _velocity_products(w.input, out=w.products), out=w.combinations)
-        pqr, row = w.m_pqr[9:12], w.row
-        for i, f, j, sign in c.velocity_terms:
-            np.multiply(pqr[f], w.combinations[j], out=row)
-            if sign > 0:
-                tau[i] += row
-            else:
-                tau[i] -= row
-    return tau
-
-
-def _batched(chain, arrays, **options):
-    """tau (B..., 4) of :func:`_pass` over batches: arrays q, v, a, force (B..., k) or None."""
     cf = _closed_form(chain)
-    coefficients = cf.pass_coefficients
-    q = np.asarray(arrays[0], dtype=float)
-    batch = q.shape[:-1]
-    flat = [None if x is None else np.asarray(x, dtype=float).reshape(-1, x.shape[-1]) for x in arrays]
+    load = cf.load if gravity else cf.load_without_gravity
+    q = np.asarray(q, dtype=float)
+    flat = [None if x is None else np.asarray(x, dtype=float).reshape(-1, np.shape(x)[-1])
+            for x in (q, v, a, force)]
     n = flat[0].shape[0]
-    out = np.empty((n, 4))
-    out[:, 0] = 0.0
-    work = _Work(min(CHUNK, n), coefficients)
-    for start in range(0, n, CHUNK):
-        part = slice(start, start + CHUNK)
-        if n - start < CHUNK and start > 0:
-            work = _Work(n - start, coefficients)
-        # all of q, the last three of v and a (the swing is at rest), the force
-        rows = [None if x is None else (x[part, 1:] if k in (1, 2) else x[part]) for k, x in enumerate(flat)]
-        out[part, 1:] = _pass(coefficients, work, *rows, **options).T
-    return out.reshape(batch + (4,))
+    out = np.zeros((n, 4))
+    rows = tau = None
+    for part, half_tan in _half_tangents(flat[0]):
+        if rows is None or rows.shape[1] != half_tan.shape[1]:
+            rows, tau = np.zeros((9, half_tan.shape[1])), np.empty((3, half_tan.shape[1]))
+        for x, k in zip(flat[1:], (0, 3, 6)):         # rows left at 0 for a term left out
+            if x is not None:
+                np.copyto(rows[k:k + 3], x[part, -3:].T)
+        _paper_kernel.tau(half_tan, rows[0:3], rows[3:6], rows[6:9], cf.relative, load, cf.velocity, tau)
+        out[part, 1:] = tau.T
+    return out.reshape(q.shape[:-1] + (4,))
 
 
 # --------------------------------------------------------------------------
@@ -669,33 +519,27 @@ def _embed_vector(x3: np.ndarray) -> np.ndarray:
 
 
 def mass_matrix(chain, q):
-    """M(q), shape (B..., 4, 4): the printed 3x3 M, swing row and column 0."""
+    """M(q), shape (B..., 4, 4): the printed 3x3 M, swing row and column 0, by the compiled loop."""
     cf = _closed_form(chain)
-    coefficients = cf.pass_coefficients
-    relative = coefficients.relative[:9]
     q = np.asarray(q, dtype=float)
     qs = q.reshape(-1, 4)
     n = qs.shape[0]
     out = np.zeros((n, 4, 4))
-    work = _Work(min(CHUNK, n), coefficients)
-    for start in range(0, n, CHUNK):
-        part = slice(start, start + CHUNK)
-        if n - start < CHUNK and start > 0:
-            work = _Work(n - start, coefficients)
-        _fill_terms(work, qs[part])
-        columns = relative @ work.terms[_RELATIVE_ROWS]                # M[:, j], j = 0..2
-        out[part, 1:, 1:] = columns.reshape(3, 3, -1).transpose(2, 1, 0)
+    for part, half_tan in _half_tangents(qs):
+        m = np.empty((9, half_tan.shape[1]))                           # row 3j + i: M[i, j]
+        _paper_kernel.mass_matrix(half_tan, cf.relative, m)
+        out[part, 1:, 1:] = m.reshape(3, 3, -1).transpose(2, 1, 0)
     return out.reshape(q.shape[:-1] + (4, 4))
 
 
 def gravity(chain, q):
     """dV/dq, shape (B..., 4), swing 0 (the printed G with its sign corrected)."""
-    return _batched(chain, [q])
+    return _batched(chain, q)
 
 
 def velocity_term(chain, q, v):
     """H(θ, θ̇) θ̇ with θ̇ = v[..., 1:], shape (B..., 4), swing 0 (v[..., 0] ignored)."""
-    return _batched(chain, [q, v], gravity=False)
+    return _batched(chain, q, v, gravity=False)
 
 
 def inverse_dynamics(chain, q, v, a, tip_force=None):
@@ -704,7 +548,7 @@ def inverse_dynamics(chain, q, v, a, tip_force=None):
     The tip force enters as -Jᵀ F (eq. 14 switched off), its out-of-plane
     component ignored (it gives no torque on joints 2-4).
     """
-    return _batched(chain, [q, v, a, tip_force])
+    return _batched(chain, q, v, a, tip_force)
 
 
 def inverse_dynamics_eq14(chain, q, v, a, load: SoilLoad, printed_gravity: bool = False,
