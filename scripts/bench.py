@@ -43,11 +43,9 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
-import backhoe  # noqa: E402
-from backhoe import dynamics  # noqa: E402
-from backhoe.compare import default_methods, random_states  # noqa: E402
+import backhoe  # the installed package: method paper's compiled loop is built by pip
+from backhoe import dynamics
+from backhoe.compare import default_methods, random_states
 
 ERD = {"double_pendulum": "double_pendulum_description/urdf/double_pendulum.urdf",
        "ur5": "ur_description/urdf/ur5_robot.urdf",
