@@ -265,24 +265,29 @@ def test_paper_kernel_checks_its_arrays():
     from backhoe.dynamics import _paper_kernel
     cf = paper._closed_form(load_named("patel2014").chain)
     n = 5
-    rows = [np.zeros((4, n)), np.zeros((3, n)), np.zeros((3, n)), np.zeros((3, n))]
+    states = [np.zeros((n, 4)), np.zeros((n, 4)), np.zeros((n, 4)), np.zeros((n, 3))]
     constants = [cf.relative, cf.load, cf.velocity]
-    _paper_kernel.tau(*rows, *constants, np.empty((3, n)))
-    with pytest.raises(ValueError, match="theta_dot: expected 15 contiguous float64 values, got 32 bytes"):
-        _paper_kernel.tau(rows[0], np.zeros((4, 1)), *rows[2:], *constants, np.empty((3, n)))
+    tau = np.full((n, 4), np.nan)
+    _paper_kernel.tau(*states, *constants, tau)
+    np.testing.assert_array_equal(tau[:, 0], 0.0)                          # the swing is written too
+    with pytest.raises(ValueError, match="v: expected 20 contiguous float64 values, got 24 bytes"):
+        _paper_kernel.tau(states[0], np.zeros(3), *states[2:], *constants, tau)
     with pytest.raises(ValueError, match="relative: expected 84 contiguous float64 values"):
-        _paper_kernel.tau(*rows, cf.relative.astype(np.float32), *constants[1:], np.empty((3, n)))
+        _paper_kernel.tau(*states, cf.relative.astype(np.float32), *constants[1:], tau)
     with pytest.raises(ValueError, match="not C-contiguous"):
-        _paper_kernel.tau(*rows, cf.relative.T, *constants[1:], np.empty((3, n)))
-    with pytest.raises(TypeError, match="takes 8 arguments"):
-        _paper_kernel.tau(*rows)
+        _paper_kernel.tau(*states, cf.relative.T, *constants[1:], tau)
+    with pytest.raises(TypeError, match=r"tau\(\) takes 8 arguments \(4 given\)"):
+        _paper_kernel.tau(*states)
     with pytest.raises((TypeError, BufferError)):                             # tau must be writable
-        _paper_kernel.tau(*rows, *constants, bytes(8 * 3 * n))
-    _paper_kernel.mass_matrix(rows[0], cf.relative, np.empty((9, n)))
+        _paper_kernel.tau(*states, *constants, bytes(8 * 4 * n))
+    m = np.full((n, 4, 4), np.nan)
+    _paper_kernel.mass_matrix(states[0], cf.relative, m)
+    np.testing.assert_array_equal(m[:, 0], 0.0)                            # swing row and column
+    np.testing.assert_array_equal(m[:, :, 0], 0.0)
     with pytest.raises(ValueError, match="half_tan: expected 20 contiguous float64 values, got 24 bytes"):
-        _paper_kernel.mass_matrix(np.zeros(3), cf.relative, np.empty((9, n)))
+        _paper_kernel.mass_matrix(np.zeros(3), cf.relative, m)
     with pytest.raises(TypeError, match=r"mass_matrix\(\) takes 3 arguments \(2 given\)"):
-        _paper_kernel.mass_matrix(rows[0], cf.relative)
+        _paper_kernel.mass_matrix(states[0], cf.relative)
 
 
 def test_paper_coefficients_refuse_an_expression_that_is_not_affine(monkeypatch):

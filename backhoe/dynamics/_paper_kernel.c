@@ -26,11 +26,13 @@
  * (SIMD there, one element at a time in libm): cos = 2/(1 + t²) - 1,
  * sin = 2t/(1 + t²).  F_forward = cos ψ F_x + sin ψ F_y, ψ the swing angle.
  *
- * Arrays are C-contiguous float64, state rows of length n:
- *   half_tan (4, n): tan(q/2) of swing, θ2, θ3, θ4;  theta_dot, theta_ddot (3, n);
- *   force (3, n): F_x, F_y, F_z in the world frame;   tau (3, n), written.
- * mass_matrix() applies the first 9 rows of `relative` alone: m (9, n),
- * row 3j + i is M[i][j].
+ * Arrays are C-contiguous float64, one row per state, as the public API
+ * holds them (swing first):
+ *   half_tan (n, 4): tan(q/2);  v, a (n, 4): the swing's entries are not read;
+ *   force (n, 3): F_x, F_y, F_z in the world frame;
+ *   tau (n, 4), written: the swing's 0, then joints 2, 3, 4.
+ * mass_matrix() applies the first 9 rows of `relative` alone: m (n, 4, 4),
+ * written, the swing's row and column 0.
  *
  * The inner loops have fixed lengths and are unrolled, so that the compiler
  * vectorises the loop over the states; on x86-64 Linux the function is
@@ -68,22 +70,22 @@ relative_terms(double t3, double t4, double r[7])
 }
 
 TARGETS static void
-closed_form_tau(Py_ssize_t n, const double *restrict half_tan, const double *restrict theta_dot,
-                const double *restrict theta_ddot, const double *restrict force,
+closed_form_tau(Py_ssize_t n, const double *restrict half_tan, const double *restrict v,
+                const double *restrict a, const double *restrict force,
                 const double *restrict relative, const double *restrict load,
                 const double *restrict velocity, double *restrict tau)
 {
     for (Py_ssize_t k = 0; k < n; ++k) {
         double r[7], c_swing, s_swing, c2, s2;
-        relative_terms(half_tan[2 * n + k], half_tan[3 * n + k], r);
-        cos_sin(half_tan[k], &c_swing, &s_swing);
-        cos_sin(half_tan[n + k], &c2, &s2);
+        relative_terms(half_tan[4 * k + 2], half_tan[4 * k + 3], r);
+        cos_sin(half_tan[4 * k], &c_swing, &s_swing);
+        cos_sin(half_tan[4 * k + 1], &c2, &s2);
         double c3 = r[1], c4 = r[2], s3 = r[4], s4 = r[5];
         double c23 = c2 * c3 - s2 * s3, s23 = s2 * c3 + c2 * s3;
         double b[7] = {1.0, c2, c23, c23 * c4 - s23 * s4, s2, s23, s23 * c4 + c23 * s4};
 
-        double f_forward = c_swing * force[k] + s_swing * force[n + k], f_up = force[2 * n + k];
-        double d2 = theta_dot[k], d3 = theta_dot[n + k], d4 = theta_dot[2 * n + k];
+        double f_forward = c_swing * force[3 * k] + s_swing * force[3 * k + 1], f_up = force[3 * k + 2];
+        double d2 = v[4 * k + 1], d3 = v[4 * k + 2], d4 = v[4 * k + 3];
         double p[6] = {d2 * d2, d3 * d3, d4 * d4, d2 * d3, d3 * d4, d4 * d2};
 
         double m_pqr[12];                        /* M[:, 0], M[:, 1], M[:, 2], P, Q, R */
@@ -92,19 +94,20 @@ closed_form_tau(Py_ssize_t n, const double *restrict half_tan, const double *res
             UNROLL for (int j = 0; j < 7; ++j) sum += relative[7 * i + j] * r[j];
             m_pqr[i] = sum;
         }
+        tau[4 * k] = 0.0;                        /* the swing: no equation in the paper */
         UNROLL for (int i = 0; i < 3; ++i) {
             double sum = 0.0;
             UNROLL for (int j = 0; j < 7; ++j)      /* G - Jᵀ F */
                 sum += (load[21 * i + j] + load[21 * i + 7 + j] * f_forward
                         + load[21 * i + 14 + j] * f_up) * b[j];
             UNROLL for (int j = 0; j < 3; ++j)      /* M θ̈ */
-                sum += m_pqr[3 * j + i] * theta_ddot[j * n + k];
+                sum += m_pqr[3 * j + i] * a[4 * k + 1 + j];
             UNROLL for (int f = 0; f < 3; ++f) {    /* H θ̇ */
                 double part = 0.0;
                 UNROLL for (int j = 0; j < 6; ++j) part += velocity[6 * (3 * f + i) + j] * p[j];
                 sum += m_pqr[9 + f] * part;
             }
-            tau[i * n + k] = sum;
+            tau[4 * k + 1 + i] = sum;
         }
     }
 }
@@ -115,11 +118,14 @@ closed_form_mass_matrix(Py_ssize_t n, const double *restrict half_tan, const dou
 {
     for (Py_ssize_t k = 0; k < n; ++k) {
         double r[7];
-        relative_terms(half_tan[2 * n + k], half_tan[3 * n + k], r);
-        UNROLL for (int i = 0; i < 9; ++i) {
-            double sum = 0.0;
-            UNROLL for (int j = 0; j < 7; ++j) sum += relative[7 * i + j] * r[j];
-            m[i * n + k] = sum;
+        relative_terms(half_tan[4 * k + 2], half_tan[4 * k + 3], r);
+        UNROLL for (int j = 0; j < 4; ++j) m[16 * k + j] = m[16 * k + 4 * j] = 0.0;
+        UNROLL for (int i = 0; i < 3; ++i) {
+            UNROLL for (int j = 0; j < 3; ++j) {
+                double sum = 0.0;
+                UNROLL for (int t = 0; t < 7; ++t) sum += relative[7 * (3 * j + i) + t] * r[t];
+                m[16 * k + 4 * (1 + i) + 1 + j] = sum;
+            }
         }
     }
 }
@@ -142,22 +148,22 @@ get_doubles(PyObject *object, Py_buffer *view, Py_ssize_t count, int writable, c
 }
 
 /* The arguments of a function of this module: the last one is the output; an
- * argument has rows[i] rows of n states (n read off the output) or, if
- * rows[i] is 0, fixed[i] values. */
+ * argument has per_state[i] values for each of n states (n read off the
+ * output) or, if per_state[i] is 0, fixed[i] values. */
 #define MAX_ARGS 8
 typedef struct {
     const char *function;
     int count;
     const char *names[MAX_ARGS];
-    Py_ssize_t rows[MAX_ARGS];
+    Py_ssize_t per_state[MAX_ARGS];
     Py_ssize_t fixed[MAX_ARGS];
 } Signature;
 
 static const Signature TAU = {"tau", 8,
-    {"half_tan", "theta_dot", "theta_ddot", "force", "relative", "load", "velocity", "tau"},
-    {4, 3, 3, 3, 0, 0, 0, 3}, {0, 0, 0, 0, 12 * 7, 3 * 21, 9 * 6, 0}};
+    {"half_tan", "v", "a", "force", "relative", "load", "velocity", "tau"},
+    {4, 4, 4, 3, 0, 0, 0, 4}, {0, 0, 0, 0, 12 * 7, 3 * 21, 9 * 6, 0}};
 static const Signature MASS_MATRIX = {"mass_matrix", 3,
-    {"half_tan", "relative", "m"}, {4, 0, 9}, {0, 12 * 7, 0}};
+    {"half_tan", "relative", "m"}, {4, 0, 16}, {0, 12 * 7, 0}};
 
 /* The buffers of `args` checked against `sig`, and n; -1 with a Python error. */
 static Py_ssize_t
@@ -170,10 +176,10 @@ get_arguments(const Signature *sig, PyObject *const *args, Py_ssize_t nargs, Py_
     Py_buffer out;
     if (PyObject_GetBuffer(args[sig->count - 1], &out, PyBUF_SIMPLE) < 0)
         return -1;
-    Py_ssize_t n = out.len / (sig->rows[sig->count - 1] * (Py_ssize_t)sizeof(double));
+    Py_ssize_t n = out.len / (sig->per_state[sig->count - 1] * (Py_ssize_t)sizeof(double));
     PyBuffer_Release(&out);
     for (int i = 0; i < sig->count; ++i) {
-        Py_ssize_t count = sig->rows[i] ? sig->rows[i] * n : sig->fixed[i];
+        Py_ssize_t count = sig->per_state[i] ? sig->per_state[i] * n : sig->fixed[i];
         if (get_doubles(args[i], &views[i], count, i == sig->count - 1, sig->names[i]) < 0) {
             while (i-- > 0)
                 PyBuffer_Release(&views[i]);
@@ -222,11 +228,11 @@ mass_matrix(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 
 static PyMethodDef methods[] = {
     {"tau", (PyCFunction)(void (*)(void))tau, METH_FASTCALL,
-     "tau(half_tan, theta_dot, theta_ddot, force, relative, load, velocity, tau)\n\n"
-     "Eq. (43) for n states into tau (3, n); see the comment at the top of _paper_kernel.c."},
+     "tau(half_tan, v, a, force, relative, load, velocity, tau)\n\n"
+     "Eq. (43) for n states into tau (n, 4); see the comment at the top of _paper_kernel.c."},
     {"mass_matrix", (PyCFunction)(void (*)(void))mass_matrix, METH_FASTCALL,
      "mass_matrix(half_tan, relative, m)\n\n"
-     "M for n states into m (9, n), row 3j + i: M[i][j]; see the comment at the top of _paper_kernel.c."},
+     "M for n states into m (n, 4, 4), swing row and column 0; see the comment at the top of _paper_kernel.c."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -455,13 +455,10 @@ class _ClosedForm:
                 raise ValueError("the printed expressions are not affine in their trig terms")
 
 
-def _velocity_products(d, out=None):
-    """(d2², d3², d4², d2 d3, d3 d4, d4 d2) of rows d (3, N), shape (6, N)."""
-    out = np.empty((6,) + d.shape[1:]) if out is None else out
-    np.multiply(d, d, out=out[0:3])
-    np.multiply(d[0:2], d[1:3], out=out[3:5])
-    np.multiply(d[2], d[0], out=out[5])
-    return out
+def _velocity_products(d):
+    """(d2², d3², d4², d2 d3, d3 d4, d4 d2) of rows d (3, N), shape (6, N): the order of the compiled loop."""
+    d2, d3, d4 = d
+    return np.stack([d2 * d2, d3 * d3, d4 * d4, d2 * d3, d3 * d4, d4 * d2])
 
 
 @functools.lru_cache(maxsize=8)
@@ -470,41 +467,37 @@ def _closed_form(chain) -> _ClosedForm:
     return _ClosedForm(chain)
 
 
+def _states(x, width):
+    """x as C-contiguous float64 rows of ``width`` values, shape (N, width), for the compiled loop."""
+    return np.ascontiguousarray(np.asarray(x, dtype=float).reshape(-1, width))
+
+
 def _half_tangents(qs):
-    """(states, tan(q/2) as rows (4, m)) for the states of qs (N, 4), CHUNK states at a time."""
-    half_tan = None
+    """(states, tan(q/2)) of qs (N, 4), CHUNK states at a time (slices, arrays (m, 4))."""
     for start in range(0, qs.shape[0], CHUNK):
         part = slice(start, min(qs.shape[0], start + CHUNK))
-        if half_tan is None or half_tan.shape[1] != part.stop - start:
-            half_tan = np.empty((4, part.stop - start))
-        np.multiply(qs[part].T, 0.5, out=half_tan)
-        yield part, np.tan(half_tan, out=half_tan)
+        yield part, np.tan(np.multiply(qs[part], 0.5))
 
 
 def _batched(chain, q, v=None, a=None, force=None, gravity=True):
     """M a + H θ̇ + G - Jᵀ F with the swing at rest, shape (B..., 4), swing 0, by the compiled loop.
 
     q, v, a (B..., 4) and force (B..., 3), each already of one batch shape;
-    ``v``, ``a``, ``force`` None leave their terms out, ``gravity=False``
-    leaves out G.  The loop takes rows (component, state), CHUNK states at a
-    time: tan(q/2), then θ̇, θ̈ (v and a without the swing) and F.
+    ``v``, ``a``, ``force`` None leave their terms out (zeros go in),
+    ``gravity=False`` leaves out G.
     """
     cf = _closed_form(chain)
     load = cf.load if gravity else cf.load_without_gravity
     q = np.asarray(q, dtype=float)
-    flat = [None if x is None else np.asarray(x, dtype=float).reshape(-1, np.shape(x)[-1])
-            for x in (q, v, a, force)]
-    n = flat[0].shape[0]
-    out = np.zeros((n, 4))
-    rows = tau = None
-    for part, half_tan in _half_tangents(flat[0]):
-        if rows is None or rows.shape[1] != half_tan.shape[1]:
-            rows, tau = np.zeros((9, half_tan.shape[1])), np.empty((3, half_tan.shape[1]))
-        for x, k in zip(flat[1:], (0, 3, 6)):         # rows left at 0 for a term left out
-            if x is not None:
-                np.copyto(rows[k:k + 3], x[part, -3:].T)
-        _paper_kernel.tau(half_tan, rows[0:3], rows[3:6], rows[6:9], cf.relative, load, cf.velocity, tau)
-        out[part, 1:] = tau.T
+    qs = _states(q, 4)
+    n = qs.shape[0]
+    given = [None if x is None else _states(x, width) for x, width in ((v, 4), (a, 4), (force, 3))]
+    zeros = [np.zeros((min(n, CHUNK), width)) for width in (4, 4, 3)]
+    out = np.empty((n, 4))
+    for part, half_tan in _half_tangents(qs):
+        m = part.stop - part.start
+        inputs = [zero[:m] if x is None else x[part] for x, zero in zip(given, zeros)]
+        _paper_kernel.tau(half_tan, *inputs, cf.relative, load, cf.velocity, out[part])
     return out.reshape(q.shape[:-1] + (4,))
 
 
@@ -522,13 +515,10 @@ def mass_matrix(chain, q):
     """M(q), shape (B..., 4, 4): the printed 3x3 M, swing row and column 0, by the compiled loop."""
     cf = _closed_form(chain)
     q = np.asarray(q, dtype=float)
-    qs = q.reshape(-1, 4)
-    n = qs.shape[0]
-    out = np.zeros((n, 4, 4))
+    qs = _states(q, 4)
+    out = np.empty((qs.shape[0], 4, 4))
     for part, half_tan in _half_tangents(qs):
-        m = np.empty((9, half_tan.shape[1]))                           # row 3j + i: M[i, j]
-        _paper_kernel.mass_matrix(half_tan, cf.relative, m)
-        out[part, 1:, 1:] = m.reshape(3, 3, -1).transpose(2, 1, 0)
+        _paper_kernel.mass_matrix(half_tan, cf.relative, out[part])
     return out.reshape(q.shape[:-1] + (4, 4))
 
 
