@@ -54,10 +54,11 @@ coefficients: every printed entry of M, H (through P, Q, R), G and the
 teeth Jacobian is a fixed combination of 1 and the cos and sin of a few
 angle sums, so the coefficients are read off the printed functions once per
 chain (each evaluated with one trig term at 1 and the others at 0, then
-checked on random angles) and applied to all states by a compiled loop
-(:class:`_ClosedForm`, ``_paper_kernel.c``: one pass over the states,
-nothing in memory between the steps of a state).  The printed functions stay the only statement of
-the formulas; the audit and :func:`printed_terms` call them directly.
+checked on random angles, :class:`_ClosedForm`) and applied to all states
+by the compiled loop of ``_paper_kernel.c`` (one pass over the states, each
+state's terms in registers; numpy's passes cost four times as much).  The
+loop holds no formula: the printed functions stay the only statement of the
+formulas; the audit and :func:`printed_terms` call them directly.
 
 Departures from the print, and how they are resolved
 ----------------------------------------------------
@@ -366,7 +367,7 @@ def load_torque_3(pp: PaperParameters, theta, force_plane) -> np.ndarray:
 # over the states with nothing in memory between the steps of a state.
 RELATIVE = ("3", "4", "34")
 ABSOLUTE = ("2", "23", "234")
-CHUNK = 4096  # states per call of the compiled loop (its input rows stay in cache)
+CHUNK = 4096  # states per call of the compiled loop (a chunk's tan(q/2) stays in cache)
 
 
 def _terms_basis(keys):
