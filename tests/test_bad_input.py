@@ -24,8 +24,11 @@ first value after ``--q``, an absurd ``--samples``.
 from __future__ import annotations
 
 import json
+import os
+import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -569,3 +572,14 @@ def test_broken_pipe_in_process(monkeypatch, capsys):
 
     monkeypatch.setattr(sys, "stdout", ClosedPipe())
     assert main(["params"]) == 0
+
+
+def test_a_source_tree_without_the_compiled_loop_says_how_to_build_it(tmp_path):
+    """`python -m backhoe.cli` run inside a source tree imports that tree, which has no compiled loop."""
+    tree = tmp_path / "checkout"
+    shutil.copytree(Path(backhoe.__file__).parent, tree / "backhoe",
+                    ignore=shutil.ignore_patterns("*.so", "*.pyd", "__pycache__"))
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONSAFEPATH"}    # the working folder comes first
+    result = run_process("compare", "--state", "paper", cwd=tree, env=env)
+    assert_one_line_error(result.returncode, result.stdout, result.stderr, f"source tree {tree}",
+                          "pip install -e .")

@@ -370,6 +370,7 @@ def test_reads_only_the_neutral_chain():
     imported |= {a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and not n.module
                  for a in n.names}
     imported |= {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
-    assert imported <= {"__future__", "dataclasses", "functools", "numpy", "soil", "_paper_kernel"}, imported
+    assert imported <= {"__future__", "dataclasses", "functools", "pathlib", "numpy", "exceptions", "soil",
+                        "_paper_kernel"}, imported
     kernel = Path(paper.__file__).with_name("_paper_kernel.c").read_text()
     assert re.findall(r"#include\s*(\S+)", kernel) == ["<Python.h>"]

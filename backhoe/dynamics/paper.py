@@ -110,13 +110,18 @@ formulation term by term, and the printed G is its exact negative
 from __future__ import annotations
 
 import functools
-
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
+from ..exceptions import NotBuiltError
 from ..soil import SoilLoad, paper_load_vector, soil_force_at
-from . import _paper_kernel
+
+try:
+    from . import _paper_kernel
+except ImportError as error:       # installed copies have it; a source tree has it once built in place
+    raise NotBuiltError(Path(__file__).resolve().parents[2]) from error
 
 TAKES = "chain"
 SUPPORTS_TEXT = ("the printed closed form needs a chain of the backhoe's shape: joints swing "
