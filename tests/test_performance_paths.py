@@ -255,9 +255,11 @@ def test_paper_backend_on_empty_and_odd_batches(monkeypatch):
     q, v, a, forces = backhoe_states(model, 10, seed=38, swing_at_rest=True)
     assert paper.inverse_dynamics(model.chain, q[:0], v[:0], a[:0], forces[:0]).shape == (0, 4)
     assert paper.mass_matrix(model.chain, q[:0]).shape == (0, 4, 4)
-    monkeypatch.setattr(paper, "CHUNK", 4)     # chunks of 4, 4, 2 states, strided input columns
+    monkeypatch.setattr(paper, "CHUNK", 4)     # chunks of 4, 4, 2 states, inputs not C-contiguous
     q_f, v_f, a_f = (np.asfortranarray(x) for x in (q, v, a))
-    tau = paper.inverse_dynamics(model.chain, q_f, v_f, a_f, forces[:, ::-1][:, ::-1])
+    forces_strided = np.hstack([forces, forces])[:, :3]
+    assert not forces_strided.flags.c_contiguous
+    tau = paper.inverse_dynamics(model.chain, q_f, v_f, a_f, forces_strided)
     assert rel_diff(tau[:, 1:], printed_tau(model.chain, q, v, a, forces)) < 1e-13
 
 

@@ -497,13 +497,14 @@ def _batched(chain, q, v=None, a=None, force=None, gravity=True):
     q = np.asarray(q, dtype=float)
     qs = _states(q, 4)
     n = qs.shape[0]
-    given = [None if x is None else _states(x, width) for x, width in ((v, 4), (a, 4), (force, 3))]
-    zeros = [np.zeros((min(n, CHUNK), width)) for width in (4, 4, 3)]
+    # a term left out gets one chunk of zeros, min(n, CHUNK) rows, sliced for every chunk
+    inputs = [np.zeros((min(n, CHUNK), width)) if x is None else _states(x, width)
+              for x, width in ((v, 4), (a, 4), (force, 3))]
     out = np.empty((n, 4))
     for part, half_tan in _half_tangents(qs):
         m = part.stop - part.start
-        inputs = [zero[:m] if x is None else x[part] for x, zero in zip(given, zeros)]
-        _paper_kernel.tau(half_tan, *inputs, cf.relative, load, cf.velocity, out[part])
+        chunk = [x[part] if x.shape[0] == n else x[:m] for x in inputs]
+        _paper_kernel.tau(half_tan, *chunk, cf.relative, load, cf.velocity, out[part])
     return out.reshape(q.shape[:-1] + (4,))
 
 
