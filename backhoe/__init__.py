@@ -5,13 +5,13 @@
 >>> tau = backhoe.inverse_dynamics(bh, q, v, a, method="newton_euler", tip_force=F)
 """
 
-from .api import gravity, inverse_dynamics, mass_matrix, velocity_term
-from .dynamics import METHODS, available_methods
-from .exceptions import (BackhoeError, ParameterError, ParameterFileError, StateError,
+from backhoe.api import gravity, inverse_dynamics, mass_matrix, velocity_term
+from backhoe.dynamics import METHODS, available_methods
+from backhoe.exceptions import (BackhoeError, ParameterError, ParameterFileError, StateError,
                          UnknownNameError, UnphysicalModelError, URDFError)
-from .model import Model, load_model
-from .params import ParameterSet
-from .soil import paper_load_vector, soil_force
+from backhoe.model.load import Model, load_model
+from backhoe.model.params import ParameterSet
+from backhoe.soil import paper_load_vector, soil_force
 
 __all__ = [
     "load_model", "Model", "ParameterSet", "inverse_dynamics", "mass_matrix", "gravity",

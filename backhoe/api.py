@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import dynamics
-from .exceptions import BackhoeError, StateError
+from backhoe import dynamics
+from backhoe.exceptions import BackhoeError, StateError
 
 DEFAULT_METHOD = "newton_euler"
 

@@ -1,6 +1,6 @@
 """Command line: ``backhoe compare | check | audit | cycle | urdf | params``.
 
-Thin by design: parse, call the library, render a :class:`~backhoe.report.Report`.
+Thin by design: parse, call the library, render a :class:`~backhoe.reports.report.Report`.
 Bad input gives one line on stderr and exit code 2, never a traceback;
 model findings (physical inconsistency, massless parts) give one
 ``warning:`` line each on stderr and a ``warnings`` list in JSON.
@@ -13,7 +13,7 @@ import argparse
 import math
 import sys
 
-from .exceptions import BackhoeError
+from backhoe.exceptions import BackhoeError
 
 FORMATS = ("table", "json", "csv")
 
@@ -139,7 +139,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def load_model_from_args(args):
-    from .model import load_model
+    from backhoe.model.load import load_model
     if args.tip_frame and not args.urdf:
         raise BackhoeError("--tip-frame goes with --urdf")
     if args.urdf:
@@ -167,8 +167,8 @@ def _vector(text: str, name: str, nq: int):
 
 def state_from_args(args, model):
     """(q, v, a, label) from --state or --q/--v/--a."""
-    from .compare import is_backhoe
-    from .presets import PAPER_A, PAPER_Q, PAPER_V
+    from backhoe.reports.compare import is_backhoe
+    from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
     if args.state and args.q is not None:
         raise BackhoeError("give --state or --q/--v/--a, not both")
     if args.q is None and (args.v is not None or args.a is not None):
@@ -189,7 +189,7 @@ def state_from_args(args, model):
 
 def load_from_args(args):
     """A SoilLoad or None from --load / --soil-force."""
-    from .soil import KOIVO_ETA, PAPER_LOAD, SoilLoad
+    from backhoe.soil import KOIVO_ETA, PAPER_LOAD, SoilLoad
     if args.load and args.soil_force is not None:
         raise BackhoeError("give --load or --soil-force, not both")
     if args.soil_force is None:
@@ -201,7 +201,7 @@ def load_from_args(args):
 
 
 def methods_from_args(text, default):
-    from . import dynamics
+    from backhoe import dynamics
     if text is None:
         return tuple(default)
     names = tuple(t.strip() for t in text.split(",") if t.strip())
@@ -217,7 +217,7 @@ def methods_from_args(text, default):
 
 
 def _cmd_compare(args):
-    from .compare import compare_report, default_methods
+    from backhoe.reports.compare import compare_report, default_methods
     model = load_model_from_args(args)
     q, v, a, label = state_from_args(args, model)
     methods = methods_from_args(args.methods, default_methods(model))
@@ -225,22 +225,22 @@ def _cmd_compare(args):
 
 
 def _cmd_check(args):
-    from .compare import INDEPENDENT, check_report
+    from backhoe.reports.compare import INDEPENDENT, check_report
     model = load_model_from_args(args)
-    from . import dynamics
+    from backhoe import dynamics
     default = [m for m in INDEPENDENT if m in dynamics.available_methods()]
     methods = methods_from_args(args.methods, default)
     return model, check_report(model, methods, args.samples, args.seed, args.rtol)
 
 
 def _cmd_audit(args):
-    from .audit import audit_report
+    from backhoe.paper.audit import audit_report
     return None, audit_report()
 
 
 def _cmd_cycle(args):
-    from .compare import default_methods
-    from .cycle import cycle_report
+    from backhoe.reports.compare import default_methods
+    from backhoe.motion.cycle import cycle_report
     model = load_model_from_args(args)
     methods = methods_from_args(args.methods, default_methods(model))
     return model, cycle_report(model, methods, args.samples, plot=args.plot, csv_path=args.csv)
@@ -249,7 +249,7 @@ def _cmd_cycle(args):
 def _write_or_print(text: str, path, force: bool = True):
     from pathlib import Path
 
-    from .fileio import write_text_atomic
+    from backhoe.fileio import write_text_atomic
     if path is None:
         sys.stdout.write(text)
         return
@@ -260,7 +260,7 @@ def _write_or_print(text: str, path, force: bool = True):
 
 
 def _cmd_urdf(args):
-    from .urdf import to_xml
+    from backhoe.model.urdf import to_xml
     model = load_model_from_args(args)
     _emit_warnings(model.warnings)
     _write_or_print(to_xml(model.chain, allow_unphysical=args.allow_unphysical), args.output)
@@ -268,7 +268,7 @@ def _cmd_urdf(args):
 
 
 def _cmd_params(args):
-    from . import params
+    from backhoe.model import params
     _write_or_print(params.dumps(params.preset(args.preset)), args.output, force=args.force)
     return 0
 
@@ -283,7 +283,7 @@ def _emit_warnings(warnings):
 
 
 def _run(args) -> int:
-    from .report import render
+    from backhoe.reports.report import render
     if args.command in _FILE_COMMANDS:
         return _FILE_COMMANDS[args.command](args)
     model, report = _REPORT_COMMANDS[args.command](args)

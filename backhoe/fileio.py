@@ -6,7 +6,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from .exceptions import BackhoeError
+from backhoe.exceptions import BackhoeError
 
 
 def _umask() -> int:

@@ -45,7 +45,7 @@ import numpy as np
 
 import backhoe  # the installed package: method paper's compiled loop is built by pip
 from backhoe import dynamics
-from backhoe.compare import default_methods, random_states
+from backhoe.reports.compare import default_methods, random_states
 
 ERD = {"double_pendulum": "double_pendulum_description/urdf/double_pendulum.urdf",
        "ur5": "ur_description/urdf/ur5_robot.urdf",
@@ -139,7 +139,7 @@ def machine() -> dict:
 
 
 def table(rows) -> str:
-    from backhoe.report import table as render
+    from backhoe.reports.report import table as render
     header = ["robot", "nq", "N", "method", "tau µs/state", "M µs/state", "pin bare µs", "pin+F µs",
               "tau/bare", "tau/pin+F", "M/bare"]
     body = [[r["robot"], str(r["nq"]), str(r["N"]), r["method"], r["tau_us"], r["mass_us"], r["pin_bare_us"],
@@ -149,7 +149,7 @@ def table(rows) -> str:
 
 def growth_table(rows) -> str:
     """tau µs/state at the largest N against the number of joints, one row per method."""
-    from backhoe.report import table as render
+    from backhoe.reports.report import table as render
     n_max = max(r["N"] for r in rows)
     robots = sorted({(r["nq"], r["robot"]) for r in rows if r["N"] == n_max})
     methods = list(dict.fromkeys(r["method"] for r in rows))

@@ -18,8 +18,10 @@ import pinocchio as pin
 import pytest
 
 import backhoe
-from backhoe import audit, cli
-from backhoe.presets import PAPER_A, PAPER_Q, PAPER_V, PUBLISHED_TAU, TABLE_I
+from backhoe.paper import audit
+from backhoe import cli
+from backhoe.model.presets import TABLE_I
+from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V, PUBLISHED_TAU
 from backhoe.soil import PAPER_LOAD
 from conftest import pinocchio_terms
 
@@ -310,7 +312,7 @@ def test_cli_renders_table_json_and_csv(capsys):
 
 
 def test_report_is_deterministic(report):
-    from backhoe.report import render
+    from backhoe.reports.report import render
     again = audit.audit_report()
     for fmt in ("table", "json", "csv"):
         assert render(again, fmt) == render(report, fmt)

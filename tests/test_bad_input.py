@@ -34,7 +34,7 @@ import numpy as np
 import pytest
 
 import backhoe
-from backhoe import presets
+from backhoe.model import presets
 from backhoe.cli import main
 from conftest import DELETE, set_field
 
@@ -206,7 +206,7 @@ def test_urdf_of_an_inconsistent_file_is_refused_unless_allowed(capsys, tmp_path
 
 
 def test_inconsistent_model_through_the_api_is_a_warning_and_urdf_refuses(tmp_path):
-    from backhoe.urdf import to_xml
+    from backhoe.model.urdf import to_xml
     model = backhoe.load_model(params=_triangle_violating_file(tmp_path))
     assert len(model.warnings) == 1 and "arm_link" in model.warnings[0]
     backhoe.inverse_dynamics(model, np.zeros(4), np.zeros(4), np.zeros(4))  # goes on

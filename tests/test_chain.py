@@ -7,8 +7,8 @@ import pinocchio as pin
 import pytest
 
 import backhoe
-from backhoe import chain
-from backhoe.consistency import massless_warnings
+from backhoe.model import chain
+from backhoe.model.consistency import massless_warnings
 from conftest import TEST_URDFS, erd_urdf
 
 

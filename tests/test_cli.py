@@ -9,9 +9,9 @@ import json
 import pytest
 
 import backhoe
-from backhoe import params
+from backhoe.model import params
 from backhoe.cli import main
-from backhoe.presets import PAPER_Q
+from backhoe.paper.state import PAPER_Q
 
 
 def run(capsys, *argv):

@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 
 import backhoe
-from backhoe import cycle as cy
+from backhoe.motion import cycle as cy
 from backhoe.cli import main
-from backhoe.compare import compare_report, default_methods
-from backhoe.presets import PAPER_A, PAPER_Q, PAPER_V
+from backhoe.reports.compare import compare_report, default_methods
+from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
 from backhoe.soil import PAPER_LOAD
-from backhoe.trajectory import paper_cycle
+from backhoe.motion.trajectory import paper_cycle
 
 SAMPLES = 120
 
@@ -271,7 +271,7 @@ def test_cli_plot_without_matplotlib_says_how_to_install(capsys, tmp_path, monke
 
 def test_frame_positions_of_the_stretched_arm(model):
     """q = 0: every link along x, at the boom foot's height."""
-    from backhoe.plot import frame_positions
+    from backhoe.reports.plot import frame_positions
     p = frame_positions(model.chain, np.zeros(4))
     lengths = [0.0, 0.0, 1.34658, 0.72296, 0.547]
     np.testing.assert_allclose(p[:, 2], [0.0, 0.4, 0.4, 0.4, 0.4], atol=1e-12)

@@ -25,7 +25,8 @@ import textwrap
 import pytest
 
 import backhoe
-from backhoe import fileio, presets
+from backhoe import fileio
+from backhoe.model import presets
 from backhoe.cli import main
 from conftest import erd_urdf
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import backhoe
-from backhoe import presets
-from backhoe.consistency import chain_findings
+from backhoe.model import presets
+from backhoe.model.consistency import chain_findings
 from backhoe.dynamics import lagrange_euler as le
 from backhoe.dynamics import pinocchio_
 
@@ -222,7 +222,7 @@ def test_gravity_at_rest_stretched_out_equals_hand_moments():
 
 def test_module_imports_numpy_only():
     imported = imported_modules(le)
-    assert imported <= {"__future__", "functools", "numpy", "backhoe.chain", "..chain"}, imported
+    assert imported <= {"__future__", "functools", "numpy", "backhoe.model.chain"}, imported
 
 
 def test_importing_does_not_load_pinocchio():

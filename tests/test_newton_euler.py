@@ -10,7 +10,7 @@
 * Without Pinocchio at all: the torque of the tip force alone equals -Jᵀ F,
   J by central finite differences of a tip position computed here from the
   chain's joint origins and axes.
-* Independence: the module imports numpy and backhoe.chain only.
+* Independence: the module imports numpy and backhoe.model.chain only.
 """
 
 from __future__ import annotations
@@ -247,7 +247,7 @@ def test_random_tip_force_on_ur5_is_minus_jacobian_transpose():
 
 def test_module_imports_only_numpy_and_chain():
     imported = imported_modules(ne)
-    assert imported <= {"__future__", "dataclasses", "functools", "numpy", "..chain"}, imported
+    assert imported <= {"__future__", "dataclasses", "functools", "numpy", "backhoe.model.chain"}, imported
 
 
 def test_runs_without_pinocchio_loaded():

@@ -26,10 +26,11 @@ import pytest
 
 import backhoe
 from backhoe import cli
-from backhoe.chain import translation
-from backhoe.compare import random_states as backhoe_states
+from backhoe.model.chain import translation
+from backhoe.reports.compare import random_states as backhoe_states
 from backhoe.dynamics import paper
-from backhoe.presets import PAPER_A, PAPER_Q, PAPER_V, TABLE_I
+from backhoe.model.presets import TABLE_I
+from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
 from backhoe.soil import PAPER_LOAD, SoilLoad, soil_force_at
 from conftest import load_named, rel_diff
 
@@ -370,7 +371,7 @@ def test_reads_only_the_neutral_chain():
     imported |= {a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and not n.module
                  for a in n.names}
     imported |= {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
-    assert imported <= {"__future__", "dataclasses", "functools", "pathlib", "numpy", "exceptions", "soil",
-                        "_paper_kernel"}, imported
+    assert imported <= {"__future__", "dataclasses", "functools", "pathlib", "numpy", "backhoe.exceptions",
+                        "backhoe.soil", "backhoe.dynamics"}, imported
     kernel = Path(paper.__file__).with_name("_paper_kernel.c").read_text()
     assert re.findall(r"#include\s*(\S+)", kernel) == ["<Python.h>"]

@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 import backhoe
-from backhoe import params, presets
-from backhoe.consistency import chain_findings
-from backhoe.chain import from_params
+from backhoe.model import params
+from backhoe.model import presets
+from backhoe.model.consistency import chain_findings
+from backhoe.model.chain import from_params
 from conftest import DELETE, set_field
 
 

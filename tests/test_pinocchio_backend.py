@@ -7,7 +7,8 @@ import pinocchio as pin
 import pytest
 
 import backhoe
-from backhoe.presets import GRAVITY, PAPER_A, PAPER_Q, PAPER_V, TABLE_I
+from backhoe.model.presets import GRAVITY, TABLE_I
+from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
 from backhoe.soil import PAPER_LOAD, soil_force_at
 from conftest import load_named, random_forces, random_states, rel_diff
 

@@ -3,10 +3,10 @@
 Each example is a model and a state drawn at random:
 
 * mostly a random backhoe: a parameter file (the dict form of
-  :func:`backhoe.presets.patel2014`) with random lengths (0.2-2 m), masses
+  :func:`backhoe.model.presets.patel2014`) with random lengths (0.2-2 m), masses
   (1-100 kg), COM offsets, boom foot, gravity, joint limits and inertias,
   written in a random one of the six readings, and loaded through
-  :func:`backhoe.params.from_dict` and :func:`backhoe.load_model` like a
+  :func:`backhoe.model.params.from_dict` and :func:`backhoe.load_model` like a
   user's file;
 * sometimes a robot of the third-party corpus (example-robot-data, the
   skewed test chain), to keep general chains in the picture.
@@ -58,7 +58,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import backhoe
-from backhoe import params as bparams
+from backhoe.model import params as bparams
 from conftest import ERD_ROBOTS, TEST_URDFS, load_named
 
 # --------------------------------------------------------------------------
@@ -198,7 +198,7 @@ def models(draw) -> Case:
     model = backhoe.load_model(params=bparams.from_dict(data))
     # The construction is consistent: the library's consistency check must agree.
     assert model.warnings == (), model.warnings
-    return Case(model, f"backhoe.params.from_dict({data!r})")
+    return Case(model, f"backhoe.model.params.from_dict({data!r})")
 
 
 def _limits(model):
@@ -338,8 +338,8 @@ def torque_floor(model, q) -> float:
 @examples(300)
 @given(neutral_parameter_dicts(), readings)
 def test_every_reading_of_a_consistent_set_describes_the_same_bodies(data, reading):
-    from backhoe.chain import from_params
-    from backhoe.consistency import chain_findings
+    from backhoe.model.chain import from_params
+    from backhoe.model.consistency import chain_findings
 
     reference = from_params(bparams.from_dict(data))
     converted = in_reading(data, reading)

@@ -1,10 +1,10 @@
 """The symbolic check of the printed closed form (runs when sympy is installed).
 
-* The verdicts of :func:`backhoe.symbolic.check` (which printed terms are
+* The verdicts of :func:`backhoe.paper.symbolic.check` (which printed terms are
   right, which differ, and how).
 * The derivation itself, numerically: the derived M, H θ̇ and G against
   Pinocchio on the physical preset (so the reference is not the print).
-* The transcription of the print in :mod:`backhoe.symbolic` against the one
+* The transcription of the print in :mod:`backhoe.paper.symbolic` against the one
   in :mod:`backhoe.dynamics.paper` (two transcriptions, one paper).
 * The canonical form on identities of its own.
 """
@@ -20,7 +20,7 @@ import backhoe  # noqa: E402
 from backhoe.dynamics import paper  # noqa: E402
 from conftest import pinocchio_terms  # noqa: E402
 
-symbolic = pytest.importorskip("backhoe.symbolic")
+symbolic = pytest.importorskip("backhoe.paper.symbolic")
 
 
 @pytest.fixture(scope="module")

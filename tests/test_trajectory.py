@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import backhoe
-from backhoe import trajectory as tj
-from backhoe.presets import PAPER_A, PAPER_Q, PAPER_V
+from backhoe.motion import trajectory as tj
+from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
 
 H_V = 1e-5   # s, central difference of q for v
 H_A = 1e-4   # s, second difference of q for a

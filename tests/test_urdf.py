@@ -11,8 +11,10 @@ import pytest
 import yourdfpy
 
 import backhoe
-from backhoe import chain, params, urdf
-from backhoe.model import _shipped_urdf
+from backhoe.model import chain
+from backhoe.model import params
+from backhoe.model import urdf
+from backhoe.model.load import _shipped_urdf
 
 ROOT = Path(__file__).resolve().parent.parent
 

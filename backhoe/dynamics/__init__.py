@@ -10,7 +10,7 @@ arrays with one common batch shape ``B``:
 * ``velocity_term(model, q, v)`` -> h(q, v) = C(q, v) v, shape (B..., nq).
 
 ``model`` is what the backend declares in ``TAKES``: ``"chain"`` (the neutral
-:class:`~backhoe.chain.Chain` only: Lagrange-Euler, Newton-Euler, the printed
+:class:`~backhoe.model.chain.Chain` only: Lagrange-Euler, Newton-Euler, the printed
 closed form) or ``"model"`` (the loaded :class:`~backhoe.model.Model`, for
 Pinocchio, which needs its own parse of the URDF).  Modules are imported on
 first use, so that Pinocchio is loaded only when it is asked for.
@@ -22,7 +22,7 @@ import functools
 import importlib
 import importlib.util
 
-from ..exceptions import UnknownNameError
+from backhoe.exceptions import UnknownNameError
 
 METHODS = ("lagrange_euler", "newton_euler", "pinocchio", "paper")
 _MODULES = {name: f"{__name__}.{'pinocchio_' if name == 'pinocchio' else name}" for name in METHODS}

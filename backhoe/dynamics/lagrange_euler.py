@@ -27,7 +27,7 @@ Where this departs from the paper, and why the result is the same:
 
 * **Frames.**  The paper uses DH frames: frame {i} at the distal end of link
   i, joint i+1 about z_i.  Here every body frame sits at its proximal joint
-  (the URDF convention of :class:`~backhoe.chain.Chain`), placed in its
+  (the URDF convention of :class:`~backhoe.model.chain.Chain`), placed in its
   parent by a fixed ``origin`` (any translation and rotation) and turned by
   ``q`` about ``axis``.  The trace formulas never depend on how frames are
   chosen: T_p J_p T_pᵀ, d_pj and the potential energy m_p T_p r_p are the

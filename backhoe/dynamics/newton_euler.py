@@ -16,7 +16,7 @@ torque is the moment the joint transmits, projected on its axis.  Koivo et
 al. treated the three digging-mode links (swing excluded) and wrote the
 result out as equations of motion for that machine.  Here the recursion is
 evaluated numerically instead, for every joint of the chain (the swing
-included) on the neutral :class:`~backhoe.chain.Chain`: URDF-style frames
+included) on the neutral :class:`~backhoe.model.chain.Chain`: URDF-style frames
 (a fixed origin, then a rotation about an arbitrary unit axis) rather than
 Denavit-Hartenberg frames, so that any serial revolute chain runs through
 the same code.
@@ -127,7 +127,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..chain import Chain
+from backhoe.model.chain import Chain
 
 TAKES = "chain"
 

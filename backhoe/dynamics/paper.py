@@ -63,7 +63,7 @@ formulas; the audit and :func:`printed_terms` call them directly.
 Departures from the print, and how they are resolved
 ----------------------------------------------------
 Checked term by term against the trace formulation by
-:mod:`backhoe.symbolic`:
+:mod:`backhoe.paper.symbolic`:
 
 1. **Joint velocity vector (section VIII-F)** printed as
    (θ̇2, θ̇3, θ̇2); it is (θ̇2, θ̇3, θ̇4).  We use (θ̇2, θ̇3, θ̇4);
@@ -97,14 +97,14 @@ Checked term by term against the trace formulation by
    the second case of eq. (16) swaps Q_j and Q_k (harmless: all joints are
    revolute, every Q is the same matrix).
 7. **Eq. (14), the load vector**, is not -Jᵀ F: each joint's row keeps only
-   the moment arm of its own link (see :mod:`backhoe.audit`).  It is kept as
+   the moment arm of its own link (see :mod:`backhoe.paper.audit`).  It is kept as
    printed in :func:`inverse_dynamics_eq14`, not used by the backend.
 8. **Table I**: λ = θ234 - 3π - ρ evaluates to 54.65° from the tabulated
    angles, printed 54.63° (rounding of the inputs).
 
 Apart from these, the printed M and H are identical to the trace
 formulation term by term, and the printed G is its exact negative
-(:func:`backhoe.symbolic.check`, tested when sympy is installed).
+(:func:`backhoe.paper.symbolic.check`, tested when sympy is installed).
 """
 
 from __future__ import annotations
@@ -115,11 +115,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..exceptions import NotBuiltError
-from ..soil import SoilLoad, paper_load_vector, soil_force_at
+from backhoe.exceptions import NotBuiltError
+from backhoe.soil import SoilLoad, paper_load_vector, soil_force_at
 
 try:
-    from . import _paper_kernel
+    from backhoe.dynamics import _paper_kernel
 except ImportError as error:       # installed copies have it; a source tree has it once built in place
     raise NotBuiltError(Path(__file__).resolve().parents[2]) from error
 

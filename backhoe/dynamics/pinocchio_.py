@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import URDFError
+from backhoe.exceptions import URDFError
 
 TAKES = "model"
 _NO_MOMENT = np.zeros(3)

@@ -104,7 +104,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .exceptions import StateError
+from backhoe.exceptions import StateError
 
 _ORDER = 6  # quintic: six coefficients per segment
 
@@ -478,7 +478,7 @@ def paper_cycle(joint_names=("swing", "boom", "arm", "bucket")) -> Cycle:
     segments, start -> Table I's breakout state -> end, synchronised so that
     all three are at the breakout at the same instant (t = 7.54 s).
     """
-    from .presets import PAPER_A, PAPER_Q, PAPER_V
+    from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
     q_b = wrap_angle(PAPER_Q)
     v_b, a_b = np.asarray(PAPER_V, dtype=float), np.asarray(PAPER_A, dtype=float)
     t_breakout = max(PAPER_TIME_TO_BREAKOUT_S)

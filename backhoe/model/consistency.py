@@ -53,7 +53,7 @@ def body_findings(name: str, mass: float, inertia_com: np.ndarray) -> list:
 
 
 def chain_findings(chain) -> list:
-    """Physical-consistency findings of every body of a :class:`~backhoe.chain.Chain`."""
+    """Physical-consistency findings of every body of a :class:`~backhoe.model.chain.Chain`."""
     out = []
     for body in chain.bodies:
         out.extend(body_findings(body.name, body.mass, body.inertia))

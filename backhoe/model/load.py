@@ -7,11 +7,11 @@ from functools import cached_property
 from importlib import resources
 from typing import Optional
 
-from . import chain as _chain
-from . import params as _params
-from .consistency import chain_findings, massless_warnings
-from .exceptions import BackhoeError
-from .urdf import to_xml
+from backhoe.model import chain as _chain
+from backhoe.model import params as _params
+from backhoe.model.consistency import chain_findings, massless_warnings
+from backhoe.exceptions import BackhoeError
+from backhoe.model.urdf import to_xml
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,7 +55,7 @@ class Model:
     @cached_property
     def pin_model(self):
         """The Pinocchio model, built on first use from :attr:`urdf_xml`."""
-        from .dynamics.pinocchio_ import build_model
+        from backhoe.dynamics.pinocchio_ import build_model
         return build_model(self.chain, self.urdf_xml)
 
 

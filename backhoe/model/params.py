@@ -19,7 +19,7 @@ A set declares its *reading* (DESIGN.md, "two readings"):
 
 :func:`neutral_inertials` converts any reading to the neutral form used
 everywhere else: COM and inertia about the COM in the neutral link frame
-(frame at the proximal joint, REP-103 axes, see :mod:`backhoe.chain`).
+(frame at the proximal joint, REP-103 axes, see :mod:`backhoe.model.chain`).
 :func:`to_reading` is its inverse.
 
 Files are JSON (``backhoe params -o FILE`` writes one to start from); every
@@ -36,7 +36,7 @@ from typing import Mapping
 
 import numpy as np
 
-from .exceptions import MISSING, ParameterError, ParameterFileError, UnknownNameError
+from backhoe.exceptions import MISSING, ParameterError, ParameterFileError, UnknownNameError
 
 LINK_NAMES = ("swing", "boom", "arm", "bucket")
 FILE_FORMAT = "backhoe-params/1"
@@ -324,7 +324,7 @@ def load(path) -> ParameterSet:
 
 def preset(name: str) -> ParameterSet:
     """A named preset; see :data:`PRESETS`."""
-    from . import presets
+    from backhoe.model import presets
     if name not in presets.PRESETS:
         raise UnknownNameError("preset", name, sorted(presets.PRESETS))
     return from_dict(presets.PRESETS[name]())

@@ -16,7 +16,7 @@ the link length.  Everything else is our choice, stated here:
   torques of joints 2-4 (the base does not move).
 * Joint limits contain the digging cycle reconstructed from section IX
   (boom 117.64°, arm 120.46°, bucket 157.52° around the breakout pose of
-  Table I, see :mod:`backhoe.trajectory`); velocity and effort
+  Table I, see :mod:`backhoe.motion.trajectory`); velocity and effort
   limits are of the order of a mini excavator's (they are written to the
   URDF and never enforced by the dynamics).
 
@@ -33,7 +33,7 @@ from __future__ import annotations
 import copy
 import math
 
-from . import params as _params
+from backhoe.model import params as _params
 
 # Table I, per link: mass [kg], (x̄, ȳ) [m], Izz [kg·m²], length a_i [m].
 TABLE_I = {
@@ -109,11 +109,3 @@ def patel2014_literal() -> dict:
 
 PRESETS = {"patel2014": patel2014, "patel2014-literal": patel2014_literal}
 DEFAULT_PRESET = "patel2014"
-
-# The state of Table I, swing first (at rest): rad, rad/s, rad/s².
-PAPER_Q = (0.0, 0.2618, 5.1569, 6.2832)
-PAPER_V = (0.0, 0.3156, 0.2402, 0.3442)
-PAPER_A = (0.0, 0.0223, -0.0552, -0.1543)
-# Published torques of joints 2-4 at that state (section IX), N·m.
-PUBLISHED_TAU = {"lagrange_euler": (-10518.0, -5346.0, -3788.0),
-                 "koivo_newton_euler": (-9578.5, -4980.3, -3698.6)}

@@ -30,8 +30,8 @@ from xml.etree import ElementTree
 
 import numpy as np
 
-from .exceptions import URDFError, UnknownNameError
-from .params import LINK_NAMES, JointLimits, ParameterSet, neutral_inertials
+from backhoe.exceptions import URDFError, UnknownNameError
+from backhoe.model.params import LINK_NAMES, JointLimits, ParameterSet, neutral_inertials
 
 DEFAULT_TIP_FRAME = "bucket_teeth"
 BACKHOE_JOINTS = ("swing", "boom", "arm", "bucket")

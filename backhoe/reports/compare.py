@@ -16,9 +16,9 @@ import itertools
 
 import numpy as np
 
-from . import api, dynamics
-from .chain import BACKHOE_JOINTS
-from .soil import forward_axis, resolved_force, soil_force_at
+from backhoe import api, dynamics
+from backhoe.model.chain import BACKHOE_JOINTS
+from backhoe.soil import forward_axis, resolved_force, soil_force_at
 
 QUANTITIES = ("tau", "tau_load", "mass_matrix", "gravity", "velocity_term")
 # The independent implementations; "paper" joins when asked for.
@@ -139,7 +139,7 @@ def _load_data(load, force):
 
 def compare_report(model, q, v, a, methods, load, state_label: str = "given"):
     """Torques of each method at one state, with their pairwise differences."""
-    from .report import Report, table
+    from backhoe.reports.report import Report, table
     q, v, a = (np.asarray(x, dtype=float) for x in (q, v, a))
     force = None if load is None else soil_force_at(model.chain, q, load)
     tau = {m: api.inverse_dynamics(model, q, v, a, method=m, tip_force=force) for m in methods}
@@ -167,9 +167,9 @@ def compare_report(model, q, v, a, methods, load, state_label: str = "given"):
 
 def check_report(model, methods, samples: int, seed: int, rtol: float):
     """Every quantity of every method on seeded random states; failed when a pair exceeds rtol."""
-    from .report import Report, table
+    from backhoe.reports.report import Report, table
     if len(methods) < 2:
-        from .exceptions import BackhoeError
+        from backhoe.exceptions import BackhoeError
         raise BackhoeError(f"check needs at least two methods, got {', '.join(methods) or 'none'}")
     q, v, a, forces = random_states(model, samples, seed, swing_at_rest="paper" in methods)
     results = evaluate_all(model, methods, q, v, a, forces)

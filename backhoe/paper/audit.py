@@ -1,10 +1,10 @@
 """``backhoe audit``: a reproduction report on Patel & Prajapati (2014).
 
-Everything is computed at the state of Table I (:mod:`backhoe.presets`)
+Everything is computed at the state of Table I (:mod:`backhoe.model.presets`)
 under both readings of Table I (``patel2014``: COM from the proximal joint,
 Izz about the COM; ``patel2014-literal``: as printed, COM from the distal
 frame, Izz about its origin).  The only numbers taken from the paper are
-its inputs (Table I, in :mod:`backhoe.presets` and :mod:`backhoe.soil`), its
+its inputs (Table I, in :mod:`backhoe.model.presets` and :mod:`backhoe.soil`), its
 published torques, and three quoted values: the L-E/N-E differences it
 claims (section IX) and the λ it tabulates.
 
@@ -23,7 +23,7 @@ Sections of the report (keys of ``Report.data``):
                     L-E and N-E on one model.
 ``paper_vs_pinocchio``  the closed form (misprints corrected, -Jᵀ F) against
                     Pinocchio at random states.
-``symbolic``        the term-by-term check of :mod:`backhoe.symbolic`
+``symbolic``        the term-by-term check of :mod:`backhoe.paper.symbolic`
                     (when sympy is installed).
 ``findings``        one verdict sentence per finding.
 """
@@ -34,13 +34,13 @@ import math
 
 import numpy as np
 
-from . import api
-from .consistency import chain_findings
-from .dynamics import paper
-from .model import load_model
-from .presets import PAPER_A, PAPER_Q, PAPER_V, PUBLISHED_TAU
-from .report import Report, table
-from .soil import PAPER_LOAD
+from backhoe import api
+from backhoe.model.consistency import chain_findings
+from backhoe.dynamics import paper
+from backhoe.model.load import load_model
+from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V, PUBLISHED_TAU
+from backhoe.reports.report import Report, table
+from backhoe.soil import PAPER_LOAD
 
 READINGS = ("patel2014", "patel2014-literal")
 PUBLISHED = ("lagrange_euler", "koivo_newton_euler")
@@ -204,7 +204,7 @@ def load_vector_section(terms: dict, lengths) -> dict:
 
 
 def _paper_force() -> np.ndarray:
-    from .soil import soil_force_at
+    from backhoe.soil import soil_force_at
     model = load_model(READINGS[0])
     return soil_force_at(model.chain, _state()[0], PAPER_LOAD)
 
@@ -231,7 +231,7 @@ def le_vs_ne_section() -> dict:
 
 def paper_vs_pinocchio_section(samples: int = 100, seed: int = 0) -> dict:
     """Max relative difference of ``paper`` and ``pinocchio`` at seeded random states (physical preset)."""
-    from .compare import differences, random_states
+    from backhoe.reports.compare import differences, random_states
     model = load_model(READINGS[0])
     q, v, a, forces = random_states(model, samples, seed, swing_at_rest=True)
     out = {"samples": samples, "seed": seed, "model": model.name}
@@ -244,7 +244,7 @@ def paper_vs_pinocchio_section(samples: int = 100, seed: int = 0) -> dict:
 def symbolic_section():
     """The term-by-term symbolic check, summarised per group; None without sympy."""
     try:
-        from . import symbolic
+        from backhoe.paper import symbolic
     except ImportError:
         return None
     data = symbolic.check_report()
@@ -451,7 +451,7 @@ def _symbolic_text(sym) -> str:
         return "\n## Symbolic check: skipped (sympy not installed)\n"
     rows = [[g, ", ".join(f"{n} {s}" for s, n in sec["summary"].items())]
             for g, sec in sym["groups"].items()]
-    text = "\n## Symbolic check against the trace formulation (backhoe.symbolic)\n"
+    text = "\n## Symbolic check against the trace formulation (backhoe.paper.symbolic)\n"
     text += table(["compared", "entries"], rows)
     text += ("Christoffel symbols of M equal the second-derivative trace form: "
              f"{sym['christoffel_equals_trace']}\n")

@@ -17,7 +17,7 @@ import io
 
 import numpy as np
 
-from .exceptions import BackhoeError
+from backhoe.exceptions import BackhoeError
 
 INSTALL_HINT = "plotting needs matplotlib: pip install backhoe[plot]"
 FIGURE_SIZE_IN = (14.0, 8.6)
@@ -98,7 +98,7 @@ def cycle_figure_png(result, chain, poses: int = 6) -> bytes:
     """A PNG of a cycle: torque vs time per joint (all methods overlaid), soil
     force, joint angles, and the arm at ``poses`` instants with the soil force arrow.
 
-    ``result`` is a :class:`backhoe.cycle.CycleResult`.
+    ``result`` is a :class:`backhoe.motion.cycle.CycleResult`.
     """
     require_matplotlib()
     from matplotlib.backends.backend_agg import FigureCanvasAgg

@@ -1,13 +1,13 @@
 """Torques along the paper's digging cycle, by every method (``backhoe cycle``).
 
-The cycle is :func:`backhoe.trajectory.paper_cycle` (section IX of the
+The cycle is :func:`backhoe.motion.trajectory.paper_cycle` (section IX of the
 paper, reconstructed; its docstring says how).  Along it acts a soil force
 profile (:class:`SoilProfile`), and every requested method computes
 ``tau = M a + h + g - J_teethᵀ F`` at each time sample.  The report gives the
 peak torque per joint per method, the torques at the breakout instant next
 to the published ones, and the largest disagreement between methods over the
 whole cycle (per-state relative difference, as in
-:func:`backhoe.compare.differences`).
+:func:`backhoe.reports.compare.differences`).
 
 The soil force profile
 ----------------------
@@ -60,12 +60,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import api
-from .compare import is_backhoe, pairwise
-from .exceptions import BackhoeError
-from .plot import frame_positions
-from .soil import PAPER_LOAD, SoilLoad, soil_force_at
-from .trajectory import Cycle, paper_cycle
+from backhoe import api
+from backhoe.reports.compare import is_backhoe, pairwise
+from backhoe.exceptions import BackhoeError
+from backhoe.reports.plot import frame_positions
+from backhoe.soil import PAPER_LOAD, SoilLoad, soil_force_at
+from backhoe.motion.trajectory import Cycle, paper_cycle
 
 PAPER_GROUND_Z = 0.0  # m, base frame
 _CHUNK = 500  # states per call, so that progress can be shown
@@ -248,11 +248,11 @@ def evaluate_cycle(model, methods, samples: int, cycle: Cycle = None, load: Soil
     samples : int
         >= 2.
     cycle : Cycle, optional
-        Default :func:`backhoe.trajectory.paper_cycle`.
+        Default :func:`backhoe.motion.trajectory.paper_cycle`.
     progress : callable, optional
         Receives status text; default :class:`Progress` (stderr, terminals only).
     """
-    from .presets import PUBLISHED_TAU
+    from backhoe.paper.state import PUBLISHED_TAU
     if not is_backhoe(model):
         raise BackhoeError(f"the digging cycle needs the backhoe's joints swing, boom, arm, bucket; "
                            f"model {model.name!r} has {', '.join(model.joint_names)}")
@@ -325,10 +325,10 @@ def peak_torques(result: CycleResult) -> dict:
 
 def cycle_report(model, methods, samples: int, plot=None, csv_path=None, progress=None):
     """The ``backhoe cycle`` report; writes the CSV to ``csv_path`` and the PNG to ``plot`` if given."""
-    from .fileio import check_writable, write_bytes_atomic, write_text_atomic
-    from .report import Report, table, to_csv
+    from backhoe.fileio import check_writable, write_bytes_atomic, write_text_atomic
+    from backhoe.reports.report import Report, table, to_csv
     if plot is not None:
-        from .plot import require_matplotlib
+        from backhoe.reports.plot import require_matplotlib
         require_matplotlib()  # before any work: BackhoeError with the install hint
     for path in (plot, csv_path):  # before any work
         if path is not None:
@@ -350,7 +350,7 @@ def cycle_report(model, methods, samples: int, plot=None, csv_path=None, progres
         write_text_atomic(csv_path, to_csv(rows))
         files["csv"] = str(csv_path)
     if plot is not None:
-        from .plot import cycle_figure_png
+        from backhoe.reports.plot import cycle_figure_png
         write_bytes_atomic(plot, cycle_figure_png(result, model.chain))
         files["plot"] = str(plot)
     for path in files.values():

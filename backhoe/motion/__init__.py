@@ -1,0 +1,1 @@
+"""Reference motions: quintic trajectories, waypoints, the digging cycle and its soil profile."""

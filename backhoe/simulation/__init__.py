@@ -1,0 +1,1 @@
+"""Forward dynamics, controllers, integrators and closed-loop runs."""
