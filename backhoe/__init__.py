@@ -5,12 +5,13 @@
 >>> tau = backhoe.inverse_dynamics(bh, q, v, a, method="newton_euler", tip_force=F)
 """
 
-from backhoe.api import gravity, inverse_dynamics, mass_matrix, velocity_term
+from backhoe.api import forward_dynamics, gravity, inverse_dynamics, mass_matrix, velocity_term
 from backhoe.dynamics import METHODS, available_methods
 from backhoe.exceptions import (BackhoeError, ParameterError, ParameterFileError, StateError,
                          UnknownNameError, UnphysicalModelError, URDFError)
 from backhoe.model.load import Model, load_model
 from backhoe.model.params import ParameterSet
+from backhoe.simulation import SimulationResult, simulate
 from backhoe.soil import paper_load_vector, soil_force
 
 __all__ = [
@@ -18,5 +19,6 @@ __all__ = [
     "velocity_term", "soil_force", "paper_load_vector", "METHODS", "available_methods",
     "BackhoeError", "ParameterError", "ParameterFileError", "URDFError", "StateError",
     "UnknownNameError", "UnphysicalModelError",
+    "forward_dynamics", "simulate", "SimulationResult",
 ]
 __version__ = "0.1.0"

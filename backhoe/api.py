@@ -89,3 +89,54 @@ def velocity_term(model, q, v, method: str = DEFAULT_METHOD) -> np.ndarray:
     """Coriolis and centrifugal torques h(q, v) = C(q, v) v, shape (..., nq), N·m."""
     _, (q, v) = _broadcast({"q": q, "v": v}, model.nq)
     return _call(method, model, "velocity_term", q, v)
+
+
+FORWARD_DEFAULT_METHOD = "pinocchio"  # ABA: O(nq) and the cheapest single state, what a simulator asks for
+
+
+def forward_dynamics(model, q, v, tau, method: str = FORWARD_DEFAULT_METHOD, tip_force=None) -> np.ndarray:
+    """Joint accelerations a = M(q)⁻¹ (tau - h(q, v) - g(q) + J_tip(q)ᵀ F), shape (..., nq), rad/s².
+
+    Parameters
+    ----------
+    q, v, tau : array, shape (..., nq)
+        rad, rad/s, N·m; broadcast against each other.
+    method : str
+        ``pinocchio`` uses Pinocchio's ABA.  Every other method solves
+        ``M(q) a = tau - inverse_dynamics(q, v, 0, F)`` with its own M and
+        inverse dynamics (one batched ``numpy.linalg.solve``).  ``paper``
+        has no swing equation (its M has a zero swing row and column): it
+        solves the block of the joints it evaluates (boom, arm, bucket) and
+        returns a swing acceleration of 0, i.e. the swing is held at rest.
+    tip_force : array, shape (3,) or (..., 3), optional
+        The force acting on the last body at the tip frame, world frame, N.
+    """
+    batch, (q, v, tau) = _broadcast({"q": q, "v": v, "tau": tau}, model.nq)
+    force = _tip_force(tip_force, batch)
+    backend = dynamics.backend(method)
+    if hasattr(backend, "forward_dynamics"):
+        return _call(method, model, "forward_dynamics", q, v, tau, force)
+    mass = _call(method, model, "mass_matrix", q)
+    rhs = tau - _call(method, model, "inverse_dynamics", q, v, np.zeros_like(v), force)
+    joints = _evaluated_indices(backend, model)
+    if len(joints) == model.nq:
+        return _solve(mass, rhs, model, method)
+    out = np.zeros(rhs.shape)
+    out[..., joints] = _solve(mass[..., joints[:, None], joints], rhs[..., joints], model, method)
+    return out
+
+
+def _evaluated_indices(backend, model) -> np.ndarray:
+    """Indices of the joints a backend evaluates (all, unless it declares EVALUATED_JOINTS)."""
+    names = getattr(backend, "EVALUATED_JOINTS", None)
+    if names is None:
+        return np.arange(model.nq)
+    return np.array([model.joint_names.index(n) for n in names])
+
+
+def _solve(mass, rhs, model, method):
+    try:
+        return np.linalg.solve(mass, rhs[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        raise BackhoeError(f"forward dynamics of model {model.name!r} by {method}: the mass matrix is "
+                           f"singular at some state (a joint moves no mass), expected a positive definite M") from None

@@ -102,3 +102,11 @@ class NotBuiltError(BackhoeError, ImportError):
         super().__init__(f"backhoe was imported from the source tree {folder}, where the compiled loop of "
                          "method 'paper' (_paper_kernel.c) is not built; run from another folder to use the "
                          "installed package, or build it here with `pip install -e .`")
+
+
+class ReferenceFileError(BackhoeError, ValueError):
+    """A reference-motion CSV (``simulate --csv``'s input) cannot be read or is malformed."""
+
+    def __init__(self, path: str, reason: str):
+        self.path, self.reason = path, reason
+        super().__init__(f"reference motion file {path}: {reason}")

@@ -165,3 +165,28 @@ def tip_position(model, q):
         pin.framesForwardKinematics(pm.model, pm.data, config)
         out[k] = pm.data.oMf[pm.tip_id].translation
     return out.reshape(batch + (3,))
+
+
+def forward_dynamics(model, q, v, tau, tip_force=None):
+    """a = M⁻¹ (tau - h - g + J_tipᵀ F) by Pinocchio's ABA, shape (B..., nq).
+
+    The tip force enters ``aba`` as ``fext``, built exactly as in
+    :func:`inverse_dynamics` (the force on the tip's body, in its joint's
+    local frame, after ``forwardKinematics``).
+    """
+    pm = model.pin_model
+    batch, (qs, vs, taus) = _states(q, v, tau)
+    configs = pm.configs(qs)
+    out = np.empty_like(qs)
+    mdl, data, aba = pm.model, pm.data, pin.aba
+    if tip_force is None:
+        for k, (config, vk, tk) in enumerate(zip(configs, vs, taus)):
+            out[k] = aba(mdl, data, config, vk, tk)
+    else:
+        forces = tip_force.reshape(-1, 3)
+        fext, joint, tip, oMi = _zero_forces(pm), pm.tip_joint, pm.tip_in_joint, data.oMi
+        for k, (config, vk, tk, force) in enumerate(zip(configs, vs, taus, forces)):
+            pin.forwardKinematics(mdl, data, config)
+            fext[joint] = tip.act(pin.Force(force @ oMi[joint].rotation, _NO_MOMENT))  # (Rᵀ F, r × Rᵀ F)
+            out[k] = aba(mdl, data, config, vk, tk, fext)
+    return out.reshape(batch + (q.shape[-1],))

@@ -1,1 +1,6 @@
-"""Forward dynamics, controllers, integrators and closed-loop runs."""
+"""Forward dynamics in closed loop: controllers, the RK4 integrator, batched runs (``backhoe.simulate``)."""
+
+from backhoe.simulation.results import Divergence, SaturationEvent, SimulationResult
+from backhoe.simulation.simulate import simulate
+
+__all__ = ["simulate", "SimulationResult", "SaturationEvent", "Divergence"]

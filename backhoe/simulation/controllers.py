@@ -1,0 +1,98 @@
+"""Joint-space tracking controllers: PD with gravity compensation, computed torque.
+
+A controller maps the measured state (q, v) and the reference (q_r, v_r,
+a_r) at one instant to joint torques, for a batch of N trajectories, each
+with its own gains.  Its model terms (g, or M, h and g) come from the same
+method as the plant it drives, so that a closed loop is one method through
+and through and the cross-method check compares whole loops.  Neither
+controller knows the soil force: it is the disturbance they reject.
+
+* **PD with gravity compensation**: ``tau = Kp (q_r - q) + Kd (v_r - v) + g(q)``,
+  Kp in N·m/rad, Kd in N·m·s/rad.
+* **Computed torque**: ``tau = M(q) (a_r + Kp (q_r - q) + Kd (v_r - v)) + h(q, v) + g(q)``,
+  i.e. the inverse dynamics of the commanded acceleration; Kp in 1/s², Kd
+  in 1/s.  Without disturbance and saturation the error obeys
+  ``ë + Kd ė + Kp e = 0``.
+
+Default gains put every joint's error dynamics at the natural frequency
+:data:`DEFAULT_FREQUENCY` with damping ratio :data:`DEFAULT_DAMPING`:
+computed torque ``Kp = ω²``, ``Kd = 2 ζ ω``; PD ``Kp = ω² m_i``,
+``Kd = 2 ζ ω m_i`` with ``m_i`` the largest diagonal entry ``M_ii`` of the
+joint over the reference motion (so that the stiffest joint-space pose is
+still at ω; other poses are stiffer in relative terms, still well inside
+RK4's stability region at dt = 1 ms: ω dt = 0.03).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from backhoe import api
+from backhoe.exceptions import StateError, UnknownNameError
+
+DEFAULT_FREQUENCY = 100.0  # rad/s, natural frequency of the error dynamics
+DEFAULT_DAMPING = 1.0     # critical damping: no overshoot of the reference
+_INERTIA_SAMPLES = 64     # reference poses over which M_ii is maximised for the PD defaults
+
+
+class PDGravity:
+    """``tau = Kp (q_r - q) + Kd (v_r - v) + g(q)``; gains (N, nq) in N·m/rad and N·m·s/rad."""
+
+    name = "pd"
+    gain_units = ("N·m/rad", "N·m·s/rad")
+
+    @staticmethod
+    def default_gains(model, method, reference_q, frequency=DEFAULT_FREQUENCY, damping=DEFAULT_DAMPING):
+        """(Kp, Kd), each (nq,), from the largest M_ii over ``reference_q`` (K, nq)."""
+        index = np.linspace(0, len(reference_q) - 1, min(len(reference_q), _INERTIA_SAMPLES)).round()
+        mass = api.mass_matrix(model, reference_q[index.astype(int)], method=method)
+        inertia = np.max(np.diagonal(mass, axis1=-2, axis2=-1), axis=0)
+        inertia = np.where(inertia > 0.0, inertia, np.max(inertia))  # a joint the method does not model
+        return frequency ** 2 * inertia, 2.0 * damping * frequency * inertia
+
+    @staticmethod
+    def torque(model, method, kp, kd, q, v, q_ref, v_ref, a_ref):
+        """Joint torques (N, nq), N·m."""
+        return kp * (q_ref - q) + kd * (v_ref - v) + api.gravity(model, q, method=method)
+
+
+class ComputedTorque:
+    """``tau = ID(q, v, a_r + Kp (q_r - q) + Kd (v_r - v))``; gains (N, nq) in 1/s² and 1/s."""
+
+    name = "computed-torque"
+    gain_units = ("1/s²", "1/s")
+
+    @staticmethod
+    def default_gains(model, method, reference_q, frequency=DEFAULT_FREQUENCY, damping=DEFAULT_DAMPING):
+        """(Kp, Kd), each (nq,)."""
+        ones = np.ones(model.nq)
+        return frequency ** 2 * ones, 2.0 * damping * frequency * ones
+
+    @staticmethod
+    def torque(model, method, kp, kd, q, v, q_ref, v_ref, a_ref):
+        """Joint torques (N, nq), N·m."""
+        command = a_ref + kp * (q_ref - q) + kd * (v_ref - v)
+        return api.inverse_dynamics(model, q, v, command, method=method)
+
+
+CONTROLLERS = {c.name: c for c in (PDGravity, ComputedTorque)}
+
+
+def controller(name: str):
+    """The controller class of a name; UnknownNameError listing the available ones."""
+    try:
+        return CONTROLLERS[name]
+    except (KeyError, TypeError):
+        raise UnknownNameError("controller", str(name), CONTROLLERS) from None
+
+
+def gains(value, name: str, default: np.ndarray, nq: int) -> np.ndarray:
+    """User gains (a number, (nq,) or (..., nq)), or ``default`` when None; StateError if negative."""
+    if value is None:
+        return default
+    if np.ndim(value) == 0 and isinstance(value, (int, float, np.number)):
+        value = np.full(nq, float(value))
+    array = api.as_state(value, name, nq, per="one gain per joint (or one number for all)")
+    if np.any(array < 0.0):
+        raise StateError(name, array.tolist(), "gains >= 0")
+    return array

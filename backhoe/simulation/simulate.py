@@ -1,0 +1,440 @@
+"""``backhoe.simulate``: the machine under a controller, tracking a reference, batched.
+
+Each RK4 step (:mod:`backhoe.simulation.integrators`) evaluates, at each of
+its four stages and for the whole batch at once: the reference (precomputed
+on the grid of half steps), the controller's torque, the actuator limits
+(a clip), the soil force at the simulated teeth, and one call of
+:func:`backhoe.forward_dynamics`.  The state of a trajectory is
+``(q, v, W)`` with ``W = ∫ tauᵀ v dt`` the actuators' work, integrated with
+the same order as the motion.
+
+Batches
+-------
+N trajectories run side by side on the batch axis: gains ``kp``, ``kd``
+(``(..., nq)``), payload masses (``(...)``) and initial states
+(``(..., nq)``) broadcast to one batch shape ``B``.  Trajectories with the
+same payload share a model and one dynamics call per stage.
+
+Divergence
+----------
+Before every stage the batch is checked: a trajectory whose state is not
+finite, or one of whose joints spins faster than ``max_speed``, stops at
+that instant with a :class:`~backhoe.simulation.results.Divergence` naming
+the time and the joint; the step is then redone for the others, which
+finish.  Its time series hold NaN from there on.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from backhoe import api, dynamics
+from backhoe.exceptions import BackhoeError, StateError
+from backhoe.simulation import controllers
+from backhoe.simulation.energy import kinetic_energy, potential_energy
+from backhoe.simulation.integrators import rk4_step
+from backhoe.simulation.payload import with_payload
+from backhoe.simulation.reference import reference_for
+from backhoe.simulation.results import Divergence, SaturationEvent, SimulationResult
+from backhoe.simulation.soil_contact import SoilContact, cycle_contact
+
+DEFAULT_DT = 1e-3           # s
+DEFAULT_RECORD_DT = 0.01    # s between recorded samples
+DEFAULT_MAX_SPEED = 100.0   # rad/s: far beyond any excavator joint, reached only by a blow-up
+
+
+class _Diverged(Exception):
+    """Raised by the right-hand side when stage states leave the bounds."""
+
+    def __init__(self, rows, stage, reasons):
+        self.rows, self.stage, self.reasons = rows, stage, reasons
+
+
+def _check_dt(dt) -> float:
+    try:
+        dt = float(dt)
+    except (TypeError, ValueError):
+        raise StateError("dt", repr(dt), "a time step > 0 s") from None
+    if not math.isfinite(dt) or dt <= 0.0:
+        raise StateError("dt", repr(dt), "a time step > 0 s")
+    return dt
+
+
+def _limits_function(model, torque_limits):
+    """(description, callable(model, q) -> (lower, upper) or None)."""
+    if isinstance(torque_limits, str) and torque_limits == "cylinders":
+        if getattr(model, "actuators", None) is None:
+            return "none (the model declares no cylinders)", None
+        from backhoe.actuation import joint_torque_limits
+        return "cylinders at working pressure", joint_torque_limits
+    if torque_limits is None:
+        return "none", None
+    if callable(torque_limits):
+        return "given function", lambda m, q: torque_limits(q)
+    bounds = np.asarray(torque_limits, dtype=float)
+    if bounds.shape != (2, model.nq) or np.any(np.isnan(bounds)) or np.any(bounds[0] > bounds[1]):
+        raise StateError("torque_limits", f"shape {bounds.shape}" if bounds.shape != (2, model.nq)
+                         else bounds.tolist(), f"'cylinders', None, a function of q, or (lower, upper) of "
+                         f"shape (2, {model.nq}), N·m, lower <= upper")
+    return "given bounds", lambda m, q: (bounds[0], bounds[1])
+
+
+def _soil_for(model, reference, soil):
+    """(description, SoilContact or None)."""
+    if isinstance(soil, SoilContact):
+        return "given profile at the simulated teeth", soil
+    if soil == "auto":
+        soil = "cycle" if reference.cycle is not None else None
+    if soil is None or soil == "none":
+        return "none", None
+    if soil == "cycle":
+        if reference.cycle is None:
+            raise BackhoeError(f"soil 'cycle' needs a digging cycle as the reference, got {reference.name}")
+        return "the cycle's profile at the simulated teeth", cycle_contact(model.chain, reference.cycle)
+    raise BackhoeError(f"soil: got {soil!r}, expected 'auto', 'cycle', 'none' or a SoilContact")
+
+
+class _Batch:
+    """The per-trajectory parameters of the rows still running, grouped by model."""
+
+    def __init__(self, models, model_index, kp, kd):
+        self.models, self.model_index, self.kp, self.kd = models, model_index, kp, kd
+        self.select(np.arange(len(model_index)))
+
+    def select(self, rows):
+        self.rows = rows
+        self.kp_rows, self.kd_rows = self.kp[rows], self.kd[rows]
+        index = self.model_index[rows]
+        if len(self.models) == 1:
+            self.groups = [(self.models[0], slice(None))]
+        else:
+            self.groups = [(m, np.flatnonzero(index == k)) for k, m in enumerate(self.models)
+                           if np.any(index == k)]
+
+
+class _ClosedLoop:
+    """The right-hand side of the closed loop on the grid of half steps."""
+
+    def __init__(self, model, method, control, batch, grid, limits, contact):
+        self.model, self.method, self.control, self.batch = model, method, control, batch
+        self.q_ref, self.v_ref, self.a_ref, self.soil_factor = grid
+        self.limits, self.contact = limits, contact
+        self.nq = model.nq
+        self.max_speed = DEFAULT_MAX_SPEED
+        self.first = None  # (tau_command, tau, a, force) of a step's first stage, for the record
+
+    def _check(self, stage, q, v):
+        speed = np.abs(v)
+        if speed.max(initial=0.0) <= self.max_speed and math.isfinite(q.sum()):
+            return
+        bad_speed = ~(speed <= self.max_speed)
+        bad = bad_speed.any(axis=1) | ~np.isfinite(q).all(axis=1)
+        reasons = []
+        for row in np.flatnonzero(bad):
+            if not np.isfinite(q[row]).all() or not np.isfinite(v[row]).all():
+                joint = int(np.argmax(~(np.isfinite(q[row]) & np.isfinite(v[row]))))
+                reasons.append((joint, "has a non-finite state"))
+            else:
+                joint = int(np.argmax(speed[row]))
+                reasons.append((joint, f"spins at {speed[row, joint]:.4g} rad/s, beyond {self.max_speed:g} rad/s"))
+        raise _Diverged(np.flatnonzero(bad), stage, reasons)
+
+    def _by_group(self, function, *arrays):
+        groups = self.batch.groups
+        if len(groups) == 1:
+            return function(groups[0][0], *arrays)
+        parts = [(rows, function(m, *(None if x is None else x[rows] for x in arrays))) for m, rows in groups]
+        out = np.empty((len(arrays[0]),) + parts[0][1].shape[1:])
+        for rows, part in parts:
+            out[rows] = part
+        return out
+
+    def _limits(self, q):
+        """(lower, upper), each (N, nq), N·m, from each group's model."""
+        groups = self.batch.groups
+        if len(groups) == 1:
+            return self.limits(groups[0][0], q)
+        lower, upper = np.empty(q.shape), np.empty(q.shape)
+        for m, rows in groups:
+            lower[rows], upper[rows] = self.limits(m, q[rows])
+        return lower, upper
+
+    def derivative(self, stage, x):
+        nq = self.nq
+        q, v = x[:, :nq], x[:, nq:2 * nq]
+        self._check(stage, q, v)
+        control, method, kp, kd = self.control, self.method, self.batch.kp_rows, self.batch.kd_rows
+        q_ref, v_ref, a_ref = self.q_ref[stage], self.v_ref[stage], self.a_ref[stage]
+        if len(self.batch.groups) == 1:
+            command = control.torque(self.batch.groups[0][0], method, kp, kd, q, v, q_ref, v_ref, a_ref)
+        else:
+            command = self._by_group(lambda m, q, v, kp, kd: control.torque(m, method, kp, kd, q, v, q_ref, v_ref,
+                                                                             a_ref), q, v, kp, kd)
+        tau = command
+        if self.limits is not None:
+            lower, upper = self._limits(q)
+            tau = np.minimum(np.maximum(command, lower), upper)
+        factor = self.soil_factor[stage]
+        force = None if factor == 0.0 else self.contact.force(self.model.chain, factor, q)
+        a = self._by_group(lambda m, q, v, tau, force: api.forward_dynamics(
+            m, q, v, tau, method=method, tip_force=force), q, v, tau, force)
+        if self.first is None:
+            self.first = (command, tau, a, force)
+        return np.concatenate([v, a, np.einsum("ij,ij->i", tau, v)[:, None]], axis=1)
+
+
+class _Recorder:
+    """Time series at every ``every``-th step, running measures at every step, saturation events."""
+
+    def __init__(self, n_rows, nq, n_steps, every, dt, t0, joint_names, batch_shape):
+        self.every, self.dt, self.t0 = every, dt, t0
+        self.joint_names, self.batch_shape = joint_names, batch_shape
+        self.steps_recorded = list(range(0, n_steps, every)) + [n_steps]
+        size = len(self.steps_recorded)
+        self.series = {k: np.full((size, n_rows, nq), np.nan) for k in ("q", "v", "a", "tau", "tau_command")}
+        self.series["force"] = np.full((size, n_rows, 3), np.nan)
+        self.series["work"] = np.full((size, n_rows), np.nan)
+        self.error_max = np.zeros((n_rows, nq))
+        self.error_sq = np.zeros((n_rows, nq))
+        self.tau_peak = np.zeros((n_rows, nq))
+        self.samples = np.zeros(n_rows)
+        self.steps = np.zeros(n_rows, dtype=int)
+        self.saturated = np.zeros((n_rows, nq), dtype=bool)
+        self.open_events = {}  # (row, joint) -> [start, peak excess]
+        self.events = []
+
+    def index(self, row) -> tuple:
+        return tuple(int(i) for i in np.unravel_index(row, self.batch_shape)) if self.batch_shape else ()
+
+    def take(self, step, rows, x, last, q_ref, nq):
+        """Measures at the start of ``step`` (or the final state) for the running ``rows``."""
+        command, tau, a, force = last
+        q = x[:, :nq]
+        error = q_ref - q
+        self.error_max[rows] = np.maximum(self.error_max[rows], np.abs(error))
+        self.error_sq[rows] += error * error
+        self.samples[rows] += 1
+        self.tau_peak[rows] = np.maximum(self.tau_peak[rows], np.abs(tau))
+        if tau is not command:
+            self._saturation(step, rows, command, tau)
+        if step % self.every == 0 or step == self.steps_recorded[-1]:
+            k = step // self.every if step % self.every == 0 else len(self.steps_recorded) - 1
+            s = self.series
+            s["q"][k, rows], s["v"][k, rows], s["a"][k, rows] = q, x[:, nq:2 * nq], a
+            s["tau"][k, rows], s["tau_command"][k, rows], s["work"][k, rows] = tau, command, x[:, -1]
+            s["force"][k, rows] = 0.0 if force is None else force
+
+    def _saturation(self, step, rows, command, tau):
+        now = command != tau
+        rows = np.arange(len(self.steps))[rows]
+        changed = now != self.saturated[rows]
+        excess = np.abs(command - tau)
+        for (r, j) in zip(*np.nonzero(now)):
+            key = (rows[r], j)
+            if key in self.open_events:
+                self.open_events[key][1] = max(self.open_events[key][1], excess[r, j])
+        for r, j in zip(*np.nonzero(changed)):
+            key = (rows[r], j)
+            if now[r, j]:
+                self.open_events[key] = [self.t0 + step * self.dt, excess[r, j]]
+            else:
+                self._close(key, self.t0 + step * self.dt)
+        self.saturated[rows] = now
+
+    def _close(self, key, end):
+        start, peak = self.open_events.pop(key)
+        row, joint = key
+        self.events.append(SaturationEvent(self.index(row), self.joint_names[joint], start, end, float(peak)))
+
+    def close_all(self, rows, end):
+        for key in [k for k in self.open_events if k[0] in set(int(r) for r in rows)]:
+            self._close(key, end)
+
+
+def _broadcast_batch(model, kp, kd, payload, q0, v0):
+    """Every per-trajectory input flattened to (N, ...) rows, and the batch shape."""
+    payload = np.asarray(payload, dtype=float)
+    shapes = [np.shape(x)[:-1] for x in (kp, kd, q0, v0) if x is not None] + [payload.shape]
+    try:
+        batch = np.broadcast_shapes(*shapes)
+    except ValueError:
+        raise StateError("batch", ", ".join(str(s) for s in shapes),
+                         "gains, payload and initial states whose batch shapes broadcast together") from None
+    n = int(np.prod(batch, dtype=int))
+
+    def rows(x, width):
+        return np.broadcast_to(x, batch + ((width,) if width else ())).reshape((n, width) if width else (n,))
+
+    return batch, n, rows
+
+
+def simulate(model, reference=None, *, controller: str = "pd", method: str = api.FORWARD_DEFAULT_METHOD,
+             dt: float = DEFAULT_DT, kp=None, kd=None, payload=0.0, q0=None, v0=None, soil="auto",
+             torque_limits="cylinders", record_every=None, max_speed: float = DEFAULT_MAX_SPEED):
+    """Integrate the machine in closed loop along a reference motion.
+
+    Parameters
+    ----------
+    model : Model
+    reference : None, path, Cycle, Trajectory or Reference
+        None: the digging cycle; a path: a CSV of q(t) (see
+        :mod:`backhoe.simulation.reference`).
+    controller : {"pd", "computed-torque"}
+        See :mod:`backhoe.simulation.controllers`.
+    method : str
+        The dynamics of the plant and of the controller's model terms.
+    dt : float
+        RK4 step, s, > 0.  The run covers the reference's span in
+        ``ceil(span / dt)`` steps (the reference holds still after its end).
+    kp, kd : array, shape (nq,) or (..., nq), or a number, optional
+        Gains (units of the controller); default: the controller's.
+    payload : float or array, shape (...)
+        Mass added at the bucket's COM, kg (:mod:`backhoe.simulation.payload`).
+    q0, v0 : array, shape (nq,) or (..., nq), optional
+        Initial state; default the reference's at its start.
+    soil : "auto", "cycle", "none" or SoilContact
+        "auto": the cycle's soil profile when the reference is the digging
+        cycle, none otherwise.
+    torque_limits : "cylinders", None, callable or array (2, nq)
+        "cylinders": :func:`backhoe.actuation.joint_torque_limits` where the
+        model declares cylinders (``model.actuators``), none otherwise; a
+        function of q (N, nq) giving (lower, upper); or constant bounds, N·m.
+    record_every : int, optional
+        Record the time series every this many steps (default: every
+        10 ms); measures use every step.
+    max_speed : float
+        rad/s; a joint faster than this stops its trajectory as diverged.
+
+    Returns
+    -------
+    SimulationResult
+        Time series of shape ``B + (T, nq)``, ``B`` the broadcast batch shape
+        of the gains, payload and initial states.
+    """
+    dt = _check_dt(dt)
+    control = controllers.controller(controller)
+    dynamics.backend(method)  # UnknownNameError listing the available ones, before any work
+    ref = reference_for(model, reference)
+    traj = ref.trajectory
+    t0, span = traj.start, traj.duration
+    n_steps = max(1, math.ceil(span / dt - 1e-9))
+    if record_every is None:
+        record_every = max(1, round(DEFAULT_RECORD_DT / dt))
+    if int(record_every) != record_every or record_every < 1:
+        raise StateError("record_every", repr(record_every), "a whole number of steps >= 1")
+    if not (math.isfinite(float(max_speed)) and max_speed > 0):
+        raise StateError("max_speed", repr(max_speed), "a speed > 0 rad/s")
+    q_grid, v_grid, a_grid = traj.evaluate(t0 + 0.5 * dt * np.arange(2 * n_steps + 1))
+
+    default_kp, default_kd = control.default_gains(model, method, q_grid)
+    kp = controllers.gains(kp, "kp", default_kp, model.nq)
+    kd = controllers.gains(kd, "kd", default_kd, model.nq)
+    q0 = q_grid[0] if q0 is None else api.as_state(q0, "q0", model.nq)
+    v0 = v_grid[0] if v0 is None else api.as_state(v0, "v0", model.nq)
+    batch_shape, n, rows_of = _broadcast_batch(model, kp, kd, payload, q0, v0)
+    payload_rows = rows_of(np.asarray(payload, dtype=float), 0)
+    masses, model_index = np.unique(payload_rows, return_inverse=True)
+    models = [with_payload(model, m) for m in masses]
+
+    limits_text, limits = _limits_function(model, torque_limits)
+    soil_text, contact = _soil_for(model, ref, soil)
+    factor = np.zeros(2 * n_steps + 1) if contact is None else contact.factor(
+        t0 + 0.5 * dt * np.arange(2 * n_steps + 1))
+    batch = _Batch(models, model_index.reshape(-1), rows_of(kp, model.nq).copy(), rows_of(kd, model.nq).copy())
+    loop = _ClosedLoop(model, method, control, batch, (q_grid, v_grid, a_grid, factor), limits, contact)
+    loop.max_speed = float(max_speed)
+    recorder = _Recorder(n, model.nq, n_steps, int(record_every), dt, t0, model.joint_names, batch_shape)
+    x = np.concatenate([rows_of(q0, model.nq), rows_of(v0, model.nq), np.zeros((n, 1))], axis=1)
+    divergences = _run(loop, recorder, batch, x, n_steps, dt, t0, q_grid)
+    return _result(model, models, ref, control, method, dt, recorder, batch, batch_shape, q_grid, v_grid,
+                   divergences, limits_text, soil_text, payload_rows)
+
+
+def _run(loop, recorder, batch, x, n_steps, dt, t0, q_grid):
+    """The time loop; returns the divergences."""
+    divergences, nq = [], loop.nq
+    rows = slice(None)  # all rows running: views, no gathering
+    step = 0
+    while step <= n_steps and len(batch.rows):
+        loop.first = None
+        try:
+            if step == n_steps:  # the final state: measures and torques, no step
+                loop.derivative(2 * step, x)
+                recorder.take(step, rows, x, loop.first, q_grid[2 * step], nq)
+                break
+            x_next = rk4_step(loop.derivative, x, dt, 2 * step, 2 * step + 1, 2 * step + 2)
+        except _Diverged as stop:
+            time = t0 + 0.5 * dt * stop.stage
+            lost = batch.rows[stop.rows]
+            for row, (joint, reason) in zip(lost, stop.reasons):
+                divergences.append(Divergence(recorder.index(row), time, loop.model.joint_names[joint], reason))
+            recorder.close_all(lost, time)
+            keep = np.setdiff1d(np.arange(len(batch.rows)), stop.rows)
+            x = x[keep]
+            batch.select(batch.rows[keep])
+            rows = batch.rows
+            continue
+        recorder.take(step, rows, x, loop.first, q_grid[2 * step], nq)
+        recorder.steps[rows] = step + 1
+        x = x_next
+        step += 1
+    return divergences
+
+
+def _result(model, models, ref, control, method, dt, recorder, batch, batch_shape, q_grid, v_grid,
+            divergences, limits_text, soil_text, payload_rows):
+    steps_recorded = np.array(recorder.steps_recorded)
+    time = recorder.t0 + dt * steps_recorded
+    nq = model.nq
+
+    def shaped(array):  # (T, N, ...) -> B + (T, ...)
+        return np.moveaxis(array, 0, 1).reshape(batch_shape + (len(time),) + array.shape[2:])
+
+    s = recorder.series
+    kinetic = np.full(s["work"].shape, np.nan)
+    potential = np.full(s["work"].shape, np.nan)
+    cylinder = _cylinder_forces(model, models, batch.model_index, s, method)
+    for k, m in enumerate(models):
+        rows = np.flatnonzero(batch.model_index == k)
+        q, v = s["q"][:, rows], s["v"][:, rows]
+        done = np.isfinite(q).all(axis=-1)
+        kinetic[:, rows] = np.where(done, kinetic_energy(m, np.where(done[..., None], q, 0.0),
+                                                         np.where(done[..., None], v, 0.0), method), np.nan)
+        potential[:, rows] = np.where(done, potential_energy(m.chain, np.where(done[..., None], q, 0.0)), np.nan)
+    samples = np.maximum(recorder.samples, 1)[:, None]
+    flat = (len(recorder.steps),)
+    return SimulationResult(
+        model.name, tuple(model.joint_names), method, control.name, ref.name, dt,
+        batch.kp.reshape(batch_shape + (nq,)), batch.kd.reshape(batch_shape + (nq,)),
+        payload_rows.reshape(batch_shape), time,
+        shaped(s["q"]), shaped(s["v"]), shaped(s["a"]), q_grid[2 * steps_recorded], v_grid[2 * steps_recorded],
+        shaped(s["tau"]), shaped(s["tau_command"]), shaped(s["force"]),
+        recorder.error_max.reshape(batch_shape + (nq,)),
+        np.sqrt(recorder.error_sq / samples).reshape(batch_shape + (nq,)),
+        recorder.tau_peak.reshape(batch_shape + (nq,)),
+        shaped(kinetic), shaped(potential), shaped(s["work"]),
+        recorder.steps.reshape(flat).reshape(batch_shape),
+        sorted(recorder.events, key=lambda e: (e.start, e.trajectory, e.joint)), divergences,
+        limits_text, soil_text, None if cylinder is None else shaped(cylinder))
+
+
+def _cylinder_forces(model, models, model_index, series, method):
+    """Cylinder forces (T, N, 3) N at the recorded samples, where the model has cylinders; else None."""
+    if getattr(model, "actuators", None) is None:
+        return None
+    import backhoe
+    forces_of = getattr(backhoe, "cylinder_forces", None)  # the actuation layer, where installed
+    if forces_of is None:
+        return None
+    q, v, a, force = series["q"], series["v"], series["a"], series["force"]
+    out = np.full(q.shape[:2] + (3,), np.nan)
+    for k, m in enumerate(models):
+        rows = np.flatnonzero(model_index == k)
+        done = np.isfinite(q[:, rows]).all(axis=-1)  # (T, R): samples before any stop
+        part = np.full(done.shape + (3,), np.nan)
+        part[done] = forces_of(m, q[:, rows][done], v[:, rows][done], a[:, rows][done],
+                               tip_force=force[:, rows][done], method=method)
+        out[:, rows] = part
+    return out
