@@ -118,7 +118,7 @@ def read_reference_csv(path, joint_names) -> Reference:
     steps = np.diff(t)
     if np.any(steps <= 0.0):
         k = int(np.argmax(steps <= 0.0))
-        raise ReferenceFileError(str(path), f"line {k + 3}: t = {t[k + 1]!r} after {t[k]!r}, expected "
+        raise ReferenceFileError(str(path), f"line {k + 3}: t = {float(t[k + 1])!r} after {float(t[k])!r}, expected "
                                  "strictly increasing times")
     derivatives = all(f"{x}_{j}" in header for x in ("v", "a") for j in joint_names)
     if not derivatives and len(t) > MAX_SPLINE_ROWS:

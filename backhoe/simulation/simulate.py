@@ -380,6 +380,7 @@ def _run(loop, recorder, batch, x, n_steps, dt, t0, q_grid):
         recorder.steps[rows] = step + 1
         x = x_next
         step += 1
+    recorder.close_all(batch.rows, t0 + n_steps * dt)  # saturated until the end
     return divergences
 
 

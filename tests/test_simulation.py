@@ -1,0 +1,278 @@
+"""Closed-loop simulation: RK4's order, energy, cross-method agreement, batches, divergence, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import backhoe
+from backhoe.motion.trajectory import paper_cycle, point_to_point
+from backhoe.simulation.energy import kinetic_energy, potential_energy
+from backhoe.simulation.integrators import rk4_step
+from backhoe.simulation.reference import hermite_path, read_reference_csv
+from backhoe.simulation.soil_contact import teeth_height
+from conftest import load_named
+
+JOINTS = ("swing", "boom", "arm", "bucket")
+SLOW_GAINS = dict(kp=30.0 ** 2, kd=2 * 30.0)  # computed torque at 30 rad/s: accurate at dt = 10 ms
+
+
+@pytest.fixture(scope="module")
+def bh():
+    return load_named("patel2014")
+
+
+def short_reference(seconds=1.0):
+    """A 1 s rest-to-rest motion of boom, arm and bucket from the cycle's start pose."""
+    start = paper_cycle().trajectory.evaluate(0.0)[0]
+    return point_to_point(start, start + np.array([0.0, 0.3, 0.4, -0.5]), seconds, joint_names=JOINTS)
+
+
+# --------------------------------------------------------------------------
+# The integrator
+
+
+def test_rk4_order_on_the_harmonic_oscillator():
+    # x'' = -x from (1, 0): exact x(t) = cos t, v = -sin t
+    def error(dt):
+        x = np.array([[1.0, 0.0]])
+        for _ in range(round(2.0 / dt)):
+            x = rk4_step(lambda t, y: np.column_stack([y[:, 1], -y[:, 0]]), x, dt, 0, 0, 0)
+        return np.abs(x[0] - [np.cos(2.0), -np.sin(2.0)]).max()
+    ratios = [error(dt) / error(dt / 2) for dt in (0.2, 0.1, 0.05)]
+    assert all(14.0 < r < 18.0 for r in ratios), ratios
+
+
+def test_rk4_order_on_the_free_backhoe(bh):
+    # zero torque, no soil: the arm falls from a pose with some speed; errors against dt = 1.25 ms
+    q0 = np.array([0.1, 0.3, -1.2, -0.8])
+    v0 = np.array([0.5, 0.2, -0.4, 0.6])
+
+    def run(dt, seconds=0.4):
+        x = np.concatenate([q0, v0])[None]
+        f = lambda t, y: np.concatenate([y[:, 4:], backhoe.forward_dynamics(bh, y[:, :4], y[:, 4:], 0.0 * y[:, 4:])],
+                                        axis=1)
+        for _ in range(round(seconds / dt)):
+            x = rk4_step(f, x, dt, 0, 0, 0)
+        return x[0]
+    reference = run(0.00125)
+    errors = [np.abs(run(dt) - reference).max() for dt in (0.02, 0.01, 0.005)]
+    ratios = [errors[0] / errors[1], errors[1] / errors[2]]
+    assert all(12.0 < r < 20.0 for r in ratios), (errors, ratios)
+
+
+def test_energy_drift_with_zero_torque_follows_the_order(bh):
+    # torque limits (0, 0) clip every command: the machine swings freely for 10 s about the hanging
+    # pose (boom straight down), no soil
+    hang = [0.0, -np.pi / 2, 0.0, 0.0]
+    reference = point_to_point(hang, hang, 10.0, joint_names=JOINTS)
+    drift = {}
+    for dt in (0.008, 0.004):
+        run = backhoe.simulate(bh, reference, dt=dt, soil="none", torque_limits=np.zeros((2, 4)),
+                               v0=[0.5, 0.8, -1.0, 1.5], record_every=round(0.04 / dt))
+        assert np.all(run.tau == 0.0) and np.all(run.actuator_work == 0.0)
+        energy = run.kinetic + run.potential
+        drift[dt] = np.abs(energy - energy[0]).max()
+        scale = np.abs(run.kinetic).max()
+    # RK4's global error is O(dt⁴), so the drift must shrink at least ~16x when dt halves (for
+    # near-harmonic motion RK4's energy error is one order smaller still, O(dt⁵): up to 32x)
+    assert 14.0 < drift[0.008] / drift[0.004] < 40.0, drift
+    assert drift[0.004] < 1e-8 * scale, (drift, scale)
+
+
+# --------------------------------------------------------------------------
+# The closed loop
+
+
+def test_computed_torque_tracks_exactly_without_disturbance(bh):
+    # the model in the controller is the plant's: the error obeys e'' + Kd e' + Kp e = 0 from e = 0
+    run = backhoe.simulate(bh, controller="computed-torque", method="paper", dt=0.01, soil="none",
+                           torque_limits=None, **SLOW_GAINS)
+    assert run.error_max.max() < 1e-7, run.error_max
+
+
+def test_pd_with_gravity_holds_a_pose_without_error(bh):
+    start = paper_cycle().trajectory.evaluate(0.0)[0]
+    hold = point_to_point(start, start, 0.5, joint_names=JOINTS)
+    run = backhoe.simulate(bh, hold, controller="pd", method="lagrange_euler", dt=0.01, soil="none")
+    assert run.error_max.max() < 1e-10  # g(q) cancels gravity exactly: nothing moves
+
+
+def test_methods_agree_over_the_whole_cycle(bh):
+    # dt = 20 ms keeps the test short; `backhoe simulate --methods` measures it at 1 ms
+    runs = [backhoe.simulate(bh, controller="computed-torque", method=m, dt=0.02, **SLOW_GAINS)
+            for m in backhoe.METHODS]
+    reference = runs[0]
+    assert reference.force.any()  # the soil does push: the comparison includes it
+    for run in runs[1:]:
+        assert np.abs(run.q - reference.q).max() < 1e-8, (run.method, np.abs(run.q - reference.q).max())
+        assert np.abs(run.v - reference.v).max() < 1e-7
+
+
+def test_soil_force_follows_the_simulated_teeth(bh):
+    # PD at 30 rad/s lags the reference: the teeth enter and leave the ground at other times than its
+    from backhoe.simulation.controllers import PDGravity
+    from backhoe.simulation.soil_contact import cycle_contact
+    cycle = paper_cycle()
+    kp, kd = PDGravity.default_gains(bh, "pinocchio", cycle.trajectory.sample(100)[1], frequency=30.0)
+    run = backhoe.simulate(bh, controller="pd", dt=0.01, kp=kp, kd=kd)
+    contact = cycle_contact(bh.chain, cycle)
+    pushing = np.linalg.norm(run.force, axis=-1) > 0.0
+    below = teeth_height(bh.chain, run.q) < 0.0
+    assert np.array_equal(pushing, below & (contact.factor(run.time) > 0.0))
+    assert pushing.any() and not pushing.all()
+
+
+# --------------------------------------------------------------------------
+# Batches and divergence
+
+
+def test_batched_sweep_equals_one_by_one_runs(bh):
+    reference = short_reference()
+    omega = np.array([20.0, 40.0, 60.0])[:, None] * np.ones(4)
+    payload = np.array([0.0, 80.0, 150.0])
+    batch = backhoe.simulate(bh, reference, controller="computed-torque", method="newton_euler", dt=0.005,
+                             kp=omega ** 2, kd=2 * omega, payload=payload)
+    assert batch.q.shape == (3, len(batch.time), 4) and batch.error_max.shape == (3, 4)
+    for k in range(3):
+        one = backhoe.simulate(bh, reference, controller="computed-torque", method="newton_euler", dt=0.005,
+                               kp=omega[k] ** 2, kd=2 * omega[k], payload=payload[k])
+        assert one.q.shape == (len(one.time), 4)
+        for name in ("q", "v", "tau", "error_max", "error_rms", "kinetic", "potential", "actuator_work"):
+            assert np.allclose(getattr(batch, name)[k], getattr(one, name), rtol=1e-12, atol=1e-12), name
+
+
+def test_payload_is_felt(bh):
+    runs = backhoe.simulate(bh, short_reference(), controller="pd", method="newton_euler", dt=0.005,
+                            payload=[0.0, 200.0], soil="none")
+    assert np.all(runs.tau_peak[1, 1:] > runs.tau_peak[0, 1:])  # boom, arm, bucket carry more
+    static = backhoe.gravity(bh, runs.q_ref[0], method="newton_euler")
+    heavier = backhoe.gravity(backhoe.simulation.payload.with_payload(bh, 200.0), runs.q_ref[0],
+                              method="pinocchio")
+    assert np.allclose(runs.tau[1, 0, 1:], heavier[1:], rtol=1e-9)  # at t = 0 the PD adds only g(q)
+    assert not np.allclose(heavier, static)
+
+
+def test_a_diverging_trajectory_stops_alone(bh):
+    reference = short_reference()
+    omega = np.array([30.0, 1500.0, 50.0])[:, None] * np.ones(4)  # ω dt = 3 at 1500 rad/s: RK4 unstable
+    runs = backhoe.simulate(bh, reference, controller="computed-torque", method="newton_euler", dt=0.002,
+                            kp=omega ** 2, kd=2 * omega, q0=reference.evaluate(0.0)[0] + 0.01)
+    assert len(runs.divergences) == 1
+    stop = runs.divergences[0]
+    assert stop.trajectory == (1,) and 0.0 < stop.time < 1.0 and stop.joint in JOINTS
+    assert f"trajectory (1,) diverged at t = {stop.time:.4f} s: joint {stop.joint}" in str(stop)
+    n_steps = 500
+    assert runs.steps.tolist()[0] == runs.steps.tolist()[2] == n_steps and runs.steps[1] < n_steps
+    assert np.isnan(runs.q[1, -1]).all() and np.isfinite(runs.q[[0, 2]]).all()
+    alone = backhoe.simulate(bh, reference, controller="computed-torque", method="newton_euler", dt=0.002,
+                             kp=omega[2] ** 2, kd=2 * omega[2], q0=reference.evaluate(0.0)[0] + 0.01)
+    assert np.allclose(runs.q[2], alone.q, rtol=1e-12, atol=1e-12)
+
+
+def test_saturation_is_reported_when_and_where(bh):
+    limits = np.array([[-1e9, -500.0, -1e9, -1e9], [1e9, 500.0, 1e9, 1e9]])  # the boom cannot hold the arm
+    run = backhoe.simulate(bh, short_reference(), method="newton_euler", dt=0.005, soil="none",
+                           torque_limits=limits, record_every=1)
+    assert run.torque_limits == "given bounds"
+    assert np.all(np.abs(run.tau[:, 1]) <= 500.0) and np.all(run.tau[:, 0] == run.tau_command[:, 0])
+    assert run.saturations and {e.joint for e in run.saturations} == {"boom"}
+    first = run.saturations[0]
+    outside = np.abs(run.tau_command[:, 1]) > 500.0
+    assert first.start == pytest.approx(run.time[np.argmax(outside)], abs=1e-12)
+    assert "boom torque saturated from t = " in str(first)
+    called = []
+
+    def by_pose(q):  # the same bounds as a function of the pose
+        called.append(q.shape)
+        return limits[0], limits[1]
+    again = backhoe.simulate(bh, short_reference(), method="newton_euler", dt=0.005, soil="none",
+                             torque_limits=by_pose, record_every=1)
+    assert called and np.array_equal(again.q, run.q)
+
+
+# --------------------------------------------------------------------------
+# Energy and the reference
+
+
+def test_energy_functions_by_hand():
+    # one link, 2 kg, COM 0.5 m along x from a joint about -y at the origin: V = m g 0.5 sin(q)
+    chain = load_named("double_pendulum").chain
+    q = np.zeros(chain.nq)
+    v = np.zeros(chain.nq)
+    assert kinetic_energy(load_named("double_pendulum"), q, v, "newton_euler") == 0.0
+    model = load_named("patel2014")
+    q = np.array([0.0, 0.0, 0.0, 0.0])
+    expected = 0.0
+    height = 0.0
+    for joint, body in zip(model.chain.joints, model.chain.bodies):  # q = 0: every frame unrotated
+        height += joint.origin[2, 3]
+        expected += body.mass * 9.81 * (height + body.com[2]) if np.allclose(joint.origin[:3, :3], np.eye(3)) \
+            else np.nan
+    if np.isfinite(expected):
+        assert potential_energy(model.chain, q) == pytest.approx(expected, rel=1e-12)
+    # g(q) = dV/dq, by central differences, on random poses
+    rng = np.random.default_rng(2)
+    for qk in rng.uniform(-2, 2, (5, 4)):
+        step = 1e-6
+        numeric = [(potential_energy(model.chain, qk + step * e) - potential_energy(model.chain, qk - step * e))
+                   / (2 * step) for e in np.eye(4)]
+        assert np.allclose(numeric, backhoe.gravity(model, qk, method="pinocchio"), rtol=1e-6, atol=1e-5)
+
+
+def test_hermite_rows_match_the_waypoint_spline():
+    t = np.array([0.0, 0.4, 1.0, 1.3])
+    q, v, a = np.array([0.1, 0.5, -0.2, 0.3]), np.array([0.0, 1.0, -0.5, 0.0]), np.array([0.0, 2.0, 1.0, 0.0])
+    from backhoe.motion.trajectory import through_waypoints
+    ours, theirs = hermite_path(t, q, v, a), through_waypoints(t, q, v, a)
+    grid = np.linspace(-0.1, 1.4, 301)
+    for x, y in zip(ours.evaluate(grid), theirs.evaluate(grid)):
+        assert np.allclose(x, y, rtol=1e-10, atol=1e-10)
+
+
+def test_cycle_csv_as_reference(bh, tmp_path):
+    from backhoe.cli import main
+    path = tmp_path / "cycle.csv"
+    assert main(["cycle", "--samples", "300", "--csv", str(path), "--methods", "newton_euler"]) == 0
+    ref = read_reference_csv(path, JOINTS)
+    cycle = paper_cycle().trajectory
+    grid = np.linspace(cycle.start, cycle.end, 997)
+    assert np.abs(ref.trajectory.evaluate(grid)[0] - cycle.evaluate(grid)[0]).max() < 1e-5
+
+
+@pytest.mark.parametrize("text, match", [
+    ("t,q_swing,q_boom,q_arm\n0,0,0,0\n1,0,0,0\n", r"missing column\(s\) q_bucket"),
+    ("t,q_swing,q_boom,q_arm,q_bucket\n0,0,0,0,0\n0,0,0,0,0\n", r"line 3: t = 0.0 after 0.0, expected strictly"),
+    ("t,q_swing,q_boom,q_arm,q_bucket\n0,0,0,0,0\n1,0,x,0,0\n", r"line 3, column q_boom: got 'x'"),
+    ("t,q_swing,q_boom,q_arm,q_bucket\n0,0,0,0,0\n", r"1 data row\(s\), expected a header and at least 2"),
+    ("t,q_swing,q_boom,q_arm,q_bucket\n0,0,0,0,0\n1,0,nan,0,0\n", r"got 'nan', expected a finite number"),
+])
+def test_bad_reference_csv(bh, tmp_path, text, match):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    with pytest.raises(backhoe.BackhoeError, match=match):
+        backhoe.simulate(bh, str(path))
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(dt=0.0), r"dt: got 0.0, expected a time step > 0 s"),
+    (dict(dt=-1e-3), r"dt: got -0.001"),
+    (dict(dt=float("nan")), r"dt: got nan"),
+    (dict(controller="lqr"), r"unknown controller 'lqr'; available: pd, computed-torque"),
+    (dict(method="rk"), r"unknown method 'rk'"),
+    (dict(kp=[1.0, 2.0]), r"kp: got shape \(2,\), expected shape \(\.\.\., 4\)"),
+    (dict(kd=-1.0), r"kd: got .*expected gains >= 0"),
+    (dict(payload=-5.0), r"payload: got -5.0, expected a mass >= 0 kg"),
+    (dict(kp=np.ones((2, 4)), payload=np.ones(3)), r"batch: got \(2,\), .*\(3,\), expected gains, payload and initial states"),
+    (dict(torque_limits=np.ones((3, 4))), r"torque_limits: got shape \(3, 4\)"),
+    (dict(soil="clay"), r"soil: got 'clay'"),
+    (dict(reference=42), r"reference: got int"),
+])
+def test_bad_simulation_input(bh, kwargs, match):
+    with pytest.raises(backhoe.BackhoeError, match=match):
+        backhoe.simulate(bh, kwargs.pop("reference", short_reference(0.05)), **kwargs)
+
+
+def test_missing_reference_file(bh, tmp_path):
+    with pytest.raises(backhoe.BackhoeError, match=r"reference motion file .*nope.csv: no such file"):
+        backhoe.simulate(bh, str(tmp_path / "nope.csv"))
