@@ -122,6 +122,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_methods(p, "comma-separated methods (default: every available one)")
     _add_format(p)
 
+    _add_simulate_parser(sub)
+
     p = sub.add_parser("urdf", help="write the URDF of a model")
     _add_model(p)
     p.add_argument("-o", "--output", metavar="FILE", help="output file (default: stdout)")
@@ -132,6 +134,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", metavar="FILE", help="output file (default: stdout)")
     p.add_argument("--force", action="store_true", help="overwrite FILE if it exists")
     return parser
+
+
+def _add_simulate_parser(sub):
+    from backhoe.simulation.controllers import CONTROLLERS
+    p = sub.add_parser("simulate", help="the machine in closed loop along the digging cycle (forward dynamics, RK4)")
+    _add_model(p)
+    p.add_argument("--controller", choices=tuple(CONTROLLERS), default="pd",
+                   help="PD with gravity compensation, or computed torque (default pd)")
+    p.add_argument("--dt", type=_positive_float, default=1e-3, metavar="S", help="RK4 step, s (default 0.001)")
+    _add_methods(p, "comma-separated methods: the first runs the reported loop, the others the same loop "
+                    "for comparison (default pinocchio)")
+    p.add_argument("--reference", metavar="FILE.csv",
+                   help="track q(t) from a CSV with the columns of `backhoe cycle --csv` (default: the digging cycle)")
+    p.add_argument("--soil", choices=("auto", "cycle", "none"), default="auto",
+                   help="soil force: the cycle's profile at the simulated teeth (auto: with the digging cycle)")
+    p.add_argument("--payload", type=_finite_float, default=0.0, metavar="KG",
+                   help="mass added at the bucket's COM, kg (default 0)")
+    p.add_argument("--plot", metavar="FILE.png", help="write a PNG: reference vs simulated, torques, saturations")
+    p.add_argument("--csv", metavar="FILE", help="write the time series as CSV")
+    _add_format(p)
 
 
 # --------------------------------------------------------------------------
@@ -246,6 +268,15 @@ def _cmd_cycle(args):
     return model, cycle_report(model, methods, args.samples, plot=args.plot, csv_path=args.csv)
 
 
+def _cmd_simulate(args):
+    from backhoe.api import FORWARD_DEFAULT_METHOD
+    from backhoe.reports.simulate import simulate_report
+    model = load_model_from_args(args)
+    methods = methods_from_args(args.methods, (FORWARD_DEFAULT_METHOD,))
+    return model, simulate_report(model, methods, args.controller, args.dt, reference=args.reference,
+                                  soil=args.soil, payload=args.payload, plot=args.plot, csv_path=args.csv)
+
+
 def _write_or_print(text: str, path, force: bool = True):
     from pathlib import Path
 
@@ -274,6 +305,7 @@ def _cmd_params(args):
 
 
 _REPORT_COMMANDS = {"compare": _cmd_compare, "check": _cmd_check, "audit": _cmd_audit, "cycle": _cmd_cycle}
+_REPORT_COMMANDS["simulate"] = _cmd_simulate
 _FILE_COMMANDS = {"urdf": _cmd_urdf, "params": _cmd_params}
 
 

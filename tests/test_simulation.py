@@ -276,3 +276,64 @@ def test_bad_simulation_input(bh, kwargs, match):
 def test_missing_reference_file(bh, tmp_path):
     with pytest.raises(backhoe.BackhoeError, match=r"reference motion file .*nope.csv: no such file"):
         backhoe.simulate(bh, str(tmp_path / "nope.csv"))
+
+
+# --------------------------------------------------------------------------
+# Command line
+
+
+def _cli(capsys, *argv):
+    from backhoe.cli import main
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_cli_json_csv_and_method_differences(capsys, tmp_path):
+    import json
+    csv_path = tmp_path / "sim.csv"
+    code, out, err = _cli(capsys, "simulate", "--controller", "computed-torque", "--dt", "0.01",
+                          "--methods", "pinocchio,newton_euler", "--csv", str(csv_path), "--format", "json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["methods"] == ["pinocchio", "newton_euler"] and data["steps"] == 1307
+    assert data["method_differences"]["pinocchio vs newton_euler"]["q_rad"] < 1e-8
+    assert set(data["joints"]["bucket"]) >= {"error_max_rad", "error_rms_rad", "tau_peak_Nm"}
+    rows = csv_path.read_text().splitlines()
+    assert rows[0].split(",")[:2] == ["t", "q_ref_swing"] and len(rows) == 1 + 1308  # every 10 ms and the end
+    first = csv_path.read_bytes()
+    assert _cli(capsys, "simulate", "--controller", "computed-torque", "--dt", "0.01", "--methods",
+                "pinocchio,newton_euler", "--csv", str(csv_path))[0] == 0
+    assert csv_path.read_bytes() == first  # deterministic
+
+
+def test_cli_reports_a_divergence_and_exits_1(capsys):
+    code, out, err = _cli(capsys, "simulate", "--dt", "0.01")  # PD at 100 rad/s: RK4 unstable at 10 ms
+    assert code == 1
+    assert "divergence: the simulation diverged at t = " in out and "joint bucket" in out
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["--dt", "0"], r"--dt: got '0', expected a number > 0"),
+    (["--dt", "-1"], r"--dt: got '-1', expected a number > 0"),
+    (["--controller", "lqr"], r"argument --controller: invalid choice: 'lqr'"),
+    (["--methods", "rk4"], r"unknown method 'rk4'; available"),
+    (["--payload", "-3"], r"payload: got -3.0, expected a mass >= 0 kg"),
+    (["--reference", "/nonexistent/ref.csv"], r"reference motion file /nonexistent/ref.csv: no such file"),
+])
+def test_cli_bad_input_is_one_line(capsys, argv, match):
+    import re
+    try:
+        code, out, err = _cli(capsys, "simulate", *argv)
+    except SystemExit as stop:  # argparse
+        code, (out, err) = stop.code, capsys.readouterr()
+    assert code == 2 and out == ""
+    assert len(err.strip().splitlines()) == 1 and re.search(match, err), err
+
+
+def test_cli_bad_reference_csv(capsys, tmp_path):
+    path = tmp_path / "ref.csv"
+    path.write_text("t,q_swing\n0,0\n1,0\n")
+    code, out, err = _cli(capsys, "simulate", "--reference", str(path))
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "missing column(s) q_boom, q_arm, q_bucket" in err

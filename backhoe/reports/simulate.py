@@ -1,0 +1,136 @@
+"""The ``backhoe simulate`` report: tracking, torques, saturations, energy, method agreement.
+
+The first method runs the closed loop that is reported; every further
+method runs the same loop with its own forward dynamics (and its own model
+terms in the controller), and the report gives the largest differences of
+the trajectories.  The run fails (exit code 1) when a trajectory diverged or
+two methods' angles differ by more than :data:`AGREEMENT_RAD` anywhere.
+
+CSV columns, one row per recorded instant: ``t`` (s); ``q_ref_<joint>``,
+``q_<joint>`` (rad), ``v_<joint>`` (rad/s), ``tau_<joint>`` (applied, N·m),
+``tau_command_<joint>`` (N·m); ``Fx, Fy, Fz`` (soil force on the bucket,
+world, N); ``kinetic_J, potential_J, actuator_work_J``; ``F_cyl_<cylinder>``
+(N) where the model has cylinders; ``q_<method>_<joint>`` for every further
+method.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from backhoe.reports.report import Report, table
+from backhoe.simulation.results import max_trajectory_difference
+
+AGREEMENT_RAD = 1e-8
+CYLINDERS = ("boom", "arm", "bucket")
+
+
+def _csv_rows(result, others) -> list:
+    joints = result.joint_names
+    header = (["t"] + [f"q_ref_{j}" for j in joints] + [f"q_{j}" for j in joints] + [f"v_{j}" for j in joints]
+              + [f"tau_{j}" for j in joints] + [f"tau_command_{j}" for j in joints] + ["Fx", "Fy", "Fz"]
+              + ["kinetic_J", "potential_J", "actuator_work_J"])
+    columns = [result.time[:, None], result.q_ref, result.q, result.v, result.tau, result.tau_command,
+               result.force, result.kinetic[:, None], result.potential[:, None], result.actuator_work[:, None]]
+    if result.cylinder_forces is not None:
+        header += [f"F_cyl_{c}" for c in CYLINDERS]
+        columns.append(result.cylinder_forces)
+    for other in others:
+        header += [f"q_{other.method}_{j}" for j in joints]
+        columns.append(other.q)
+    valid = np.isfinite(result.q).all(axis=-1)  # a diverged run: the rows before it stopped
+    return [header] + [[float(x) for x in row] for row in np.column_stack(columns)[valid]]
+
+
+def _summary(result) -> dict:
+    joints = result.joint_names
+    per_joint = {j: {"error_max_rad": result.error_max[i], "error_rms_rad": result.error_rms[i],
+                     "tau_peak_Nm": result.tau_peak[i], "kp": result.kp[i], "kd": result.kd[i]}
+                 for i, j in enumerate(joints)}
+    last = int(np.flatnonzero(np.isfinite(result.kinetic))[-1])
+    out = {"method": result.method, "steps": int(result.steps), "joints": per_joint,
+           "energy_J": {"kinetic_end": result.kinetic[last], "potential_change": result.potential[last]
+                        - result.potential[0], "actuator_work": result.actuator_work[last],
+                        "balance_soil_work": result.energy_balance()[last]},
+           "saturations": [{"joint": e.joint, "start_s": e.start, "end_s": e.end, "peak_excess_Nm": e.peak_excess}
+                           for e in result.saturations],
+           "divergences": [{"time_s": d.time, "joint": d.joint, "reason": d.reason, "message": str(d)}
+                           for d in result.divergences]}
+    if result.cylinder_forces is not None:
+        out["cylinder_force_peak_N"] = {c: float(np.nanmax(np.abs(result.cylinder_forces[:, i])))
+                                        for i, c in enumerate(CYLINDERS)}
+    return out
+
+
+def _text(model, result, differences, units) -> str:
+    joints = result.joint_names
+    text = (f"model {model.name}: closed loop, controller {result.controller}, method {result.method}\n"
+            f"reference: {result.reference}; {int(result.steps)} RK4 steps of dt = {result.dt:g} s over "
+            f"{result.time[-1] - result.time[0]:.3f} s\n"
+            f"soil: {result.soil}; torque limits: {result.torque_limits}\n\n")
+    text += table(["joint", "error max [mrad]", "error RMS [mrad]", "peak |tau| [N·m]",
+                   f"kp [{units[0]}]", f"kd [{units[1]}]", "saturations"],
+                  [[j, f"{1e3 * result.error_max[i]:.4g}", f"{1e3 * result.error_rms[i]:.4g}",
+                    f"{result.tau_peak[i]:.1f}", f"{result.kp[i]:.4g}", f"{result.kd[i]:.4g}",
+                    str(sum(e.joint == j for e in result.saturations))] for i, j in enumerate(joints)])
+    summary = _summary(result)["energy_J"]
+    text += (f"\nenergy at the end [J]: kinetic {summary['kinetic_end']:.1f}, potential change "
+             f"{summary['potential_change']:.1f}, actuator work {summary['actuator_work']:.1f}, balance "
+             f"(soil work + integration error) {summary['balance_soil_work']:.1f}\n")
+    if result.cylinder_forces is not None:
+        peaks = _summary(result)["cylinder_force_peak_N"]
+        text += "peak cylinder force [N]: " + ", ".join(f"{c} {v:.0f}" for c, v in peaks.items()) + "\n"
+    for event in result.saturations:
+        text += f"saturation: {event}\n"
+    for stop in result.divergences:
+        text += f"divergence: {stop}\n"
+    if differences:
+        text += f"\nsame closed loop by the other methods (agreement required: {AGREEMENT_RAD:g} rad)\n"
+        text += table(["methods", "max |Δq| [rad]", "max |Δv| [rad/s]", "max |Δtau| [N·m]"],
+                      [[pair, f"{d['q_rad']:.3e}", f"{d['v_rad_s']:.3e}", f"{d['tau_Nm']:.3e}"]
+                       for pair, d in differences.items()])
+    return text
+
+
+def simulate_report(model, methods, controller: str, dt: float, reference=None, soil="auto", payload=0.0,
+                    plot=None, csv_path=None) -> Report:
+    """Run the closed loop with every method, write the CSV/PNG if asked, and build the report."""
+    from backhoe.fileio import check_writable, write_bytes_atomic, write_text_atomic
+    from backhoe.reports.report import to_csv
+    from backhoe.simulation import controllers, simulate
+    if plot is not None:
+        from backhoe.reports.plot import require_matplotlib
+        require_matplotlib()  # before any work
+    for path in (plot, csv_path):
+        if path is not None:
+            check_writable(path)
+    runs = [simulate(model, reference, controller=controller, method=m, dt=dt, soil=soil, payload=payload)
+            for m in methods]
+    result, others = runs[0], runs[1:]
+    differences = max_trajectory_difference(runs) if others else {}
+    failed = result.diverged or any(r.diverged for r in others) or any(
+        not d["q_rad"] <= AGREEMENT_RAD for d in differences.values())
+    rows = _csv_rows(result, others)
+    files = {}
+    if csv_path is not None:
+        write_text_atomic(csv_path, to_csv(rows))
+        files["csv"] = str(csv_path)
+    if plot is not None:
+        from backhoe.reports.sim_plot import simulation_figure_png
+        title = f"Closed-loop simulation: {result.controller} controller, model {model.name}, method {result.method}"
+        subtitle = (f"{result.reference}; RK4 dt = {result.dt:g} s; soil: {result.soil}; "
+                    f"torque limits: {result.torque_limits}; payload {float(payload):g} kg")
+        write_bytes_atomic(plot, simulation_figure_png(result, title, subtitle))
+        files["plot"] = str(plot)
+    for path in files.values():
+        print(f"wrote {path}", file=sys.stderr)
+    units = controllers.controller(controller).gain_units
+    data = {"model": model.name, "controller": result.controller, "reference": result.reference,
+            "dt_s": result.dt, "duration_s": float(result.time[-1] - result.time[0]), "methods": list(methods),
+            "soil": result.soil, "torque_limits": result.torque_limits, "payload_kg": float(payload),
+            "gain_units": {"kp": units[0], "kd": units[1]}, **_summary(result),
+            "method_differences": differences, "agreement_rad": AGREEMENT_RAD,
+            "others": {r.method: _summary(r) for r in others}, "csv_columns": rows[0], "files": files}
+    return Report(data, _text(model, result, differences, units), rows, failed=failed)
