@@ -127,6 +127,55 @@ def bench_robot(name: str, sizes, repeat: int) -> list:
     return rows
 
 
+SIM_DT = 1e-3  # s: the simulation rows run the 13.07 s digging cycle at 1 ms
+SIM_TARGETS_S = {"default": 2.0, "every method": 20.0, "batch": 60.0}
+
+
+def simulation_rows(batch: int = 1000) -> list:
+    """Wall time of closed-loop runs of the digging cycle, with ratios to a bare ``pin.aba`` loop
+    over as many states as the run has RK4 stages (52,280), timed in the same run."""
+    import pinocchio as pin
+    model = backhoe.load_model("patel2014")
+    pm = model.pin_model
+    stages = 4 * round(13.07 / SIM_DT)
+    q, v, a, _ = random_states(model, stages, seed=1, swing_at_rest=True)
+    configs = np.ascontiguousarray(pm.configs(q))
+    start = time.perf_counter()
+    for qk, vk, ak in zip(configs, v, a):
+        pin.aba(pm.model, pm.data, qk, vk, ak)
+    bare = time.perf_counter() - start
+
+    def timed(label, target, **kwargs):
+        start = time.perf_counter()
+        run = backhoe.simulate(model, dt=SIM_DT, **kwargs)
+        wall = time.perf_counter() - start
+        print(f"  simulate {label}: {wall:.2f} s", file=sys.stderr)
+        return {"run": label, "trajectories": int(np.prod(run.steps.shape, dtype=int)), "wall_s": wall,
+                "vs_bare_aba": wall / bare, "target_s": target, "diverged": len(run.divergences)}
+
+    rows = [timed("default (pinocchio, pd)", SIM_TARGETS_S["default"])]
+    for method in dynamics.available_methods():
+        rows.append(timed(f"{method}, pd", None, method=method))
+    rows.append({"run": "every method, pd (sum)", "trajectories": 1,
+                 "wall_s": sum(r["wall_s"] for r in rows[1:]), "target_s": SIM_TARGETS_S["every method"],
+                 "vs_bare_aba": sum(r["wall_s"] for r in rows[1:]) / bare, "diverged": 0})
+    omega = np.linspace(60.0, 140.0, batch)[:, None] * np.ones(model.nq)  # a sweep of computed-torque gains
+    rows.append(timed(f"{batch} trajectories, newton_euler, computed-torque gain sweep", SIM_TARGETS_S["batch"],
+                      method="newton_euler", controller="computed-torque", kp=omega ** 2, kd=2 * omega))
+    for row in rows:
+        row["bare_aba_s"] = bare
+    return rows
+
+
+def simulation_table(rows) -> str:
+    from backhoe.reports.report import table as render
+    header = ["closed loop, 13.07 s cycle, dt = 1 ms", "trajectories", "wall s", "target s", "wall / bare aba loop"]
+    body = [[r["run"], str(r["trajectories"]), r["wall_s"], "-" if r["target_s"] is None else r["target_s"],
+             r["vs_bare_aba"]] for r in rows]
+    return render(header, body, "{:.3g}") + f"bare aba loop over {4 * round(13.07 / SIM_DT):,} states: " \
+        f"{rows[0]['bare_aba_s']:.3g} s\n"
+
+
 def machine() -> dict:
     cpu = platform.processor() or platform.machine()
     try:
@@ -204,7 +253,14 @@ def main(argv=None) -> int:
     parser.add_argument("--sizes", type=int, nargs="+", default=[1, 1000, 100_000])
     parser.add_argument("--robots", nargs="+", default=list(ROBOTS), choices=ROBOTS)
     parser.add_argument("--repeat", type=int, default=5, help="runs per figure, best kept (default 5)")
+    parser.add_argument("--simulation", action="store_true",
+                        help="only the closed-loop simulation rows (digging cycle at dt = 1 ms)")
     args = parser.parse_args(argv)
+    if args.simulation:
+        rows = simulation_rows()
+        print(json.dumps({"machine": machine(), "simulation": rows}, indent=2) if args.json
+              else f"machine: {machine()}\n" + simulation_table(rows), end="\n" if args.json else "")
+        return 0
     command = "python scripts/bench.py " + " ".join(sys.argv[1:] if argv is None else argv)
     rows = [row for name in args.robots for row in bench_robot(name, args.sizes, args.repeat)]
     if args.json:

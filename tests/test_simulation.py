@@ -99,8 +99,8 @@ def test_pd_with_gravity_holds_a_pose_without_error(bh):
 
 
 def test_methods_agree_over_the_whole_cycle(bh):
-    # dt = 20 ms keeps the test short; `backhoe simulate --methods` measures it at 1 ms
-    runs = [backhoe.simulate(bh, controller="computed-torque", method=m, dt=0.02, **SLOW_GAINS)
+    # dt = 40 ms keeps the test short (ω dt = 1.2); `backhoe simulate --methods` measures it at 1 ms
+    runs = [backhoe.simulate(bh, controller="computed-torque", method=m, dt=0.04, **SLOW_GAINS)
             for m in backhoe.METHODS]
     reference = runs[0]
     assert reference.force.any()  # the soil does push: the comparison includes it
@@ -131,11 +131,11 @@ def test_batched_sweep_equals_one_by_one_runs(bh):
     reference = short_reference()
     omega = np.array([20.0, 40.0, 60.0])[:, None] * np.ones(4)
     payload = np.array([0.0, 80.0, 150.0])
-    batch = backhoe.simulate(bh, reference, controller="computed-torque", method="newton_euler", dt=0.005,
+    batch = backhoe.simulate(bh, reference, controller="computed-torque", method="newton_euler", dt=0.01,
                              kp=omega ** 2, kd=2 * omega, payload=payload)
     assert batch.q.shape == (3, len(batch.time), 4) and batch.error_max.shape == (3, 4)
     for k in range(3):
-        one = backhoe.simulate(bh, reference, controller="computed-torque", method="newton_euler", dt=0.005,
+        one = backhoe.simulate(bh, reference, controller="computed-torque", method="newton_euler", dt=0.01,
                                kp=omega[k] ** 2, kd=2 * omega[k], payload=payload[k])
         assert one.q.shape == (len(one.time), 4)
         for name in ("q", "v", "tau", "error_max", "error_rms", "kinetic", "potential", "actuator_work"):
@@ -156,7 +156,7 @@ def test_payload_is_felt(bh):
 def test_a_diverging_trajectory_stops_alone(bh):
     reference = short_reference()
     omega = np.array([30.0, 1500.0, 50.0])[:, None] * np.ones(4)  # ω dt = 3 at 1500 rad/s: RK4 unstable
-    runs = backhoe.simulate(bh, reference, controller="computed-torque", method="newton_euler", dt=0.002,
+    runs = backhoe.simulate(bh, reference, controller="computed-torque", method="paper", dt=0.002,
                             kp=omega ** 2, kd=2 * omega, q0=reference.evaluate(0.0)[0] + 0.01)
     assert len(runs.divergences) == 1
     stop = runs.divergences[0]
@@ -165,7 +165,7 @@ def test_a_diverging_trajectory_stops_alone(bh):
     n_steps = 500
     assert runs.steps.tolist()[0] == runs.steps.tolist()[2] == n_steps and runs.steps[1] < n_steps
     assert np.isnan(runs.q[1, -1]).all() and np.isfinite(runs.q[[0, 2]]).all()
-    alone = backhoe.simulate(bh, reference, controller="computed-torque", method="newton_euler", dt=0.002,
+    alone = backhoe.simulate(bh, reference, controller="computed-torque", method="paper", dt=0.002,
                              kp=omega[2] ** 2, kd=2 * omega[2], q0=reference.evaluate(0.0)[0] + 0.01)
     assert np.allclose(runs.q[2], alone.q, rtol=1e-12, atol=1e-12)
 
@@ -292,18 +292,18 @@ def _cli(capsys, *argv):
 def test_cli_json_csv_and_method_differences(capsys, tmp_path):
     import json
     csv_path = tmp_path / "sim.csv"
-    code, out, err = _cli(capsys, "simulate", "--controller", "computed-torque", "--dt", "0.01",
-                          "--methods", "pinocchio,newton_euler", "--csv", str(csv_path), "--format", "json")
+    argv = ["simulate", "--controller", "computed-torque", "--dt", "0.02", "--methods", "paper,pinocchio",
+            "--csv", str(csv_path)]
+    code, out, err = _cli(capsys, *argv, "--format", "json")
     assert code == 0, err
     data = json.loads(out)
-    assert data["methods"] == ["pinocchio", "newton_euler"] and data["steps"] == 1307
-    assert data["method_differences"]["pinocchio vs newton_euler"]["q_rad"] < 1e-8
+    assert data["methods"] == ["paper", "pinocchio"] and data["steps"] == 654
+    assert data["method_differences"]["paper vs pinocchio"]["q_rad"] < 1e-8
     assert set(data["joints"]["bucket"]) >= {"error_max_rad", "error_rms_rad", "tau_peak_Nm"}
     rows = csv_path.read_text().splitlines()
-    assert rows[0].split(",")[:2] == ["t", "q_ref_swing"] and len(rows) == 1 + 1308  # every 10 ms and the end
+    assert rows[0].split(",")[:2] == ["t", "q_ref_swing"] and len(rows) == 1 + 655  # every step (>= 10 ms)
     first = csv_path.read_bytes()
-    assert _cli(capsys, "simulate", "--controller", "computed-torque", "--dt", "0.01", "--methods",
-                "pinocchio,newton_euler", "--csv", str(csv_path))[0] == 0
+    assert _cli(capsys, *argv)[0] == 0
     assert csv_path.read_bytes() == first  # deterministic
 
 
@@ -337,3 +337,16 @@ def test_cli_bad_reference_csv(capsys, tmp_path):
     code, out, err = _cli(capsys, "simulate", "--reference", str(path))
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert "missing column(s) q_boom, q_arm, q_bucket" in err
+
+
+def test_readme_simulation_example_runs(capsys):
+    import re
+    from pathlib import Path
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
+    section = readme.split("## Closed-loop simulation", 1)[1].split("\n## ", 1)[0]
+    block = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    namespace: dict = {}
+    exec(compile(block, "README.md", "exec"), namespace)
+    assert namespace["a"].shape == (4,) and namespace["run"].q.shape == (1308, 4)
+    assert namespace["sweep"].q.shape == (3, 1308, 4) and not namespace["run"].divergences
+    assert "('swing', 'boom', 'arm', 'bucket') (1308, 4)" in capsys.readouterr().out
