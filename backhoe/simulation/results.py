@@ -115,7 +115,6 @@ class SimulationResult:
     torque_limits: str = "none"
     soil: str = "none"
     cylinder_forces: Optional[np.ndarray] = None
-    notes: list = field(default_factory=list)
 
     @property
     def batch_shape(self) -> tuple:

@@ -253,7 +253,7 @@ class _Recorder:
             self._close(key, end)
 
 
-def _broadcast_batch(model, kp, kd, payload, q0, v0):
+def _broadcast_batch(kp, kd, payload, q0, v0):
     """Every per-trajectory input flattened to (N, ...) rows, and the batch shape."""
     payload = np.asarray(payload, dtype=float)
     shapes = [np.shape(x)[:-1] for x in (kp, kd, q0, v0) if x is not None] + [payload.shape]
@@ -333,7 +333,7 @@ def simulate(model, reference=None, *, controller: str = "pd", method: str = api
     kd = controllers.gains(kd, "kd", default_kd, model.nq)
     q0 = q_grid[0] if q0 is None else api.as_state(q0, "q0", model.nq)
     v0 = v_grid[0] if v0 is None else api.as_state(v0, "v0", model.nq)
-    batch_shape, n, rows_of = _broadcast_batch(model, kp, kd, payload, q0, v0)
+    batch_shape, n, rows_of = _broadcast_batch(kp, kd, payload, q0, v0)
     payload_rows = rows_of(np.asarray(payload, dtype=float), 0)
     masses, model_index = np.unique(payload_rows, return_inverse=True)
     models = [with_payload(model, m) for m in masses]
@@ -405,7 +405,6 @@ def _result(model, models, ref, control, method, dt, recorder, batch, batch_shap
                                                          np.where(done[..., None], v, 0.0), method), np.nan)
         potential[:, rows] = np.where(done, potential_energy(m.chain, np.where(done[..., None], q, 0.0)), np.nan)
     samples = np.maximum(recorder.samples, 1)[:, None]
-    flat = (len(recorder.steps),)
     return SimulationResult(
         model.name, tuple(model.joint_names), method, control.name, ref.name, dt,
         batch.kp.reshape(batch_shape + (nq,)), batch.kd.reshape(batch_shape + (nq,)),
@@ -416,7 +415,7 @@ def _result(model, models, ref, control, method, dt, recorder, batch, batch_shap
         np.sqrt(recorder.error_sq / samples).reshape(batch_shape + (nq,)),
         recorder.tau_peak.reshape(batch_shape + (nq,)),
         shaped(kinetic), shaped(potential), shaped(s["work"]),
-        recorder.steps.reshape(flat).reshape(batch_shape),
+        recorder.steps.reshape(batch_shape),
         sorted(recorder.events, key=lambda e: (e.start, e.trajectory, e.joint)), divergences,
         limits_text, soil_text, None if cylinder is None else shaped(cylinder))
 
