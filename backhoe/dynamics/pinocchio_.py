@@ -170,23 +170,24 @@ def tip_position(model, q):
 def forward_dynamics(model, q, v, tau, tip_force=None):
     """a = M⁻¹ (tau - h - g + J_tipᵀ F) by Pinocchio's ABA, shape (B..., nq).
 
-    The tip force enters ``aba`` as ``fext``, built exactly as in
-    :func:`inverse_dynamics` (the force on the tip's body, in its joint's
-    local frame, after ``forwardKinematics``).
+    The tip force enters ``aba`` as ``fext``, built as :func:`inverse_dynamics`
+    builds it (the force on the tip's body, in its joint's local frame, after
+    ``forwardKinematics``).
     """
     pm = model.pin_model
-    batch, (qs, vs, taus) = _states(q, v, tau)
-    configs = pm.configs(qs)
-    out = np.empty_like(qs)
+    nq = q.shape[-1]
+    configs, vs, taus = pm.configs(q.reshape(-1, nq)), v.reshape(-1, nq), tau.reshape(-1, nq)
     mdl, data, aba = pm.model, pm.data, pin.aba
     if tip_force is None:
-        for k, (config, vk, tk) in enumerate(zip(configs, vs, taus)):
-            out[k] = aba(mdl, data, config, vk, tk)
+        out = np.array([aba(mdl, data, config, vk, tk) for config, vk, tk in zip(configs, vs, taus)])
     else:
-        forces = tip_force.reshape(-1, 3)
-        fext, joint, tip, oMi = _zero_forces(pm), pm.tip_joint, pm.tip_in_joint, data.oMi
-        for k, (config, vk, tk, force) in enumerate(zip(configs, vs, taus, forces)):
+        fext = pin.StdVec_Force()
+        for _ in range(mdl.njoints):
+            fext.append(pin.Force.Zero())
+        joint, tip, oMi = pm.tip_joint, pm.tip_in_joint, data.oMi
+        out = np.empty(configs.shape[:1] + (nq,))
+        for k, (config, vk, tk, force) in enumerate(zip(configs, vs, taus, tip_force.reshape(-1, 3))):
             pin.forwardKinematics(mdl, data, config)
             fext[joint] = tip.act(pin.Force(force @ oMi[joint].rotation, _NO_MOMENT))  # (Rᵀ F, r × Rᵀ F)
             out[k] = aba(mdl, data, config, vk, tk, fext)
-    return out.reshape(batch + (q.shape[-1],))
+    return out.reshape(q.shape)
