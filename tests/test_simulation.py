@@ -350,3 +350,26 @@ def test_readme_simulation_example_runs(capsys):
     assert namespace["a"].shape == (4,) and namespace["run"].q.shape == (1308, 4)
     assert namespace["sweep"].q.shape == (3, 1308, 4) and not namespace["run"].divergences
     assert "('swing', 'boom', 'arm', 'bucket') (1308, 4)" in capsys.readouterr().out
+
+
+def test_pose_dependent_limits_held_between_evaluations(bh):
+    # boom limit shrinking with the boom angle, as a cylinder's moment arm does
+    def by_pose(q):
+        calls.append(len(q))
+        bound = 400.0 + 300.0 * np.cos(q[:, 1])
+        return np.column_stack([-1e9 + 0 * bound, -bound, -1e9 + 0 * bound, -1e9 + 0 * bound]), \
+            np.column_stack([1e9 + 0 * bound, bound, 1e9 + 0 * bound, 1e9 + 0 * bound])
+    runs = {}
+    for limits_dt in (0.0, 0.01):
+        calls = []
+        runs[limits_dt] = backhoe.simulate(bh, short_reference(), method="paper", dt=0.001, soil="none",
+                                           torque_limits=by_pose, limits_dt=limits_dt, record_every=1)
+        runs[limits_dt].calls = len(calls)
+    exact, held = runs[0.0], runs[0.01]
+    assert exact.saturations and held.saturations
+    assert exact.calls == 4 * 1000 + 1 and held.calls == 100 + 1  # every stage / every 10th step
+    # the boom cannot follow (it sags by tenths of a radian); holding its limit for 10 ms moves it by
+    # less than 1 % of that
+    assert np.abs(held.q - exact.q).max() < 0.01 * exact.error_max.max(), (
+        np.abs(held.q - exact.q).max(), exact.error_max.max())
+    assert np.abs(exact.tau[:, 1]).max() <= 700.0 + 1e-9

@@ -43,6 +43,7 @@ from backhoe.simulation.soil_contact import SoilContact, cycle_contact
 DEFAULT_DT = 1e-3           # s
 DEFAULT_RECORD_DT = 0.01    # s between recorded samples
 DEFAULT_MAX_SPEED = 100.0   # rad/s: far beyond any excavator joint, reached only by a blow-up
+DEFAULT_LIMITS_DT = 0.01    # s between evaluations of the pose-dependent torque limits (held in between)
 
 
 class _Diverged(Exception):
@@ -121,6 +122,8 @@ class _ClosedLoop:
         self.model, self.method, self.control, self.batch = model, method, control, batch
         self.q_ref, self.v_ref, self.a_ref, self.soil_factor = grid
         self.limits, self.contact = limits, contact
+        self.limits_every = 0  # steps between limit evaluations; 0: at every stage
+        self.held = None       # (lower, upper) of the latest evaluation, for the rows running
         self.nq = model.nq
         self.max_speed = DEFAULT_MAX_SPEED
         self.first = None  # (tau_command, tau, a, force) of a step's first stage, for the record
@@ -174,7 +177,11 @@ class _ClosedLoop:
                                                                              a_ref), q, v, kp, kd)
         tau = command
         if self.limits is not None:
-            lower, upper = self._limits(q)
+            first_stage = self.first is None
+            if (self.limits_every == 0 or self.held is None
+                    or (first_stage and (stage // 2) % self.limits_every == 0)):
+                self.held = self._limits(q)
+            lower, upper = self.held
             tau = np.minimum(np.maximum(command, lower), upper)
         factor = self.soil_factor[stage]
         force = None if factor == 0.0 else self.contact.force(self.model.chain, factor, q)
@@ -272,7 +279,8 @@ def _broadcast_batch(kp, kd, payload, q0, v0):
 
 def simulate(model, reference=None, *, controller: str = "pd", method: str = api.FORWARD_DEFAULT_METHOD,
              dt: float = DEFAULT_DT, kp=None, kd=None, payload=0.0, q0=None, v0=None, soil="auto",
-             torque_limits="cylinders", record_every=None, max_speed: float = DEFAULT_MAX_SPEED):
+             torque_limits="cylinders", limits_dt: float = DEFAULT_LIMITS_DT, record_every=None,
+             max_speed: float = DEFAULT_MAX_SPEED):
     """Integrate the machine in closed loop along a reference motion.
 
     Parameters
@@ -301,6 +309,11 @@ def simulate(model, reference=None, *, controller: str = "pd", method: str = api
         "cylinders": :func:`backhoe.actuation.joint_torque_limits` where the
         model declares cylinders (``model.actuators``), none otherwise; a
         function of q (N, nq) giving (lower, upper); or constant bounds, N·m.
+    limits_dt : float
+        s between evaluations of pose-dependent limits, held in between (a
+        sample and hold at the rate of a limit scheduler: the cylinders'
+        moment arms change little in 10 ms, and evaluating them costs
+        several forward-dynamics calls); 0 evaluates them at every RK4 stage.
     record_every : int, optional
         Record the time series every this many steps (default: every
         10 ms); measures use every step.
@@ -345,6 +358,9 @@ def simulate(model, reference=None, *, controller: str = "pd", method: str = api
     batch = _Batch(models, model_index.reshape(-1), rows_of(kp, model.nq).copy(), rows_of(kd, model.nq).copy())
     loop = _ClosedLoop(model, method, control, batch, (q_grid, v_grid, a_grid, factor), limits, contact)
     loop.max_speed = float(max_speed)
+    if not (math.isfinite(float(limits_dt)) and limits_dt >= 0.0):
+        raise StateError("limits_dt", repr(limits_dt), "a time >= 0 s")
+    loop.limits_every = 0 if limits_dt == 0.0 else max(1, round(limits_dt / dt))
     recorder = _Recorder(n, model.nq, n_steps, int(record_every), dt, t0, model.joint_names, batch_shape)
     x = np.concatenate([rows_of(q0, model.nq), rows_of(v0, model.nq), np.zeros((n, 1))], axis=1)
     divergences = _run(loop, recorder, batch, x, n_steps, dt, t0, q_grid)
@@ -374,6 +390,7 @@ def _run(loop, recorder, batch, x, n_steps, dt, t0, q_grid):
             keep = np.setdiff1d(np.arange(len(batch.rows)), stop.rows)
             x = x[keep]
             batch.select(batch.rows[keep])
+            loop.held = None
             rows = batch.rows
             continue
         recorder.take(step, rows, x, loop.first, q_grid[2 * step], nq)
