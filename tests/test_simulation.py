@@ -100,7 +100,8 @@ def test_pd_with_gravity_holds_a_pose_without_error(bh):
 
 def test_methods_agree_over_the_whole_cycle(bh):
     # dt = 40 ms keeps the test short (ω dt = 1.2); `backhoe simulate --methods` measures it at 1 ms
-    runs = [backhoe.simulate(bh, controller="computed-torque", method=m, dt=0.04, **SLOW_GAINS)
+    # no torque limits: the comparison is of the dynamics (the slow gains would saturate a cylinder)
+    runs = [backhoe.simulate(bh, controller="computed-torque", method=m, dt=0.04, torque_limits=None, **SLOW_GAINS)
             for m in backhoe.METHODS]
     reference = runs[0]
     assert reference.force.any()  # the soil does push: the comparison includes it
@@ -115,7 +116,7 @@ def test_soil_force_follows_the_simulated_teeth(bh):
     from backhoe.simulation.soil_contact import cycle_contact
     cycle = paper_cycle()
     kp, kd = PDGravity.default_gains(bh, "pinocchio", cycle.trajectory.sample(100)[1], frequency=30.0)
-    run = backhoe.simulate(bh, controller="pd", dt=0.01, kp=kp, kd=kd)
+    run = backhoe.simulate(bh, controller="pd", dt=0.01, kp=kp, kd=kd, torque_limits=None)
     contact = cycle_contact(bh.chain, cycle)
     pushing = np.linalg.norm(run.force, axis=-1) > 0.0
     below = teeth_height(bh.chain, run.q) < 0.0
