@@ -149,6 +149,9 @@ def _add_simulate_parser(sub):
                    help="track q(t) from a CSV with the columns of `backhoe cycle --csv` (default: the digging cycle)")
     p.add_argument("--soil", choices=("auto", "cycle", "none"), default="auto",
                    help="soil force: the cycle's profile at the simulated teeth (auto: with the digging cycle)")
+    p.add_argument("--torque-limits", choices=("cylinders", "none"), default="cylinders",
+                   help="clip each joint's torque to what its cylinder delivers, where the model has cylinders "
+                        "(default), or none")
     p.add_argument("--payload", type=_finite_float, default=0.0, metavar="KG",
                    help="mass added at the bucket's COM, kg (default 0)")
     p.add_argument("--plot", metavar="FILE.png", help="write a PNG: reference vs simulated, torques, saturations")
@@ -274,7 +277,8 @@ def _cmd_simulate(args):
     model = load_model_from_args(args)
     methods = methods_from_args(args.methods, (FORWARD_DEFAULT_METHOD,))
     return model, simulate_report(model, methods, args.controller, args.dt, reference=args.reference,
-                                  soil=args.soil, payload=args.payload, plot=args.plot, csv_path=args.csv)
+                                  soil=args.soil, payload=args.payload, plot=args.plot, csv_path=args.csv,
+                                  torque_limits=None if args.torque_limits == "none" else "cylinders")
 
 
 def _write_or_print(text: str, path, force: bool = True):

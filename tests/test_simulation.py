@@ -158,7 +158,7 @@ def test_a_diverging_trajectory_stops_alone(bh):
     reference = short_reference()
     omega = np.array([30.0, 1500.0, 50.0])[:, None] * np.ones(4)  # ω dt = 3 at 1500 rad/s: RK4 unstable
     runs = backhoe.simulate(bh, reference, controller="computed-torque", method="paper", dt=0.002,
-                            kp=omega ** 2, kd=2 * omega, q0=reference.evaluate(0.0)[0] + 0.01)
+                            kp=omega ** 2, kd=2 * omega, q0=reference.evaluate(0.0)[0] + 0.01, torque_limits=None)
     assert len(runs.divergences) == 1
     stop = runs.divergences[0]
     assert stop.trajectory == (1,) and 0.0 < stop.time < 1.0 and stop.joint in JOINTS
@@ -167,7 +167,8 @@ def test_a_diverging_trajectory_stops_alone(bh):
     assert runs.steps.tolist()[0] == runs.steps.tolist()[2] == n_steps and runs.steps[1] < n_steps
     assert np.isnan(runs.q[1, -1]).all() and np.isfinite(runs.q[[0, 2]]).all()
     alone = backhoe.simulate(bh, reference, controller="computed-torque", method="paper", dt=0.002,
-                             kp=omega[2] ** 2, kd=2 * omega[2], q0=reference.evaluate(0.0)[0] + 0.01)
+                             kp=omega[2] ** 2, kd=2 * omega[2], q0=reference.evaluate(0.0)[0] + 0.01,
+                             torque_limits=None)
     assert np.allclose(runs.q[2], alone.q, rtol=1e-12, atol=1e-12)
 
 
@@ -309,7 +310,8 @@ def test_cli_json_csv_and_method_differences(capsys, tmp_path):
 
 
 def test_cli_reports_a_divergence_and_exits_1(capsys):
-    code, out, err = _cli(capsys, "simulate", "--dt", "0.01")  # PD at 100 rad/s: RK4 unstable at 10 ms
+    # PD at 100 rad/s: RK4 unstable at 10 ms (without limits: a cylinder's limit would bound the blow-up)
+    code, out, err = _cli(capsys, "simulate", "--dt", "0.01", "--torque-limits", "none")
     assert code == 1
     assert "divergence: the simulation diverged at t = " in out and "joint bucket" in out
 

@@ -95,7 +95,7 @@ def _text(model, result, differences, units) -> str:
 
 
 def simulate_report(model, methods, controller: str, dt: float, reference=None, soil="auto", payload=0.0,
-                    plot=None, csv_path=None) -> Report:
+                    plot=None, csv_path=None, torque_limits="cylinders") -> Report:
     """Run the closed loop with every method, write the CSV/PNG if asked, and build the report."""
     from backhoe.fileio import check_writable, write_bytes_atomic, write_text_atomic
     from backhoe.reports.report import to_csv
@@ -106,8 +106,8 @@ def simulate_report(model, methods, controller: str, dt: float, reference=None, 
     for path in (plot, csv_path):
         if path is not None:
             check_writable(path)
-    runs = [simulate(model, reference, controller=controller, method=m, dt=dt, soil=soil, payload=payload)
-            for m in methods]
+    runs = [simulate(model, reference, controller=controller, method=m, dt=dt, soil=soil, payload=payload,
+                     torque_limits=torque_limits) for m in methods]
     result, others = runs[0], runs[1:]
     differences = max_trajectory_difference(runs) if others else {}
     failed = result.diverged or any(r.diverged for r in others) or any(
