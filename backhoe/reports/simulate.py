@@ -64,6 +64,38 @@ def _summary(result) -> dict:
     return out
 
 
+def _cylinders(model, result, payload) -> dict:
+    """Peak force and pressures per cylinder over the run, and the actuation layer's findings; {} without cylinders."""
+    import backhoe
+    state_of = getattr(backhoe, "actuator_state", None)  # the actuation layer, where installed
+    if getattr(model, "actuators", None) is None or state_of is None:
+        return {}
+    from backhoe.simulation.payload import with_payload
+    valid = np.isfinite(result.q).all(axis=-1)
+    state = state_of(with_payload(model, payload), result.q[valid], result.v[valid], result.a[valid],
+                     tip_force=result.force[valid], method=result.method)
+
+    def peak(values):
+        return None if values is None else float(np.max(values))
+    return {"cylinders": {name: {"force_peak_push_N": float(np.max(c.force)), "force_peak_pull_N": float(np.min(c.force)),
+                                 "pressure_head_peak_Pa": peak(c.pressure_head),
+                                 "pressure_rod_peak_Pa": peak(c.pressure_rod)}
+                          for name, c in state.cylinders.items()},
+            "findings": [str(f) for f in state.findings]}
+
+
+def _cylinder_text(cylinders) -> str:
+    if not cylinders:
+        return ""
+    def bar(pa):
+        return "-" if pa is None else f"{pa / 1e5:.1f}"
+    text = "\ncylinders over the run (pressures in bar)\n" + table(
+        ["cylinder", "peak push [N]", "peak pull [N]", "peak p_head [bar]", "peak p_rod [bar]"],
+        [[name, f"{c['force_peak_push_N']:.0f}", f"{c['force_peak_pull_N']:.0f}", bar(c["pressure_head_peak_Pa"]),
+          bar(c["pressure_rod_peak_Pa"])] for name, c in cylinders["cylinders"].items()])
+    return text + "".join(f"note: {f}\n" for f in cylinders["findings"])
+
+
 def _text(model, result, differences, units) -> str:
     joints = result.joint_names
     text = (f"model {model.name}: closed loop, controller {result.controller}, method {result.method}\n"
@@ -79,9 +111,6 @@ def _text(model, result, differences, units) -> str:
     text += (f"\nenergy at the end [J]: kinetic {summary['kinetic_end']:.1f}, potential change "
              f"{summary['potential_change']:.1f}, actuator work {summary['actuator_work']:.1f}, balance "
              f"(soil work + integration error) {summary['balance_soil_work']:.1f}\n")
-    if result.cylinder_forces is not None:
-        peaks = _summary(result)["cylinder_force_peak_N"]
-        text += "peak cylinder force [N]: " + ", ".join(f"{c} {v:.0f}" for c, v in peaks.items()) + "\n"
     for event in result.saturations:
         text += f"saturation: {event}\n"
     for stop in result.divergences:
@@ -127,10 +156,12 @@ def simulate_report(model, methods, controller: str, dt: float, reference=None, 
     for path in files.values():
         print(f"wrote {path}", file=sys.stderr)
     units = controllers.controller(controller).gain_units
+    cylinders = _cylinders(model, result, payload)
     data = {"model": model.name, "controller": result.controller, "reference": result.reference,
             "dt_s": result.dt, "duration_s": float(result.time[-1] - result.time[0]), "methods": list(methods),
             "soil": result.soil, "torque_limits": result.torque_limits, "payload_kg": float(payload),
             "gain_units": {"kp": units[0], "kd": units[1]}, **_summary(result),
             "method_differences": differences, "agreement_rad": AGREEMENT_RAD,
-            "others": {r.method: _summary(r) for r in others}, "csv_columns": rows[0], "files": files}
-    return Report(data, _text(model, result, differences, units), rows, failed=failed)
+            "others": {r.method: _summary(r) for r in others}, "csv_columns": rows[0], "files": files,
+            **cylinders}
+    return Report(data, _text(model, result, differences, units) + _cylinder_text(cylinders), rows, failed=failed)
