@@ -16,11 +16,17 @@ controller knows the soil force: it is the disturbance they reject.
 
 Default gains put every joint's error dynamics at the natural frequency
 :data:`DEFAULT_FREQUENCY` with damping ratio :data:`DEFAULT_DAMPING`:
-computed torque ``Kp = ω²``, ``Kd = 2 ζ ω``; PD ``Kp = ω² m_i``,
-``Kd = 2 ζ ω m_i`` with ``m_i`` the largest diagonal entry ``M_ii`` of the
-joint over the reference motion (so that the stiffest joint-space pose is
-still at ω; other poses are stiffer in relative terms, still well inside
-RK4's stability region at dt = 1 ms: ω dt = 0.03).
+computed torque ``Kp = ω²``, ``Kd = 2 ζ ω`` (closed-loop poles at -ω, so RK4
+is stable for dt < 2.78/ω = 28 ms); PD ``Kp = ω² m_i``, ``Kd = 2 ζ ω m_i``
+with ``m_i`` the largest diagonal entry ``M_ii`` of the joint over the
+reference motion.  With diagonal gains on a coupled inertia the PD loop's
+poles are spread: on ``patel2014`` along the digging cycle the eigenvalues of
+``M⁻¹ Kd`` reach about 9 x 2ζω (1800 1/s at the defaults), so RK4 needs
+dt below about 1.5 ms (the default 1 ms is); a larger step diverges, and the
+run stops saying when and at which joint.  100 rad/s keeps the tracking
+error under the paper's soil load to a few hundredths of a radian at the
+bucket (the joint with the least inertia against the largest soil moment
+arm) and a few thousandths at the boom.
 """
 
 from __future__ import annotations

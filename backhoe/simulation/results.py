@@ -21,7 +21,9 @@ class SaturationEvent:
 
     ``trajectory`` is the index into the batch (a tuple, ``()`` for one run);
     ``peak_excess`` the largest amount by which the command passed the
-    limit, N·m.
+    limit, N·m; ``returns`` how often the command came back inside the
+    limits for a single step only (chattering at the limit), which does not
+    end the interval.
     """
 
     trajectory: tuple
@@ -29,11 +31,13 @@ class SaturationEvent:
     start: float
     end: float
     peak_excess: float
+    returns: int = 0
 
     def __str__(self) -> str:
         which = f"trajectory {self.trajectory}: " if self.trajectory else ""
+        chatter = f", back inside for single steps {self.returns} times" if self.returns else ""
         return (f"{which}{self.joint} torque saturated from t = {self.start:.3f} s to {self.end:.3f} s "
-                f"(command beyond the limit by up to {self.peak_excess:.4g} N·m)")
+                f"(command beyond the limit by up to {self.peak_excess:.4g} N·m{chatter})")
 
 
 @dataclass(frozen=True)

@@ -209,8 +209,9 @@ class _Recorder:
         self.samples = np.zeros(n_rows)
         self.steps = np.zeros(n_rows, dtype=int)
         self.saturated = np.zeros((n_rows, nq), dtype=bool)
-        self.open_events = {}  # (row, joint) -> [start, peak excess]
+        self.open_events = {}  # (row, joint) -> [start, peak excess, returns]
         self.events = []
+        self.last_closed = {}  # (row, joint) -> index in events of its latest interval
 
     def index(self, row) -> tuple:
         return tuple(int(i) for i in np.unravel_index(row, self.batch_shape)) if self.batch_shape else ()
@@ -245,15 +246,26 @@ class _Recorder:
         for r, j in zip(*np.nonzero(changed)):
             key = (rows[r], j)
             if now[r, j]:
-                self.open_events[key] = [self.t0 + step * self.dt, excess[r, j]]
+                self._open(key, self.t0 + step * self.dt, excess[r, j])
             else:
                 self._close(key, self.t0 + step * self.dt)
         self.saturated[rows] = now
 
+    def _open(self, key, start, excess):
+        index = self.last_closed.get(key)
+        if index is not None and self.events[index].end >= start - 1.5 * self.dt:  # out for one step only
+            event = self.events[index]
+            self.events[index] = None
+            self.open_events[key] = [event.start, max(event.peak_excess, excess), event.returns + 1]
+        else:
+            self.open_events[key] = [start, excess, 0]
+
     def _close(self, key, end):
-        start, peak = self.open_events.pop(key)
+        start, peak, returns = self.open_events.pop(key)
         row, joint = key
-        self.events.append(SaturationEvent(self.index(row), self.joint_names[joint], start, end, float(peak)))
+        self.last_closed[key] = len(self.events)
+        self.events.append(SaturationEvent(self.index(row), self.joint_names[joint], start, end, float(peak),
+                                           returns))
 
     def close_all(self, rows, end):
         for key in [k for k in self.open_events if k[0] in set(int(r) for r in rows)]:
@@ -433,7 +445,8 @@ def _result(model, models, ref, control, method, dt, recorder, batch, batch_shap
         recorder.tau_peak.reshape(batch_shape + (nq,)),
         shaped(kinetic), shaped(potential), shaped(s["work"]),
         recorder.steps.reshape(batch_shape),
-        sorted(recorder.events, key=lambda e: (e.start, e.trajectory, e.joint)), divergences,
+        sorted((e for e in recorder.events if e is not None), key=lambda e: (e.start, e.trajectory, e.joint)),
+        divergences,
         limits_text, soil_text, None if cylinder is None else shaped(cylinder))
 
 
