@@ -37,7 +37,7 @@ from backhoe.simulation.energy import kinetic_energy, potential_energy
 from backhoe.simulation.integrators import rk4_step
 from backhoe.simulation.payload import with_payload
 from backhoe.simulation.reference import reference_for
-from backhoe.simulation.results import Divergence, SaturationEvent, SimulationResult
+from backhoe.simulation.results import Divergence, Recorder, SimulationResult
 from backhoe.simulation.soil_contact import SoilContact, cycle_contact
 
 DEFAULT_DT = 1e-3           # s
@@ -192,86 +192,6 @@ class _ClosedLoop:
         return np.concatenate([v, a, np.einsum("ij,ij->i", tau, v)[:, None]], axis=1)
 
 
-class _Recorder:
-    """Time series at every ``every``-th step, running measures at every step, saturation events."""
-
-    def __init__(self, n_rows, nq, n_steps, every, dt, t0, joint_names, batch_shape):
-        self.every, self.dt, self.t0 = every, dt, t0
-        self.joint_names, self.batch_shape = joint_names, batch_shape
-        self.steps_recorded = list(range(0, n_steps, every)) + [n_steps]
-        size = len(self.steps_recorded)
-        self.series = {k: np.full((size, n_rows, nq), np.nan) for k in ("q", "v", "a", "tau", "tau_command")}
-        self.series["force"] = np.full((size, n_rows, 3), np.nan)
-        self.series["work"] = np.full((size, n_rows), np.nan)
-        self.error_max = np.zeros((n_rows, nq))
-        self.error_sq = np.zeros((n_rows, nq))
-        self.tau_peak = np.zeros((n_rows, nq))
-        self.samples = np.zeros(n_rows)
-        self.steps = np.zeros(n_rows, dtype=int)
-        self.saturated = np.zeros((n_rows, nq), dtype=bool)
-        self.open_events = {}  # (row, joint) -> [start, peak excess, returns]
-        self.events = []
-        self.last_closed = {}  # (row, joint) -> index in events of its latest interval
-
-    def index(self, row) -> tuple:
-        return tuple(int(i) for i in np.unravel_index(row, self.batch_shape)) if self.batch_shape else ()
-
-    def take(self, step, rows, x, last, q_ref, nq):
-        """Measures at the start of ``step`` (or the final state) for the running ``rows``."""
-        command, tau, a, force = last
-        q = x[:, :nq]
-        error = q_ref - q
-        self.error_max[rows] = np.maximum(self.error_max[rows], np.abs(error))
-        self.error_sq[rows] += error * error
-        self.samples[rows] += 1
-        self.tau_peak[rows] = np.maximum(self.tau_peak[rows], np.abs(tau))
-        if tau is not command:
-            self._saturation(step, rows, command, tau)
-        if step % self.every == 0 or step == self.steps_recorded[-1]:
-            k = step // self.every if step % self.every == 0 else len(self.steps_recorded) - 1
-            s = self.series
-            s["q"][k, rows], s["v"][k, rows], s["a"][k, rows] = q, x[:, nq:2 * nq], a
-            s["tau"][k, rows], s["tau_command"][k, rows], s["work"][k, rows] = tau, command, x[:, -1]
-            s["force"][k, rows] = 0.0 if force is None else force
-
-    def _saturation(self, step, rows, command, tau):
-        now = command != tau
-        rows = np.arange(len(self.steps))[rows]
-        changed = now != self.saturated[rows]
-        excess = np.abs(command - tau)
-        for (r, j) in zip(*np.nonzero(now)):
-            key = (rows[r], j)
-            if key in self.open_events:
-                self.open_events[key][1] = max(self.open_events[key][1], excess[r, j])
-        for r, j in zip(*np.nonzero(changed)):
-            key = (rows[r], j)
-            if now[r, j]:
-                self._open(key, self.t0 + step * self.dt, excess[r, j])
-            else:
-                self._close(key, self.t0 + step * self.dt)
-        self.saturated[rows] = now
-
-    def _open(self, key, start, excess):
-        index = self.last_closed.get(key)
-        if index is not None and self.events[index].end >= start - 1.5 * self.dt:  # out for one step only
-            event = self.events[index]
-            self.events[index] = None
-            self.open_events[key] = [event.start, max(event.peak_excess, excess), event.returns + 1]
-        else:
-            self.open_events[key] = [start, excess, 0]
-
-    def _close(self, key, end):
-        start, peak, returns = self.open_events.pop(key)
-        row, joint = key
-        self.last_closed[key] = len(self.events)
-        self.events.append(SaturationEvent(self.index(row), self.joint_names[joint], start, end, float(peak),
-                                           returns))
-
-    def close_all(self, rows, end):
-        for key in [k for k in self.open_events if k[0] in set(int(r) for r in rows)]:
-            self._close(key, end)
-
-
 def _broadcast_batch(kp, kd, payload, q0, v0):
     """Every per-trajectory input flattened to (N, ...) rows, and the batch shape."""
     payload = np.asarray(payload, dtype=float)
@@ -373,7 +293,7 @@ def simulate(model, reference=None, *, controller: str = "pd", method: str = api
     if not (math.isfinite(float(limits_dt)) and limits_dt >= 0.0):
         raise StateError("limits_dt", repr(limits_dt), "a time >= 0 s")
     loop.limits_every = 0 if limits_dt == 0.0 else max(1, round(limits_dt / dt))
-    recorder = _Recorder(n, model.nq, n_steps, int(record_every), dt, t0, model.joint_names, batch_shape)
+    recorder = Recorder(n, model.nq, n_steps, int(record_every), dt, t0, model.joint_names, batch_shape)
     x = np.concatenate([rows_of(q0, model.nq), rows_of(v0, model.nq), np.zeros((n, 1))], axis=1)
     divergences = _run(loop, recorder, batch, x, n_steps, dt, t0, q_grid)
     return _result(model, models, ref, control, method, dt, recorder, batch, batch_shape, q_grid, v_grid,
