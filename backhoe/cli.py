@@ -143,6 +143,9 @@ def _add_simulate_parser(sub):
     p.add_argument("--controller", choices=tuple(CONTROLLERS), default="pd",
                    help="PD with gravity compensation, or computed torque (default pd)")
     p.add_argument("--dt", type=_positive_float, default=1e-3, metavar="S", help="RK4 step, s (default 0.001)")
+    p.add_argument("--frequency", type=_positive_float, metavar="W",
+                   help="natural frequency of the controller's gains, rad/s (default 100, lowered where RK4 "
+                        "at --dt would be unstable)")
     _add_methods(p, "comma-separated methods: the first runs the reported loop, the others the same loop "
                     "for comparison (default pinocchio)")
     p.add_argument("--reference", metavar="FILE.csv",
@@ -278,7 +281,8 @@ def _cmd_simulate(args):
     methods = methods_from_args(args.methods, (FORWARD_DEFAULT_METHOD,))
     return model, simulate_report(model, methods, args.controller, args.dt, reference=args.reference,
                                   soil=args.soil, payload=args.payload, plot=args.plot, csv_path=args.csv,
-                                  torque_limits=None if args.torque_limits == "none" else "cylinders")
+                                  torque_limits=None if args.torque_limits == "none" else "cylinders",
+                                  frequency=args.frequency)
 
 
 def _write_or_print(text: str, path, force: bool = True):

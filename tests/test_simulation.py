@@ -115,7 +115,7 @@ def test_soil_force_follows_the_simulated_teeth(bh):
     from backhoe.simulation.controllers import PDGravity
     from backhoe.simulation.soil_contact import cycle_contact
     cycle = paper_cycle()
-    kp, kd = PDGravity.default_gains(bh, "pinocchio", cycle.trajectory.sample(100)[1], frequency=30.0)
+    kp, kd, _ = PDGravity.default_gains(bh, "pinocchio", cycle.trajectory.sample(100)[1], frequency=30.0)
     run = backhoe.simulate(bh, controller="pd", dt=0.01, kp=kp, kd=kd, torque_limits=None)
     contact = cycle_contact(bh.chain, cycle)
     pushing = np.linalg.norm(run.force, axis=-1) > 0.0
@@ -310,10 +310,28 @@ def test_cli_json_csv_and_method_differences(capsys, tmp_path):
 
 
 def test_cli_reports_a_divergence_and_exits_1(capsys):
-    # PD at 100 rad/s: RK4 unstable at 10 ms (without limits: a cylinder's limit would bound the blow-up)
-    code, out, err = _cli(capsys, "simulate", "--dt", "0.01", "--torque-limits", "none")
+    # computed torque at 400 rad/s: RK4 unstable at 10 ms (ω dt = 4 > 2.78); without limits (a cylinder's
+    # limit would bound the blow-up)
+    code, out, err = _cli(capsys, "simulate", "--controller", "computed-torque", "--frequency", "400", "--dt",
+                          "0.01", "--torque-limits", "none")
     assert code == 1
-    assert "divergence: the simulation diverged at t = " in out and "joint bucket" in out
+    assert "divergence: the simulation diverged at t = " in out and " s: joint " in out
+
+
+@pytest.mark.parametrize("name, controller, dt", [("patel2014", "pd", 0.01), ("ur5", "pd", 0.005),
+                                                  ("patel2014", "computed-torque", 0.05)])
+def test_default_gains_are_stable_at_coarse_steps(name, controller, dt):
+    from backhoe.simulation.controllers import DEFAULT_FREQUENCY
+    model = load_named(name)
+    start = np.zeros(model.nq) if name != "patel2014" else paper_cycle().trajectory.evaluate(0.0)[0]
+    reference = point_to_point(start, start + 0.5, 1.0, joint_names=model.joint_names)
+    run = backhoe.simulate(model, reference, controller=controller, method="newton_euler", dt=dt,
+                           torque_limits=None)
+    assert not run.divergences and run.gain_frequency < DEFAULT_FREQUENCY  # lowered for RK4 at this dt
+    assert run.error_max.max() < 0.1
+    fine = backhoe.simulate(model, reference, controller=controller, method="newton_euler", dt=1e-3,
+                            torque_limits=None)
+    assert fine.gain_frequency == DEFAULT_FREQUENCY or name == "ur5"
 
 
 @pytest.mark.parametrize("argv, match", [

@@ -101,7 +101,10 @@ def _text(model, result, differences, units) -> str:
     text = (f"model {model.name}: closed loop, controller {result.controller}, method {result.method}\n"
             f"reference: {result.reference}; {int(result.steps)} RK4 steps of dt = {result.dt:g} s over "
             f"{result.time[-1] - result.time[0]:.3f} s\n"
-            f"soil: {result.soil}; torque limits: {result.torque_limits}\n\n")
+            f"soil: {result.soil}; torque limits: {result.torque_limits}\n")
+    if result.gain_frequency is not None:
+        text += f"default gains at a natural frequency of {result.gain_frequency:.4g} rad/s\n"
+    text += "\n"
     text += table(["joint", "error max [mrad]", "error RMS [mrad]", "peak |tau| [N·m]",
                    f"kp [{units[0]}]", f"kd [{units[1]}]", "saturations"],
                   [[j, f"{1e3 * result.error_max[i]:.4g}", f"{1e3 * result.error_rms[i]:.4g}",
@@ -124,7 +127,7 @@ def _text(model, result, differences, units) -> str:
 
 
 def simulate_report(model, methods, controller: str, dt: float, reference=None, soil="auto", payload=0.0,
-                    plot=None, csv_path=None, torque_limits="cylinders") -> Report:
+                    plot=None, csv_path=None, torque_limits="cylinders", frequency=None) -> Report:
     """Run the closed loop with every method, write the CSV/PNG if asked, and build the report."""
     from backhoe.fileio import check_writable, write_bytes_atomic, write_text_atomic
     from backhoe.reports.report import to_csv
@@ -136,7 +139,7 @@ def simulate_report(model, methods, controller: str, dt: float, reference=None, 
         if path is not None:
             check_writable(path)
     runs = [simulate(model, reference, controller=controller, method=m, dt=dt, soil=soil, payload=payload,
-                     torque_limits=torque_limits) for m in methods]
+                     torque_limits=torque_limits, frequency=frequency) for m in methods]
     result, others = runs[0], runs[1:]
     differences = max_trajectory_difference(runs) if others else {}
     failed = result.diverged or any(r.diverged for r in others) or any(
@@ -160,7 +163,8 @@ def simulate_report(model, methods, controller: str, dt: float, reference=None, 
     data = {"model": model.name, "controller": result.controller, "reference": result.reference,
             "dt_s": result.dt, "duration_s": float(result.time[-1] - result.time[0]), "methods": list(methods),
             "soil": result.soil, "torque_limits": result.torque_limits, "payload_kg": float(payload),
-            "gain_units": {"kp": units[0], "kd": units[1]}, **_summary(result),
+            "gain_units": {"kp": units[0], "kd": units[1]}, "gain_frequency_rad_s": result.gain_frequency,
+            **_summary(result),
             "method_differences": differences, "agreement_rad": AGREEMENT_RAD,
             "others": {r.method: _summary(r) for r in others}, "csv_columns": rows[0], "files": files,
             **cylinders}

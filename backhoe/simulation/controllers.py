@@ -15,18 +15,20 @@ controller knows the soil force: it is the disturbance they reject.
   ``ë + Kd ė + Kp e = 0``.
 
 Default gains put every joint's error dynamics at the natural frequency
-:data:`DEFAULT_FREQUENCY` with damping ratio :data:`DEFAULT_DAMPING`:
-computed torque ``Kp = ω²``, ``Kd = 2 ζ ω`` (closed-loop poles at -ω, so RK4
-is stable for dt < 2.78/ω = 28 ms); PD ``Kp = ω² m_i``, ``Kd = 2 ζ ω m_i``
-with ``m_i`` the largest diagonal entry ``M_ii`` of the joint over the
-reference motion.  With diagonal gains on a coupled inertia the PD loop's
-poles are spread: on ``patel2014`` along the digging cycle the eigenvalues of
-``M⁻¹ Kd`` reach about 9 x 2ζω (1800 1/s at the defaults), so RK4 needs
-dt below about 1.5 ms (the default 1 ms is); a larger step diverges, and the
-run stops saying when and at which joint.  100 rad/s keeps the tracking
-error under the paper's soil load to a few hundredths of a radian at the
-bucket (the joint with the least inertia against the largest soil moment
-arm) and a few thousandths at the boom.
+ω = :data:`DEFAULT_FREQUENCY` with damping ratio :data:`DEFAULT_DAMPING`:
+computed torque ``Kp = ω²``, ``Kd = 2 ζ ω`` (closed-loop poles at -ω); PD
+``Kp = ω² m_i``, ``Kd = 2 ζ ω m_i`` with ``m_i`` the largest diagonal entry
+``M_ii`` of the joint over the reference motion.  With diagonal gains on a
+coupled inertia the PD loop's poles spread: on ``patel2014`` along the
+digging cycle the eigenvalues of ``M⁻¹ Kd`` reach about 9 x 2ζω.  So that
+the default loop never blows up numerically, ω is lowered where RK4 at the
+chosen dt could not integrate it stably (:func:`stable_frequency`; at the
+default dt = 1 ms it stays at 100 rad/s on ``patel2014``); gains given
+explicitly are used as given, and a run that diverges stops saying when and
+at which joint.  100 rad/s keeps the tracking error under the paper's soil
+load to a few hundredths of a radian at the bucket (the joint with the
+least inertia against the largest soil moment arm) and a few thousandths at
+the boom.
 """
 
 from __future__ import annotations
@@ -39,6 +41,27 @@ from backhoe.exceptions import StateError, UnknownNameError
 DEFAULT_FREQUENCY = 100.0  # rad/s, natural frequency of the error dynamics
 DEFAULT_DAMPING = 1.0     # critical damping: no overshoot of the reference
 _INERTIA_SAMPLES = 64     # reference poses over which M_ii is maximised for the PD defaults
+STABILITY_MARGIN = 2.0    # fastest closed-loop pole x dt allowed by the default gains (RK4's limit: 2.78)
+
+
+def _reference_masses(model, method, reference_q):
+    """M at up to _INERTIA_SAMPLES poses of the reference (K, nq), restricted to the joints the method models."""
+    index = np.linspace(0, len(reference_q) - 1, min(len(reference_q), _INERTIA_SAMPLES)).round().astype(int)
+    mass = api.mass_matrix(model, reference_q[index], method=method)
+    modelled = np.flatnonzero(np.max(np.diagonal(mass, axis1=-2, axis2=-1), axis=0) > 0.0)
+    return mass, modelled
+
+
+def stable_frequency(spread: float, dt: float, damping: float = DEFAULT_DAMPING) -> float:
+    """The largest ω whose closed-loop poles RK4 integrates stably at step dt, rad/s.
+
+    ``spread`` is the largest eigenvalue of ``M⁻¹ D`` over the reference
+    (1 for computed torque), with ``Kp = ω² D`` and ``Kd = 2 ζ ω D``: the
+    fastest poles are then about ``2 ζ ω spread`` (real) and ``ω √spread``;
+    both are kept below :data:`STABILITY_MARGIN` / dt (RK4 is stable up to
+    2.78 on the real axis and 2.83 on the imaginary one).
+    """
+    return STABILITY_MARGIN / (dt * max(2.0 * damping * spread, np.sqrt(spread)))
 
 
 class PDGravity:
@@ -48,13 +71,20 @@ class PDGravity:
     gain_units = ("N·m/rad", "N·m·s/rad")
 
     @staticmethod
-    def default_gains(model, method, reference_q, frequency=DEFAULT_FREQUENCY, damping=DEFAULT_DAMPING):
-        """(Kp, Kd), each (nq,), from the largest M_ii over ``reference_q`` (K, nq)."""
-        index = np.linspace(0, len(reference_q) - 1, min(len(reference_q), _INERTIA_SAMPLES)).round()
-        mass = api.mass_matrix(model, reference_q[index.astype(int)], method=method)
+    def default_gains(model, method, reference_q, frequency=None, dt=None, damping=DEFAULT_DAMPING):
+        """(Kp, Kd, ω), Kp and Kd (nq,), from the largest M_ii over ``reference_q`` (K, nq).
+
+        ``frequency`` None: :data:`DEFAULT_FREQUENCY`, lowered where RK4 at
+        step ``dt`` could not integrate the loop stably (:func:`stable_frequency`).
+        """
+        mass, modelled = _reference_masses(model, method, reference_q)
         inertia = np.max(np.diagonal(mass, axis1=-2, axis2=-1), axis=0)
         inertia = np.where(inertia > 0.0, inertia, np.max(inertia))  # a joint the method does not model
-        return frequency ** 2 * inertia, 2.0 * damping * frequency * inertia
+        if frequency is None:
+            block = mass[:, modelled[:, None], modelled]
+            spread = float(np.max(np.linalg.eigvals(np.linalg.solve(block, np.diag(inertia[modelled]))).real))
+            frequency = DEFAULT_FREQUENCY if dt is None else min(DEFAULT_FREQUENCY, stable_frequency(spread, dt))
+        return frequency ** 2 * inertia, 2.0 * damping * frequency * inertia, float(frequency)
 
     @staticmethod
     def torque(model, method, kp, kd, q, v, q_ref, v_ref, a_ref):
@@ -69,10 +99,12 @@ class ComputedTorque:
     gain_units = ("1/s²", "1/s")
 
     @staticmethod
-    def default_gains(model, method, reference_q, frequency=DEFAULT_FREQUENCY, damping=DEFAULT_DAMPING):
-        """(Kp, Kd), each (nq,)."""
+    def default_gains(model, method, reference_q, frequency=None, dt=None, damping=DEFAULT_DAMPING):
+        """(Kp, Kd, ω), Kp and Kd (nq,); ``frequency`` None: the default, lowered for stability at ``dt``."""
+        if frequency is None:
+            frequency = DEFAULT_FREQUENCY if dt is None else min(DEFAULT_FREQUENCY, stable_frequency(1.0, dt))
         ones = np.ones(model.nq)
-        return frequency ** 2 * ones, 2.0 * damping * frequency * ones
+        return frequency ** 2 * ones, 2.0 * damping * frequency * ones, float(frequency)
 
     @staticmethod
     def torque(model, method, kp, kd, q, v, q_ref, v_ref, a_ref):

@@ -119,6 +119,7 @@ class SimulationResult:
     torque_limits: str = "none"
     soil: str = "none"
     cylinder_forces: Optional[np.ndarray] = None
+    gain_frequency: Optional[float] = None  # rad/s of the default gains in use; None when both were given
 
     @property
     def batch_shape(self) -> tuple:

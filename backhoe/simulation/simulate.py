@@ -210,7 +210,7 @@ def _broadcast_batch(kp, kd, payload, q0, v0):
 
 
 def simulate(model, reference=None, *, controller: str = "pd", method: str = api.FORWARD_DEFAULT_METHOD,
-             dt: float = DEFAULT_DT, kp=None, kd=None, payload=0.0, q0=None, v0=None, soil="auto",
+             dt: float = DEFAULT_DT, kp=None, kd=None, frequency=None, payload=0.0, q0=None, v0=None, soil="auto",
              torque_limits="cylinders", limits_dt: float = DEFAULT_LIMITS_DT, record_every=None,
              max_speed: float = DEFAULT_MAX_SPEED):
     """Integrate the machine in closed loop along a reference motion.
@@ -230,6 +230,10 @@ def simulate(model, reference=None, *, controller: str = "pd", method: str = api
         ``ceil(span / dt)`` steps (the reference holds still after its end).
     kp, kd : array, shape (nq,) or (..., nq), or a number, optional
         Gains (units of the controller); default: the controller's.
+    frequency : float, optional
+        Natural frequency of the default gains, rad/s; default 100 rad/s,
+        lowered where RK4 at ``dt`` could not integrate the loop stably
+        (:mod:`backhoe.simulation.controllers`).
     payload : float or array, shape (...)
         Mass added at the bucket's COM, kg (:mod:`backhoe.simulation.payload`).
     q0, v0 : array, shape (nq,) or (..., nq), optional
@@ -273,7 +277,9 @@ def simulate(model, reference=None, *, controller: str = "pd", method: str = api
         raise StateError("max_speed", repr(max_speed), "a speed > 0 rad/s")
     q_grid, v_grid, a_grid = traj.evaluate(t0 + 0.5 * dt * np.arange(2 * n_steps + 1))
 
-    default_kp, default_kd = control.default_gains(model, method, q_grid)
+    if frequency is not None and not (math.isfinite(float(frequency)) and frequency > 0.0):
+        raise StateError("frequency", repr(frequency), "a natural frequency > 0 rad/s")
+    default_kp, default_kd, omega = control.default_gains(model, method, q_grid, frequency, dt)
     kp = controllers.gains(kp, "kp", default_kp, model.nq)
     kd = controllers.gains(kd, "kd", default_kd, model.nq)
     q0 = q_grid[0] if q0 is None else api.as_state(q0, "q0", model.nq)
@@ -296,8 +302,10 @@ def simulate(model, reference=None, *, controller: str = "pd", method: str = api
     recorder = Recorder(n, model.nq, n_steps, int(record_every), dt, t0, model.joint_names, batch_shape)
     x = np.concatenate([rows_of(q0, model.nq), rows_of(v0, model.nq), np.zeros((n, 1))], axis=1)
     divergences = _run(loop, recorder, batch, x, n_steps, dt, t0, q_grid)
-    return _result(model, models, ref, control, method, dt, recorder, batch, batch_shape, q_grid, v_grid,
-                   divergences, limits_text, soil_text, payload_rows)
+    result = _result(model, models, ref, control, method, dt, recorder, batch, batch_shape, q_grid, v_grid,
+                     divergences, limits_text, soil_text, payload_rows)
+    result.gain_frequency = None if (kp is not default_kp and kd is not default_kd) else omega
+    return result
 
 
 def _run(loop, recorder, batch, x, n_steps, dt, t0, q_grid):
