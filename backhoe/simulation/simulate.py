@@ -124,6 +124,7 @@ class _ClosedLoop:
         self.limits, self.contact = limits, contact
         self.limits_every = 0  # steps between limit evaluations; 0: at every stage
         self.held = None       # (lower, upper) of the latest evaluation, for the rows running
+        self.in_ground = None  # (N,) teeth below the ground at the step's start; None: no soil this step
         self.nq = model.nq
         self.max_speed = DEFAULT_MAX_SPEED
         self.first = None  # (tau_command, tau, a, force) of a step's first stage, for the record
@@ -176,15 +177,19 @@ class _ClosedLoop:
             command = self._by_group(lambda m, q, v, kp, kd: control.torque(m, method, kp, kd, q, v, q_ref, v_ref,
                                                                              a_ref), q, v, kp, kd)
         tau = command
+        first_stage = self.first is None
         if self.limits is not None:
-            first_stage = self.first is None
             if (self.limits_every == 0 or self.held is None
                     or (first_stage and (stage // 2) % self.limits_every == 0)):
                 self.held = self._limits(q)
             lower, upper = self.held
             tau = np.minimum(np.maximum(command, lower), upper)
+        if first_stage and self.contact is not None:  # the contact, tested once per step
+            loaded = self.soil_factor[stage:stage + 3].any()
+            self.in_ground = self.contact.below(self.model.chain, q) if loaded else None
         factor = self.soil_factor[stage]
-        force = None if factor == 0.0 else self.contact.force(self.model.chain, factor, q)
+        force = (None if factor == 0.0 or self.in_ground is None
+                 else self.contact.force(self.model.chain, factor, q, self.in_ground))
         a = self._by_group(lambda m, q, v, tau, force: api.forward_dynamics(
             m, q, v, tau, method=method, tip_force=force), q, v, tau, force)
         if self.first is None:

@@ -14,6 +14,12 @@ direction follows the simulated swing angle::
 A controller that keeps the bucket out of the ground feels no soil; one that
 digs in early feels the load only once the profile's ramp has begun (the
 profile's clock is the cycle's: soil resistance builds up with the cut).
+
+The simulation tests the contact at the start of each RK4 step and keeps it
+through the step (a contact switch sampled at the step rate: a switch inside
+a step could not be resolved by the step anyway, and the forward kinematics
+of the teeth cost more than the dynamics); the ramp ``s(t)`` and the
+direction follow every stage.
 """
 
 from __future__ import annotations
@@ -37,9 +43,13 @@ class SoilContact:
         """s(t) in [0, 1], shape of ``t``."""
         return self.profile.factor(t)
 
-    def force(self, chain, factor: float, q) -> np.ndarray:
-        """World force on the bucket at the teeth, (N, 3) N, for states q (N, nq) at a time of factor s."""
-        below = teeth_height(chain, q) < self.profile.ground_z
+    def below(self, chain, q) -> np.ndarray:
+        """Whether the teeth of states q (N, nq) are below the ground, (N,) bool."""
+        return teeth_height(chain, q) < self.profile.ground_z
+
+    def force(self, chain, factor: float, q, below) -> np.ndarray:
+        """World force on the bucket at the teeth, (N, 3) N, for states q (N, nq) at a time of factor s,
+        where ``below`` (N,) says which teeth are in the ground."""
         return np.where(below, factor, 0.0)[:, None] * soil_force_at(chain, q, self.profile.load)
 
 
