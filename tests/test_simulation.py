@@ -394,3 +394,18 @@ def test_pose_dependent_limits_held_between_evaluations(bh):
     assert np.abs(held.q - exact.q).max() < 0.01 * exact.error_max.max(), (
         np.abs(held.q - exact.q).max(), exact.error_max.max())
     assert np.abs(exact.tau[:, 1]).max() <= 700.0 + 1e-9
+
+
+def test_saturation_intervals_merge_single_step_returns():
+    # one joint, limits +-1: the command is outside at steps 2-3, inside at 4 only, outside at 5-6,
+    # inside from 7 on, outside again at 9: two intervals, the first with one return
+    from backhoe.simulation.results import Recorder
+    recorder = Recorder(1, 1, 10, 1, 0.5, 0.0, ("j",), ())
+    x = np.zeros((1, 3))
+    for step, command in enumerate([0, 0, 3, 2, 0, 4, 2, 0, 0, 5, 0]):
+        command = np.array([[float(command)]])
+        tau = np.clip(command, -1.0, 1.0)
+        recorder.take(step, slice(None), x, (command, tau, np.zeros((1, 1)), None), np.zeros(1), 1)
+    recorder.close_all(np.arange(1), 5.0)
+    events = sorted((e for e in recorder.events if e is not None), key=lambda e: e.start)
+    assert [(e.start, e.end, e.returns, e.peak_excess) for e in events] == [(1.0, 3.5, 1, 3.0), (4.5, 5.0, 0, 4.0)]
