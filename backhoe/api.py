@@ -7,6 +7,9 @@ arrays of one common batch shape.  ``q, v, a`` have shape ``(..., nq)``
 
 from __future__ import annotations
 
+import functools
+import math
+
 import numpy as np
 
 from backhoe import dynamics
@@ -23,7 +26,7 @@ def as_state(value, name: str, nq: int, per: str = "one value per joint") -> np.
         raise StateError(name, repr(value), f"numbers, shape (..., {nq})") from None
     if array.ndim == 0 or array.shape[-1] != nq:
         raise StateError(name, f"shape {array.shape}", f"shape (..., {nq}), {per}")
-    if np.isfinite(array.sum()):  # cheap test first: a sum is finite only if every entry is
+    if math.isfinite(array.sum()):  # cheap test first: a sum is finite only if every entry is
         return array
     bad = ~np.isfinite(array)
     if np.any(bad):
@@ -36,6 +39,9 @@ def as_state(value, name: str, nq: int, per: str = "one value per joint") -> np.
 
 def _broadcast(named: dict, nq: int):
     arrays = {k: as_state(v, k, nq) for k, v in named.items()}
+    shapes = {a.shape for a in arrays.values()}
+    if len(shapes) == 1:  # the usual case, one state or a batch of equal shapes: nothing to broadcast
+        return shapes.pop()[:-1], list(arrays.values())
     try:
         batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays.values()))
     except ValueError:
@@ -48,6 +54,8 @@ def _tip_force(tip_force, batch):
     if tip_force is None:
         return None
     force = as_state(tip_force, "tip_force", 3, per="a world force (Fx, Fy, Fz) in N")
+    if force.shape[:-1] == batch:
+        return force
     try:
         return np.broadcast_to(force, batch + (3,))
     except ValueError:
@@ -56,11 +64,23 @@ def _tip_force(tip_force, batch):
 
 
 def _call(method: str, model, function: str, *args):
+    if not isinstance(method, str):
+        dynamics.backend(method)  # raises UnknownNameError, listing the methods
+    backend, argument = _backend_for(method, model)
+    return getattr(backend, function)(argument, *args)
+
+
+@functools.lru_cache(maxsize=32)
+def _backend_for(method: str, model):
+    """The backend module of ``method`` and what it takes of ``model``, resolved once per (method, model).
+
+    Models are immutable and hashed by identity; a refusal (an unknown method,
+    a model the method cannot evaluate) raises and is not cached.
+    """
     if not dynamics.supports(method, model):
         raise BackhoeError(f"method {method!r} cannot evaluate model {model.name!r}: "
                            f"{dynamics.backend(method).SUPPORTS_TEXT}")
-    backend = dynamics.backend(method)
-    return getattr(backend, function)(dynamics.model_argument(method, model), *args)
+    return dynamics.backend(method), dynamics.model_argument(method, model)
 
 
 def inverse_dynamics(model, q, v, a, method: str = DEFAULT_METHOD, tip_force=None) -> np.ndarray:

@@ -78,7 +78,7 @@ def best_time(function, repeat: int) -> float:
 def pinocchio_loops(model, q, v, a, forces):
     """The two baseline loops a user writes in Python, as closures over the states."""
     import pinocchio as pin
-    pm = model.pin_model
+    pm = model._pinocchio
     mdl, data = pm.model, pm.data
     configs = np.ascontiguousarray(pm.configs(q))
     rnea = pin.rnea

@@ -37,7 +37,7 @@ def erd_urdf(name: str) -> Path:
 def pinocchio_terms(bh, q, v):
     """M (symmetrised), h = nle - g and g straight from Pinocchio's API at one state."""
     import pinocchio as pin
-    pm = bh.pin_model
+    pm = bh._pinocchio  # the backend's model, data, tip frame and configuration map
     config = pm.config(q)
     mass = pin.crba(pm.model, pm.data, config)
     mass = np.triu(mass) + np.triu(mass, 1).T

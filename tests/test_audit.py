@@ -56,7 +56,7 @@ def soil_force():
 def pinocchio_at(name, q=Q, v=V):
     """M, h, g (joints 2-4) and the teeth Jacobian (3, 3) at the paper state, by Pinocchio."""
     bh = backhoe.load_model(name)
-    pm = bh.pin_model
+    pm = bh._pinocchio  # the backend's model, data, tip frame and configuration map
     config = pm.config(q)
     mass, h, grav = pinocchio_terms(bh, q, v)
     pin.computeJointJacobians(pm.model, pm.data, config)

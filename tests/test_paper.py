@@ -51,7 +51,7 @@ def states(bh, n=25, seed=3):
 
 def pin_quantities(bh, q, v, a, force=None):
     """tau, M, h, g and the teeth Jacobian (3, 4) of one state, by Pinocchio directly."""
-    pm = bh.pin_model
+    pm = bh._pinocchio  # the backend's model, data, tip frame and configuration map
     model, data = pm.model, pm.data
     config = pm.config(q)
     mass = pin.crba(model, data, config)

@@ -164,7 +164,7 @@ def test_newton_euler_skips_an_identity_joint_rotation_and_keeps_others():
 
 def _user_loop(model, q, v, a, forces):
     """What a user writes: frame kinematics, a fresh fext list, actInv of (F, p × F) at the world tip point."""
-    pm = model.pin_model
+    pm = model._pinocchio
     out = []
     for qk, vk, ak, force in zip(q, v, a, forces):
         config = pm.config(qk)
@@ -187,7 +187,7 @@ def test_pinocchio_backend_equals_the_user_loop(name):
 
 def test_pinocchio_configs_equal_config_row_by_row():
     model = load_named("skewed_chain")  # has a continuous joint: (cos, sin) in Pinocchio
-    pm = model.pin_model
+    pm = model._pinocchio
     assert any(pm.is_unbounded)
     q, _, _ = random_states(model.nq, 6, seed=32)
     np.testing.assert_array_equal(pm.configs(q), np.stack([pm.config(x) for x in q]))

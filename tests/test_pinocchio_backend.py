@@ -23,7 +23,7 @@ def test_soil_torque_equals_m_a_plus_nle_minus_jt_f(name):
     forces = random_forces(10, seed=12)
     tau = backhoe.inverse_dynamics(bh, q, v, a, method="pinocchio", tip_force=forces)
     for k in range(10):
-        config = bh.pin_model.config(q[k])  # (cos, sin) for continuous joints
+        config = bh._pinocchio.config(q[k])  # (cos, sin) for continuous joints
         mass = pin.crba(model, data, config)
         mass = np.triu(mass) + np.triu(mass, 1).T
         nle = pin.nonLinearEffects(model, data, config, v[k])
@@ -82,3 +82,59 @@ def test_mass_matrix_is_symmetric_positive_definite():
     mass = backhoe.mass_matrix(bh, q, method="pinocchio")
     np.testing.assert_array_equal(mass, np.swapaxes(mass, -1, -2))
     assert np.all(np.linalg.eigvalsh(mass) > 0)
+
+
+# --------------------------------------------------------------------------
+# The loader gives Pinocchio objects
+
+
+def test_loader_gives_a_pinocchio_model_and_data_whose_rnea_gives_the_toolkit_torques():
+    bh = load_named("patel2014")
+    assert isinstance(bh.pin_model, pin.Model) and isinstance(bh.pin_data, pin.Data)
+    assert bh.pin_model is bh.pin_model and bh.pin_data is bh.pin_data  # built once
+    assert tuple(bh.pin_model.names[1:]) == bh.joint_names
+    q, v, a = random_states(bh.nq, 5, seed=40)
+    forces = random_forces(5, seed=41)
+    model, data = bh.pin_model, bh.pin_data
+    tip_frame = model.getFrameId(bh.tip_frame)
+    tip_joint = model.frames[tip_frame].parentJoint
+    for k in range(5):
+        # what a user writes: rnea, and rnea with the soil force moved into the tip joint's frame
+        plain = pin.rnea(model, data, q[k], v[k], a[k])
+        pin.framesForwardKinematics(model, data, q[k])
+        point = data.oMf[tip_frame].translation
+        fext = [pin.Force.Zero() for _ in range(model.njoints)]
+        fext[tip_joint] = data.oMi[tip_joint].actInv(pin.Force(forces[k], np.cross(point, forces[k])))
+        loaded = pin.rnea(model, data, q[k], v[k], a[k], fext)
+        for method in ("pinocchio", "newton_euler"):  # the toolkit's own Pinocchio backend, and an independent one
+            assert rel_diff(plain, backhoe.inverse_dynamics(bh, q[k], v[k], a[k], method=method)) < 1e-12
+            ours = backhoe.inverse_dynamics(bh, q[k], v[k], a[k], method=method, tip_force=forces[k])
+            assert rel_diff(loaded, ours) < 1e-12
+
+
+def test_changing_the_users_pinocchio_model_leaves_the_backend_alone():
+    bh = backhoe.load_model("patel2014")
+    q = np.array([0.3, 0.4, -1.2, 0.5])
+    before = backhoe.gravity(bh, q, method="pinocchio")
+    bh.pin_model.gravity.linear = 2.0 * bh.pin_model.gravity.linear
+    doubled = pin.computeGeneralizedGravity(bh.pin_model, bh.pin_data, q)
+    assert rel_diff(doubled, 2.0 * before) < 1e-14  # the user's copy took the change...
+    np.testing.assert_array_equal(backhoe.gravity(bh, q, method="pinocchio"), before)  # ...the backend did not
+
+
+def test_pinocchio_is_loaded_only_when_its_objects_or_method_are_asked_for():
+    import subprocess
+    import sys
+    script = (
+        "import sys\n"
+        "import numpy as np\n"
+        "import backhoe\n"
+        "bh = backhoe.load_model('patel2014')\n"
+        "q = np.zeros(4)\n"
+        "for method in ('newton_euler', 'lagrange_euler'):\n"
+        "    backhoe.inverse_dynamics(bh, q, q, q, method=method); backhoe.mass_matrix(bh, q, method=method)\n"
+        "assert 'pinocchio' not in sys.modules, 'pinocchio was imported'\n"
+        "bh.pin_data\n"
+        "assert 'pinocchio' in sys.modules\n"
+    )
+    subprocess.run([sys.executable, "-c", script], check=True)

@@ -32,7 +32,13 @@ _NO_MOMENT = np.zeros(3)
 
 
 class PinModel:
-    """A Pinocchio model with its data, tip frame id and configuration map."""
+    """The backend's own Pinocchio model and data, with the tip frame and the configuration map.
+
+    Internal: a loaded :class:`~backhoe.model.Model` keeps one (``model._pinocchio``)
+    and gives the user a copy of the ``pinocchio.Model`` and a ``Data`` of their own
+    (``model.pin_model``, ``model.pin_data``), so that nothing a user does with
+    those changes what this backend computes.
+    """
 
     def __init__(self, model, tip_frame: str):
         self.model = model
@@ -43,6 +49,10 @@ class PinModel:
         self.is_unbounded = [model.joints[j].nq == 2 for j in range(1, model.njoints)]
         # the tip frame's origin in its joint's frame, as a translation-only placement
         self.tip_in_joint = pin.SE3(np.eye(3), model.frames[self.tip_id].placement.translation.copy())
+        # one external-force vector per model, zero but for the tip joint's entry (written per state)
+        self.fext = pin.StdVec_Force()
+        for _ in range(model.njoints):
+            self.fext.append(pin.Force.Zero())
 
     def config(self, q: np.ndarray) -> np.ndarray:
         """Pinocchio configuration of joint angles q (nq,), shape (nq_pin,)."""
@@ -74,59 +84,47 @@ def build_model(chain, urdf_xml: str) -> PinModel:
     return PinModel(model, chain.tip_frame)
 
 
-def _states(*arrays):
-    """Flatten (B..., n) arrays to (N, n) and return the batch shape."""
-    batch = arrays[0].shape[:-1]
-    return batch, [a.reshape(-1, a.shape[-1]) for a in arrays]
-
-
-def _zero_forces(pm: PinModel):
-    fext = pin.StdVec_Force()
-    for _ in range(pm.model.njoints):
-        fext.append(pin.Force.Zero())
-    return fext
+def _as_rows(array):
+    """(B..., n) -> (N, n): the states one per row (a view where numpy can)."""
+    return array.reshape(-1, array.shape[-1])
 
 
 def inverse_dynamics(model, q, v, a, tip_force=None):
     """tau = M a + h + g - J_tipᵀ F, shape (B..., nq)."""
-    pm = model.pin_model
-    batch, (qs, vs, accs) = _states(q, v, a)
-    configs = pm.configs(qs)
-    out = np.empty_like(qs)
+    pm = model._pinocchio
+    configs, vs, accs = pm.configs(_as_rows(q)), _as_rows(v), _as_rows(a)
     mdl, data, rnea = pm.model, pm.data, pin.rnea
     if tip_force is None:
-        for k, (config, vk, ak) in enumerate(zip(configs, vs, accs)):
-            out[k] = rnea(mdl, data, config, vk, ak)
+        out = np.array([rnea(mdl, data, config, vk, ak) for config, vk, ak in zip(configs, vs, accs)])
     else:
-        forces = tip_force.reshape(-1, 3)
-        fext, joint, tip, oMi = _zero_forces(pm), pm.tip_joint, pm.tip_in_joint, data.oMi
-        for k, (config, vk, ak, force) in enumerate(zip(configs, vs, accs, forces)):
-            pin.forwardKinematics(mdl, data, config)
-            fext[joint] = tip.act(pin.Force(force @ oMi[joint].rotation, _NO_MOMENT))  # (Rᵀ F, r × Rᵀ F)
+        fext, joint, tip, oMi = pm.fext, pm.tip_joint, pm.tip_in_joint, data.oMi
+        kinematics, force_at = pin.forwardKinematics, pin.Force
+        out = np.empty((configs.shape[0], q.shape[-1]))
+        for k, (config, vk, ak, force) in enumerate(zip(configs, vs, accs, _as_rows(tip_force))):
+            kinematics(mdl, data, config)
+            fext[joint] = tip.act(force_at(force @ oMi[joint].rotation, _NO_MOMENT))  # (Rᵀ F, r × Rᵀ F)
             out[k] = rnea(mdl, data, config, vk, ak, fext)
-    return out.reshape(batch + (q.shape[-1],))
+    return out.reshape(q.shape)
 
 
 def mass_matrix(model, q):
     """M(q) by CRBA, symmetrised (the C++ fills the upper triangle), shape (B..., nq, nq)."""
-    pm = model.pin_model
-    batch, (qs,) = _states(q)
-    out = np.empty((qs.shape[0], qs.shape[1], qs.shape[1]))
-    for k, config in enumerate(pm.configs(qs)):
-        out[k] = pin.crba(pm.model, pm.data, config)
-    upper = np.triu(out)
+    pm = model._pinocchio
+    mdl, data, crba = pm.model, pm.data, pin.crba
+    configs = pm.configs(_as_rows(q))
+    upper = np.empty((configs.shape[0],) + q.shape[-1:] * 2)
+    for k, config in enumerate(configs):
+        upper[k] = crba(mdl, data, config)
+    upper = np.triu(upper)
     out = upper + np.swapaxes(np.triu(upper, 1), -1, -2)
-    return out.reshape(batch + out.shape[1:])
+    return out.reshape(q.shape + q.shape[-1:])
 
 
 def gravity(model, q):
     """g(q) = dV/dq, shape (B..., nq)."""
-    pm = model.pin_model
-    batch, (qs,) = _states(q)
-    out = np.empty_like(qs)
-    for k, config in enumerate(pm.configs(qs)):
-        out[k] = pin.computeGeneralizedGravity(pm.model, pm.data, config)
-    return out.reshape(q.shape)
+    pm = model._pinocchio
+    mdl, data, generalized_gravity = pm.model, pm.data, pin.computeGeneralizedGravity
+    return np.array([generalized_gravity(mdl, data, config) for config in pm.configs(_as_rows(q))]).reshape(q.shape)
 
 
 def velocity_term(model, q, v):
@@ -135,33 +133,20 @@ def velocity_term(model, q, v):
     (``nonLinearEffects - computeGeneralizedGravity`` would give the same
     number, less accurately: h is small beside g at slow speeds.)
     """
-    pm = model.pin_model
-    batch, (qs, vs) = _states(q, v)
-    out = np.empty_like(qs)
-    for k, (config, vk) in enumerate(zip(pm.configs(qs), vs)):
-        out[k] = pin.computeCoriolisMatrix(pm.model, pm.data, config, vk) @ vk
-    return out.reshape(q.shape)
+    pm = model._pinocchio
+    mdl, data, coriolis = pm.model, pm.data, pin.computeCoriolisMatrix
+    out = [coriolis(mdl, data, config, vk) @ vk for config, vk in zip(pm.configs(_as_rows(q)), _as_rows(v))]
+    return np.array(out).reshape(q.shape)
 
 
 def tip_jacobian(model, q):
     """Linear Jacobian of the tip frame's origin in world axes, shape (B..., 3, nq)."""
-    pm = model.pin_model
-    batch, (qs,) = _states(q)
+    pm = model._pinocchio
+    qs = _as_rows(q)
     out = np.empty((qs.shape[0], 3, qs.shape[1]))
     for k, config in enumerate(pm.configs(qs)):
         pin.computeJointJacobians(pm.model, pm.data, config)
         pin.updateFramePlacements(pm.model, pm.data)
         out[k] = pin.getFrameJacobian(pm.model, pm.data, pm.tip_id,
                                       pin.LOCAL_WORLD_ALIGNED)[:3]
-    return out.reshape(batch + (3, qs.shape[1]))
-
-
-def tip_position(model, q):
-    """World position of the tip frame, shape (B..., 3)."""
-    pm = model.pin_model
-    batch, (qs,) = _states(q)
-    out = np.empty((qs.shape[0], 3))
-    for k, config in enumerate(pm.configs(qs)):
-        pin.framesForwardKinematics(pm.model, pm.data, config)
-        out[k] = pm.data.oMf[pm.tip_id].translation
-    return out.reshape(batch + (3,))
+    return out.reshape(q.shape[:-1] + (3, qs.shape[1]))

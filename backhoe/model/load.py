@@ -54,7 +54,23 @@ class Model:
 
     @cached_property
     def pin_model(self):
-        """The Pinocchio model, built on first use from :attr:`urdf_xml`."""
+        """The ``pinocchio.Model`` that Pinocchio's own parser reads from :attr:`urdf_xml`.
+
+        Built on first use (``import backhoe`` and the other methods never load
+        Pinocchio), with the chain's gravity.  It is the user's own copy:
+        changing it leaves what method ``pinocchio`` computes unchanged.
+        """
+        import pinocchio
+        return pinocchio.Model(self._pinocchio.model)
+
+    @cached_property
+    def pin_data(self):
+        """A ``pinocchio.Data`` of :attr:`pin_model`, the user's own work buffers (built on first use)."""
+        return self.pin_model.createData()
+
+    @cached_property
+    def _pinocchio(self):
+        """The Pinocchio backend's model, data, tip frame and configuration map, built on first use."""
         from backhoe.dynamics.pinocchio_ import build_model
         return build_model(self.chain, self.urdf_xml)
 
