@@ -153,9 +153,9 @@ def test_constants_are_per_chain_and_survive_the_cache_turning_over(method):
 def test_newton_euler_skips_an_identity_joint_rotation_and_keeps_others():
     """The backhoe's arm and bucket have R0 = 1 in the aligned frames; a skewed chain has none."""
     backhoe_joints = ne._constants(load_named("patel2014").chain).joints
-    assert [j.R0 is None for j in backhoe_joints] == [True, False, True, True]
+    assert [j.R0T is None for j in backhoe_joints] == [True, False, True, True]
     skewed_joints = ne._constants(load_named("skewed_chain").chain).joints
-    assert all(j.R0 is not None for j in skewed_joints)
+    assert all(j.R0T is not None for j in skewed_joints)
 
 
 # --------------------------------------------------------------------------

@@ -69,17 +69,18 @@ bucket, so the joints supply that much less.  The result is
 ``tau = M(q) qdd + h(q, qd) + g(q) - J_tipᵀ F``.
 
 The mass matrix comes from a composite-rigid-body pass (Walker and Orin,
-1982) in the same coordinates.  With ``Ic_i``, ``hc_i``, ``mc_i`` the inertia about the origin
-of ``{i}``, the first moment of mass and the mass of bodies ``i .. nq-1``
-together, in ``{i}`` (initially those of body ``i`` alone)::
+1982) in the same coordinates.  With ``Ic_i``, ``σc_i`` (sigma), ``mc_i`` the
+inertia about the origin of ``{i}``, the first moment of mass (sum of m c) and
+the mass of bodies ``i .. nq-1`` together, in ``{i}`` (initially those of body
+``i`` alone)::
 
-    h         = R_i hc_i
-    Ic_{i-1} += R_i Ic_i R_iᵀ + mc_i (|p_i|² 1 - p_i p_iᵀ) - (h p_iᵀ + p_i hᵀ) + 2 (p_i · h) 1
-    hc_{i-1} += h + mc_i p_i
+    σ         = R_i σc_i
+    Ic_{i-1} += R_i Ic_i R_iᵀ + mc_i (|p_i|² 1 - p_i p_iᵀ) - (σ p_iᵀ + p_i σᵀ) + 2 (p_i · σ) 1
+    σc_{i-1} += σ + mc_i p_i
     mc_{i-1} += mc_i
 
 A unit acceleration of joint ``i`` (at rest, no gravity) needs the force
-``f = z_i × hc_i`` and the moment ``n = Ic_i z_i``; carried inward like the
+``f = z_i × σc_i`` and the moment ``n = Ic_i z_i``; carried inward like the
 transmitted loads above (``f <- R_{j+1} f``, ``n <- R_{j+1} n + p_{j+1} × f``),
 it gives ``M_ji = M_ij = z_j · n`` for ``j = i, i-1, .., 0``.
 
@@ -97,23 +98,29 @@ multiplications, no matrix), ``z_i · n_i`` is the z component, and
 
 *Constant linear maps.*  Everything in a step that does not involve ``q`` is
 linear, with coefficients fixed by the chain, in the quantities it reads —
-counting the velocity products ``W = (wx², wy², wz², wx wy, wy wz, wz wx)``,
+counting the velocity products ``ww = (wx², wy², wz², wx wy, wy wz, wz wx)``,
 of which ``w × (w × c)`` and ``w × (I w)`` are linear combinations.  Each such
 part is one precomputed matrix, applied to all states at once with one BLAS
-product: ``R0_iᵀ (dv + dw × p_i + w × (w × p_i))`` on ``(dw, dv, W)`` of body
+product: ``R0_iᵀ (dv + dw × p_i + w × (w × p_i))`` on ``(dw, dv, ww)`` of body
 ``i-1``; the body's ``(m_i dvc_i, I_i dw_i + w_i × (I_i w_i) + c_i × m_i dvc_i)``
-(moment about the origin) on ``(dw_i, dv_i, W_i)``; the child's load
+(moment about the origin) on ``(dw_i, dv_i, ww_i)``; the child's load
 ``(R0 f, R0 n + p × R0 f)`` after its ``Rz(q_{i+1})``; the tip force's
 ``(-F_i, -r_tip × F_i)``.  The same holds for the composite-rigid-body pass,
 with the symmetric inertia kept as ``((Ixx + Iyy)/2, (Ixx - Iyy)/2, Ixy, Ixz, Iyz,
 Izz)``: under ``Rz(q) . Rz(q)ᵀ`` the pair ``((Ixx - Iyy)/2, Ixy)`` turns by
-``2q``, ``(Ixz, Iyz)`` and ``(hx, hy)`` by ``q``, the rest stays.
+``2q``, ``(Ixz, Iyz)`` and ``(σx, σy)`` by ``q``, the rest stays.  The moves
+into the parent frame, and body ``i-1``'s own terms, are one (10, 10) matrix
+on the composite with a row of ones appended.
 
 *Batches.*  States are taken ``CHUNK`` at a time; inside a chunk of N states
 a batch of scalars is a contiguous row (N,), so that a batch of 3-vectors is
 three rows and every elementwise operation runs over a contiguous row.  Each
-body's rows are stacked in one (24, N) array ``K`` (the ``K_*`` slices): the
-outward pass writes them, the BLAS products read contiguous blocks of them.
+body's rows are stacked in one (24, N) array (``F_ROWS`` .. ``CHILD_ROWS``):
+the outward pass writes them, the BLAS products read contiguous blocks of
+them.  The base is a body -1 with ``w = dw = 0``, ``dv = -g``.  ``Rz(q)``
+turns the (x, y) pairs of all the vectors of a stack at once (three numpy
+operations, :func:`_turn`), so that one state costs few numpy calls as well;
+every array a chunk works in is allocated once per call (:class:`_Workspace`).
 ``cos q`` and ``sin q`` come from ``tan(q/2)`` (:func:`cos_sin`).  The only
 Python loops are over joints and chunks; the chain's constants are built
 once per chain.
@@ -131,21 +138,18 @@ from backhoe.model.chain import Chain
 
 TAKES = "chain"
 
-# States per pass: large enough to spread numpy's per-call overhead (~0.3 µs)
-# over many states, small enough for the bodies' rows (24 rows of 32 KiB
-# each) to stay in cache.  For tau with a tip force on the 4-joint backhoe,
-# 100,000 states: 1024 ran at 0.25 µs/state, 2048 at 0.23, 4096 at 0.18,
-# 8192 at 0.18, 16384 at 0.57.
+# States per pass: large enough to spread numpy's per-call overhead over many
+# states, small enough for the bodies' rows to stay in cache.
 CHUNK = 4096
 
-# Rows of a body's stack K (one row per scalar, N states along the row).
-K_F = slice(0, 3)        # F_i, the tip force in {i} (carried up to the tip body)
-K_W = slice(3, 6)        # w_i
-K_DW = slice(6, 9)       # dw_i
-K_DV = slice(9, 12)      # dv_i (gravity folded in)
-K_WW = slice(12, 18)     # W_i = (wx², wy², wz², wx wy, wy wz, wz wx)
-K_CHILD = slice(18, 24)  # Rz(q_{i+1}) (f_{i+1}, n_{i+1}), the child's load before R0 and p
-K_ROWS = 24
+# Rows of a body's stack (one row per scalar, N states along the row).
+F_ROWS = slice(0, 3)         # F_i, the tip force in {i} (carried up to the tip body)
+W_ROWS = slice(3, 6)         # w_i
+DW_ROWS = slice(6, 9)        # dw_i
+DV_ROWS = slice(9, 12)       # dv_i (gravity folded in)
+PRODUCT_ROWS = slice(12, 18)  # (wx², wy², wz², wx wy, wy wz, wz wx), the velocity products of w_i
+CHILD_ROWS = slice(18, 24)   # Rz(q_{i+1}) (f_{i+1}, n_{i+1}), the child's load before R0 and p
+STACK_ROWS = 24
 
 
 # --------------------------------------------------------------------------
@@ -157,33 +161,29 @@ def skew(x):
     return np.array([[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]])
 
 
-def cos_sin(q):
+def cos_sin(q, out=None):
     """cos q and sin q, from t = tan(q/2): cos = (1 - t²)/(1 + t²), sin = 2t/(1 + t²).
 
     numpy evaluates ``tan`` with SIMD code and ``sin``, ``cos`` one element at
     a time (about 1.5 against 5-15 ns per angle here); the result is within
     3e-16 of ``np.cos``, ``np.sin``.  The results are C-contiguous whatever
-    the layout of ``q``.
+    the layout of ``q``, or written into ``out`` = (cos, sin) arrays.
     """
-    t = np.multiply(q, 0.5, order="C")
+    if out is None:
+        out = (np.empty(np.shape(q)), np.empty(np.shape(q)))
+    u, t = out[0], out[1]                                 # no temporaries: u becomes cos, t sin
+    np.multiply(q, 0.5, out=t)
     np.tan(t, out=t)
-    u = t * t
+    np.multiply(t, t, out=u)
     u += 1.0
     np.divide(2.0, u, out=u)
-    return u - 1.0, np.multiply(t, u, out=t)
-
-
-def velocity_products(w, out=None):
-    """W = (wx², wy², wz², wx wy, wy wz, wz wx) of a vector w (3,) or rows (3, N); ``out`` (6, ...)."""
-    out = np.empty((6,) + np.shape(w)[1:]) if out is None else out
-    np.multiply(w, w, out=out[0:3])
-    np.multiply(w[:2], w[1:], out=out[3:5])
-    np.multiply(w[2], w[0], out=out[5])
+    np.multiply(t, u, out=t)
+    u -= 1.0
     return out
 
 
 def quadratic_map(f):
-    """Q, shape (3, 6), with f(w) = Q @ velocity_products(w) for a quadratic function f of w."""
+    """Q, shape (3, 6), with f(w) = Q (wx², wy², wz², wx wy, wy wz, wz wx) for a quadratic function f of w."""
     e = np.eye(3)
     columns = [f(e[k]) for k in range(3)]
     columns += [f(e[a] + e[b]) - f(e[a]) - f(e[b]) for a, b in ((0, 1), (1, 2), (2, 0))]
@@ -204,31 +204,18 @@ def aligning_rotation(axis):
     return np.column_stack([x, np.cross(z, x), z])
 
 
-def _turn(x, y, c, s, out_x, out_y):
-    """(out_x, out_y) = (c x - s y, s x + c y): x, y components turned by Rz(q), c = cos q, s = sin q."""
-    np.multiply(x, c, out=out_x)
-    out_x -= s * y
-    np.multiply(y, c, out=out_y)
-    out_y += s * x
+def _turn(pairs, cos, signed_sin, swapped=None, scratch=None):
+    """Turn (x, y) pairs about z in place: (x, y) <- cos (x, y) + signed_sin (y, x).
 
-
-def _turn_in_place(x, y, c, s):
-    """(x, y) <- (c x - s y, s x + c y) in place: x, y components turned by Rz(q)."""
-    s_x = s * x
-    x *= c
-    x -= s * y
-    y *= c
-    y += s_x
-
-
-def _turn_back(x, y, c, s):
-    """(x, y) <- (c x + s y, c y - s x) in place: x, y components turned by Rz(q)ᵀ."""
-    s_x = s * x
-    s_y = s * y
-    x *= c
-    x += s_y
-    y *= c
-    y -= s_x
+    ``pairs`` holds x and y components along one axis, ``swapped`` is the same
+    view with x and y exchanged (default ``pairs[::-1]``: x, y along axis 0);
+    ``cos`` and ``signed_sin`` broadcast against them.  With ``signed_sin`` =
+    (sin q, -sin q) along the pair axis this is Rz(q)ᵀ, with (-sin q, sin q) Rz(q).
+    ``scratch``, of the shape of ``pairs``, takes the one intermediate result.
+    """
+    swapped = np.multiply(pairs[::-1] if swapped is None else swapped, signed_sin, out=scratch)
+    pairs *= cos
+    pairs += swapped
 
 
 # --------------------------------------------------------------------------
@@ -236,108 +223,108 @@ def _turn_back(x, y, c, s):
 
 
 @dataclass(frozen=True)
-class _Joint:
-    """Constants of joint i and body i (module docstring), in aligned frames."""
+class _JointMaps:
+    """The constant linear maps of joint i and body i (module docstring), in aligned frames."""
 
-    R0: np.ndarray          # (3, 3) orientation of {i} at q = 0 in {i-1}; None when the identity
-    outward_dv: np.ndarray  # (3, 12) on (dw, dv, W) of body i-1: R0ᵀ (dv + dw × p + w × (w × p))
-    inward: np.ndarray      # (6, 12 [+ 6]) on (dw, dv, W [, child]): (f_i, n_i) without the tip force
-    inward_tip: np.ndarray  # (6, 18 [+ 6]) on (F, w, dw, dv, W [, child]): with it (tip body only)
+    R0T: np.ndarray         # (3, 3) R0ᵀ, {i-1} -> {i} at q = 0; None when the identity
+    outward_dv: np.ndarray  # (3, 12) on (dw, dv, products) of body i-1: R0ᵀ (dv + dw × p + w × (w × p))
+    inward: np.ndarray      # (6, 12 [+ 6]) on (dw, dv, products [, child]): (f_i, n_i) without the tip force
+    inward_tip: np.ndarray  # (6, 18 [+ 6]) on (F, w, dw, dv, products [, child]): with it (tip body only)
     to_parent: np.ndarray   # (6, 6): (f, n) -> (R0 f, R0 n + p × R0 f), a load in {i} into {i-1}
-    composite: np.ndarray   # (9,) own inertia of body i plus the mass terms of bodies i+1.. moved to {i}
-    composite_map: np.ndarray  # (9, 9) composite of bodies i.. (turned by Rz(q_i)) into {i-1}
+    composite_step: np.ndarray  # (10, 10): composite of bodies i.. (turned by Rz(q_i)) -> that of bodies i-1.. in {i-1}
 
 
 @dataclass(frozen=True)
-class _Constants:
+class _RecursionMaps:
+    """What the recursions need of a chain: one :class:`_JointMaps` per joint."""
+
     joints: tuple
     tip_body: int
-    column: np.ndarray      # (6, 9): the load a unit acceleration of joint i needs, from its composite
+    last_composite: np.ndarray  # (10,) the last body's composite inertia (encode_composite), 1 appended
+    unit_load: np.ndarray       # (6, 10): composite -> the load (f, n) a unit acceleration of its joint needs
 
 
-# The composite inertia of a group of bodies as 9 numbers, about the origin,
-# in one frame: first moment h and inertia I about the origin, arranged so
-# that under Rz(q) the rows (0, 1) and (2, 3) turn by q, (4, 5) by 2q.
-COMPOSITE_TURN_Q = (slice(0, 4, 2), slice(1, 4, 2))  # (hx, Ixz), (hy, Iyz)
-COMPOSITE_TURN_2Q = (4, 5)                              # (Ixx - Iyy)/2, Ixy
+# The composite inertia of a group of bodies about the origin of a frame, as 9
+# numbers: its first moment of mass σ = sum m c and its inertia I about the
+# origin, arranged so that under Rz(q) . Rz(q)ᵀ rows 0-2 and 3-5 are x, y pairs
+# turning by (q, q, 2q): (σx, σy), (Ixz, Iyz), ((Ixx - Iyy)/2, Ixy); the rest stays.
 
 
-def encode_composite(h, inertia):
-    """(hx, hy, Ixz, Iyz, (Ixx - Iyy)/2, Ixy, hz, (Ixx + Iyy)/2, Izz), shape (9,)."""
+def encode_composite(first_moment, inertia):
+    """(σx, Ixz, (Ixx - Iyy)/2, σy, Iyz, Ixy, σz, (Ixx + Iyy)/2, Izz), shape (9,)."""
     i = inertia
-    return np.array([h[0], h[1], i[0, 2], i[1, 2], 0.5 * (i[0, 0] - i[1, 1]), i[0, 1],
-                     h[2], 0.5 * (i[0, 0] + i[1, 1]), i[2, 2]])
+    return np.array([first_moment[0], i[0, 2], 0.5 * (i[0, 0] - i[1, 1]), first_moment[1], i[1, 2], i[0, 1],
+                     first_moment[2], 0.5 * (i[0, 0] + i[1, 1]), i[2, 2]])
 
 
 def decode_composite(x):
-    """(h, I) of :func:`encode_composite`."""
-    h = np.array([x[0], x[1], x[6]])
-    xx, yy = x[7] + x[4], x[7] - x[4]
-    inertia = np.array([[xx, x[5], x[2]], [x[5], yy, x[3]], [x[2], x[3], x[8]]])
-    return h, inertia
+    """(σ, I) of :func:`encode_composite`."""
+    first_moment = np.array([x[0], x[3], x[6]])
+    xx, yy = x[7] + x[2], x[7] - x[2]
+    inertia = np.array([[xx, x[5], x[1]], [x[5], yy, x[4]], [x[1], x[4], x[8]]])
+    return first_moment, inertia
 
 
-def _moved(h, inertia, R0, p):
-    """Linear part of moving (h, I) about {i}'s origin into {i-1}: R0 h; R0 I R0ᵀ - (h pᵀ + p hᵀ) + 2 (p·h) 1."""
-    h = R0 @ h
-    return h, R0 @ inertia @ R0.T - (np.outer(h, p) + np.outer(p, h)) + 2.0 * (p @ h) * np.eye(3)
+def _moved(first_moment, inertia, R0, p):
+    """Linear part of moving (σ, I) about {i}'s origin into {i-1}: R0 σ; R0 I R0ᵀ - (σ pᵀ + p σᵀ) + 2 (p·σ) 1."""
+    first_moment = R0 @ first_moment
+    moved = R0 @ inertia @ R0.T
+    return first_moment, moved - (np.outer(first_moment, p) + np.outer(p, first_moment)) + 2.0 * (p @ first_moment) * np.eye(3)
 
 
-def _build_constants(chain: Chain) -> _Constants:
+def _build_constants(chain: Chain) -> _RecursionMaps:
     n = chain.nq
     aligned = [aligning_rotation(joint.axis) for joint in chain.joints]
     R0s, ps, masses, coms, inertias_origin = [], [], [], [], []
     for i, (joint, body) in enumerate(zip(chain.joints, chain.bodies)):
         A_parent = aligned[i - 1] if i > 0 else np.eye(3)
         origin = np.asarray(joint.origin, dtype=float)
-        R0 = A_parent.T @ origin[:3, :3] @ aligned[i]
-        R0s.append(None if np.allclose(R0, np.eye(3), rtol=0.0, atol=1e-15) else R0)
+        R0s.append(A_parent.T @ origin[:3, :3] @ aligned[i])
         ps.append(A_parent.T @ origin[:3, 3])
-        m = float(body.mass)
-        c = aligned[i].T @ np.asarray(body.com, dtype=float)
+        mass = float(body.mass)
+        com = aligned[i].T @ np.asarray(body.com, dtype=float)
         inertia = aligned[i].T @ np.asarray(body.inertia, dtype=float) @ aligned[i]
-        masses.append(m)
-        coms.append(c)
-        inertias_origin.append(inertia - m * skew(c) @ skew(c))
+        masses.append(mass)
+        coms.append(com)
+        inertias_origin.append(inertia - mass * skew(com) @ skew(com))
     r_tip = aligned[chain.tip_body].T @ np.asarray(chain.tip_origin, dtype=float)[:3, 3]
 
+    own = [encode_composite(m * c, I_O) for m, c, I_O in zip(masses, coms, inertias_origin)]
     joints = []
     for i in range(n):
-        R0 = np.eye(3) if R0s[i] is None else R0s[i]
-        p, m, c, I_O = ps[i], masses[i], coms[i], inertias_origin[i]
+        R0, p, m, c, I_O = R0s[i], ps[i], masses[i], coms[i], inertias_origin[i]
         outward_dv = R0.T @ np.hstack([-skew(p), np.eye(3), quadratic_map(lambda w: np.cross(w, np.cross(w, p)))])
         body = np.vstack([
             np.hstack([-m * skew(c), m * np.eye(3), m * quadratic_map(lambda w: np.cross(w, np.cross(w, c)))]),
             np.hstack([I_O, m * skew(c), quadratic_map(lambda w: np.cross(w, I_O @ w))])])
-        tip = np.vstack([-np.eye(3), -skew(r_tip)])
-        to_parent = _to_parent_of(R0s[i], p)
+        tip = np.vstack([-np.eye(3), -skew(r_tip)])                # the soil pushes: (-F, -r_tip × F)
         child = [] if i + 1 == n else [_to_parent_of(R0s[i + 1], ps[i + 1])]
-        inward = np.hstack([body] + child)
-        inward_tip = np.hstack([tip, np.zeros((6, 3)), body] + child)
-
-        mass_beyond = sum(masses[i + 1:])
-        own = encode_composite(m * c, I_O)
-        if i + 1 < n:
-            p_next = ps[i + 1]
-            own = own + encode_composite(mass_beyond * p_next,
-                                         mass_beyond * ((p_next @ p_next) * np.eye(3) - np.outer(p_next, p_next)))
-        composite_map = np.column_stack([encode_composite(*_moved(*decode_composite(e), R0, p))
-                                         for e in np.eye(9)])
-        joints.append(_Joint(R0=R0s[i], outward_dv=outward_dv, inward=inward, inward_tip=inward_tip,
-                             to_parent=to_parent, composite=own, composite_map=composite_map))
-    column = np.zeros((6, 9))
-    column[0, 1], column[1, 0] = -1.0, 1.0           # f = z × h = (-hy, hx, 0)
-    column[3, 2], column[4, 3], column[5, 8] = 1.0, 1.0, 1.0  # n = I z = (Ixz, Iyz, Izz)
-    return _Constants(joints=tuple(joints), tip_body=chain.tip_body, column=column)
+        composite_step = np.zeros((10, 10))                       # last column: the parent's own terms
+        composite_step[:9, :9] = np.column_stack([encode_composite(*_moved(*decode_composite(e), R0, p))
+                                                  for e in np.eye(9)])
+        if i > 0:
+            mass_beyond = sum(masses[i:])                          # bodies i.. as a point mass at p, in {i-1}
+            composite_step[:9, 9] = own[i - 1] + encode_composite(
+                mass_beyond * p, mass_beyond * ((p @ p) * np.eye(3) - np.outer(p, p)))
+        composite_step[9, 9] = 1.0
+        joints.append(_JointMaps(R0T=None if np.allclose(R0, np.eye(3), rtol=0.0, atol=1e-15) else R0.T,
+                                 outward_dv=outward_dv, inward=np.hstack([body] + child),
+                                 inward_tip=np.hstack([tip, np.zeros((6, 3)), body] + child),
+                                 to_parent=_to_parent_of(R0, p), composite_step=composite_step))
+    unit_load = np.zeros((6, 10))  # f = z × σ = (-σy, σx, 0), n = I z = (Ixz, Iyz, Izz)
+    unit_load[0, 3], unit_load[1, 0] = -1.0, 1.0
+    unit_load[3, 1], unit_load[4, 4], unit_load[5, 8] = 1.0, 1.0, 1.0
+    return _RecursionMaps(joints=tuple(joints), tip_body=chain.tip_body,
+                          last_composite=np.append(own[-1], 1.0), unit_load=unit_load)
 
 
 def _to_parent_of(R0, p):
-    R0 = np.eye(3) if R0 is None else R0
+    """(f, n) -> (R0 f, R0 n + p × R0 f), a load moved from a frame into its parent's, shape (6, 6)."""
     return np.block([[R0, np.zeros((3, 3))], [skew(p) @ R0, R0]])
 
 
 @functools.lru_cache(maxsize=8)
-def _constants(chain: Chain) -> _Constants:
+def _constants(chain: Chain) -> _RecursionMaps:
     """The chain's constants, built on first use (chains are immutable, hashed by identity)."""
     return _build_constants(chain)
 
@@ -346,108 +333,122 @@ def _constants(chain: Chain) -> _Constants:
 # The recursions on one chunk (states along the last axis)
 
 
-def _outward(joint: _Joint, prev, c, s, qd, qdd, carry_force: bool, K):
-    """Body i's rows K from body i-1's: w, dw, dv (and F) by R_iᵀ = Rz(q_i)ᵀ R0_iᵀ, then the joint's terms."""
-    first = K_F.start if carry_force else K_W.start
-    if joint.R0 is None:                                  # R0ᵀ = 1: F, w, dw as they are
-        K[first:K_DW.stop] = prev[first:K_DW.stop]
-    else:
-        for start in range(first, K_DW.stop, 3):
-            np.matmul(joint.R0.T, prev[start:start + 3], out=K[start:start + 3])
-    np.matmul(joint.outward_dv, prev[K_DW.start:K_WW.stop], out=K[K_DV])  # R0ᵀ (dv + dw × p + w × (w × p))
-    _turn_back(K[first:K_DV.stop:3], K[first + 1:K_DV.stop:3], c, s)      # Rz(q)ᵀ on every vector
-    w = K[K_W]
-    K[6] += w[1] * qd                                     # dw += (R_iᵀ w_{i-1}) × z qd
-    K[7] -= w[0] * qd
-    K[8] += qdd                                           # dw += z qdd
-    K[5] += qd                                            # w += z qd
-    velocity_products(w, out=K[K_WW])            # W
+def _joint_turns(q, turns=None):
+    """cos q, sin q, -sin q of every joint, shape (3, nq, N), from q (nq, N) (into ``turns``)."""
+    turns = np.empty((3,) + q.shape) if turns is None else turns
+    cos_sin(q, out=turns)
+    np.negative(turns[1], out=turns[2])
+    return turns
 
 
-def _outward_first(joint: _Joint, g, F, c, s, qd, qdd, K):
-    """Body 0's rows: the step above from the base, where w = dw = 0 and dv = -g."""
-    R0T = np.eye(3) if joint.R0 is None else joint.R0.T
-    if F is not None:
-        np.matmul(R0T, F, out=K[K_F])
-        _turn_back(K[0], K[1], c, s)
-    K[3:5] = 0.0                                          # w = z qd
-    K[5] = qd
-    K[6:8] = 0.0                                          # dw = z qdd
-    K[8] = qdd
-    gx, gy, gz = R0T @ -np.asarray(g, dtype=float)        # dv = Rz(q)ᵀ R0ᵀ (-g)
-    np.multiply(c, gx, out=K[9])
-    K[9] += gy * s
-    np.multiply(c, gy, out=K[10])
-    K[10] -= gx * s
-    K[11] = gz
-    K[12:14] = 0.0                                        # W = (0, 0, qd², 0, 0, 0)
-    np.multiply(qd, qd, out=K[14])
-    K[15:18] = 0.0
+class _Workspace:
+    """The arrays one chunk of N states works in, allocated once and reused chunk after chunk.
 
-
-
-def _rnea(consts: _Constants, q, qd, qdd, g, F, work, tau=None):
-    """tau (nq, N) for one chunk: q, qd, qdd (nq, N); g (3,) gravity; F (3, N) world, or None.
-
-    ``work``, shape (nq, K_ROWS, >= N), holds every body's rows K; ``tau``,
-    (nq, N), where to write the torques (any strides), or None.
+    (Fresh arrays of a few hundred kB per chunk would cost page faults.)
     """
-    joints, tip_body = consts.joints, consts.tip_body
-    nq, N = q.shape
-    c, s = cos_sin(q)
-    Ks = work[:, :, :N]
 
-    # Outward, from the base: w = dw = 0, dv = -g, and the tip force.
-    _outward_first(joints[0], g, F, c[0], s[0], qd[0], qdd[0], Ks[0])
-    for i in range(1, nq):
-        _outward(joints[i], Ks[i - 1], c[i], s[i], qd[i], qdd[i], F is not None and i <= tip_body, Ks[i])
+    def __init__(self, nq: int, N: int):
+        self.N = N
+        self.stacks = np.empty((nq, STACK_ROWS, N))       # every body's rows
+        self.base = np.empty((PRODUCT_ROWS.stop, N))      # the base's rows, as a body -1
+        self.turns = np.empty((3, nq, N))                 # cos q, sin q, -sin q
+        self.rates = np.empty((3, nq, N))                 # qd, qdd, -qd
+        self.scratch = np.empty((4, 2, N))                # one intermediate of a turn
+        self.base_load = np.empty((6, N))                 # (f_0, n_0)
+
+
+def _rnea(maps: _RecursionMaps, q, qd, qdd, g, F, work: _Workspace, tau):
+    """Write tau (nq, N) for one chunk: q, qd, qdd (nq, N); g (3,) gravity; F (3, N) world, or None.
+
+    ``work`` is a :class:`_Workspace` for N states; ``tau`` (nq, N) may have any strides.
+    """
+    joints, tip_body = maps.joints, maps.tip_body
+    nq, N = q.shape
+    stacks, scratch = work.stacks, work.scratch
+    turns = _joint_turns(q, work.turns)
+    cos, sin_back, sin_forward = turns[0], turns[1:3], turns[2:0:-1]  # (sin, -sin), (-sin, sin)
+    rates = work.rates                                    # qd, qdd, -qd
+    rates[0], rates[1] = qd, qdd
+    np.negative(rates[0], out=rates[2])
+
+    # Outward, from the base: w = dw = 0, dv = -g, the tip force F.
+    prev = work.base
+    prev[...] = 0.0
+    prev[DV_ROWS] = -np.asarray(g, dtype=float)[:, None]
+    if F is not None:
+        prev[F_ROWS] = F
+    for i, joint in enumerate(joints):
+        stack = stacks[i]
+        first = F_ROWS.start if F is not None and i <= tip_body else W_ROWS.start
+        if joint.R0T is None:                             # R0ᵀ = 1: F, w, dw as they are
+            stack[first:DV_ROWS.start] = prev[first:DV_ROWS.start]
+        else:                                             # R0ᵀ on each of F, w, dw
+            np.matmul(joint.R0T, prev[first:DV_ROWS.start].reshape(-1, 3, N),
+                      out=stack[first:DV_ROWS.start].reshape(-1, 3, N))
+        np.matmul(joint.outward_dv, prev[DW_ROWS.start:PRODUCT_ROWS.stop], out=stack[DV_ROWS])
+        vectors = stack[first:DV_ROWS.stop].reshape(-1, 3, N)[:, :2]  # (x, y) of F, w, dw, dv
+        _turn(vectors, cos[i], sin_back[:, i], vectors[:, ::-1], scratch[:len(vectors)])  # Rz(q)ᵀ on each
+        stack[5:9:3] += rates[:2, i]                      # w_z += qd, dw_z += qdd
+        stack[6:8] += stack[4:2:-1] * rates[0:3:2, i]     # dw += (R_iᵀ w_{i-1}) × z qd = qd (wy, -wx, 0)
+        w = stack[W_ROWS]
+        np.multiply(w, w, out=stack[12:15])               # the velocity products of w
+        np.multiply(w[:2], w[1:], out=stack[15:17])
+        np.multiply(w[2], w[0], out=stack[17])
+        prev = stack
 
     # Inward: (f_i, n_i) = one product of the constant map with body i's rows, written into the
     # parent's rows, then turned by Rz(q_i) there (R0_i and p_i are in the parent's map).
-    tau = np.empty((nq, N)) if tau is None else tau
-    last = np.empty((6, N))
+    base_load = work.base_load
     for i in reversed(range(nq)):
-        K = Ks[i]
-        stop = K_WW.stop if i + 1 == nq else K_CHILD.stop
-        load = Ks[i - 1][K_CHILD] if i > 0 else last
+        load = stacks[i - 1, CHILD_ROWS] if i > 0 else base_load
+        stop = PRODUCT_ROWS.stop if i + 1 == nq else CHILD_ROWS.stop
         if F is not None and i == tip_body:
-            np.matmul(joints[i].inward_tip, K[K_F.start:stop], out=load)
+            np.matmul(joints[i].inward_tip, stacks[i, :stop], out=load)
         else:
-            np.matmul(joints[i].inward, K[K_DW.start:stop], out=load)
-        tau[i] = load[5]                                  # z_i · n_i
+            np.matmul(joints[i].inward, stacks[i, DW_ROWS.start:stop], out=load)
         if i > 0:
-            _turn_in_place(load[0::3], load[1::3], c[i], s[i])
+            pairs = load.reshape(2, 3, N)[:, :2]          # (x, y) of f and n
+            _turn(pairs, cos[i], sin_forward[:, i], pairs[:, ::-1], scratch[:2])  # Rz(q_i)
+    tau[0] = base_load[5]                                 # tau_i = z_i · n_i (Rz(q_i) keeps n_z)
+    tau[1:] = stacks[:nq - 1, CHILD_ROWS.stop - 1]
     return tau
 
 
-def _crba(consts: _Constants, q):
+def _crba(maps: _RecursionMaps, q):
     """M (nq, nq, N) for one chunk by composite rigid bodies: q (nq, N)."""
-    joints = consts.joints
+    joints = maps.joints
     nq, N = q.shape
-    c, s = cos_sin(q)
-    c2, s2 = c * c - s * s, 2.0 * s * c                   # cos 2q, sin 2q
+    turns = _joint_turns(q)
+    cos, sin = turns[0], turns[1]
+    # the composite's (x, y) pairs turn by (q, q, 2q)
+    pair_cos = np.empty((nq, 3, N))
+    pair_sin = np.empty((nq, 2, 3, N))                    # (-sin, sin) of (q, q, 2q): Rz(q)
+    pair_cos[:, 0], pair_cos[:, 1] = cos, cos
+    np.multiply(cos, cos, out=pair_cos[:, 2])
+    pair_cos[:, 2] -= sin * sin                           # cos 2q
+    pair_sin[:, 1, 0], pair_sin[:, 1, 1] = sin, sin
+    np.multiply(sin, cos, out=pair_sin[:, 1, 2])
+    pair_sin[:, 1, 2] *= 2.0                              # sin 2q
+    np.negative(pair_sin[:, 1], out=pair_sin[:, 0])
+    sin_forward = turns[2:0:-1]                           # (-sin, sin): Rz(q)
+
     M = np.empty((nq, nq, N))
-    # columns[i]: the load (f, n) a unit acceleration of joint i needs, carried to {j}
-    columns = np.empty((nq, 6, N))
-    composite = np.repeat(joints[-1].composite[:, None], N, axis=1)  # bodies nq-1.. in {nq-1}
-    turned = np.empty((9, N))
+    # unit_loads[i]: the load (f, n) a unit acceleration of joint i needs, carried to {j}
+    unit_loads = np.empty((nq, 6, N))
+    composite = np.empty((10, N))                         # bodies j.. in {j}, and a row of ones
+    composite[:] = maps.last_composite[:, None]
     for j in reversed(range(nq)):
         if j + 1 < nq:
             k = j + 1
-            # composite of bodies j.. in {j}: own + moved (composite of bodies j+1.., turned by Rz(q_{j+1}))
-            (x, y), (x2, y2) = COMPOSITE_TURN_Q, COMPOSITE_TURN_2Q
-            _turn(composite[x], composite[y], c[k], s[k], turned[x], turned[y])
-            _turn(composite[x2], composite[y2], c2[k], s2[k], turned[x2], turned[y2])
-            turned[6:9] = composite[6:9]
-            composite = joints[k].composite_map @ turned
-            composite += joints[j].composite[:, None]
-            # the columns of joints j+1.. into {j}
-            carried = columns[k:]
-            _turn_in_place(carried[:, 0::3], carried[:, 1::3], c[k], s[k])
+            _turn(composite[:6].reshape(2, 3, N), pair_cos[k], pair_sin[k])  # bodies k.. by Rz(q_k)
+            composite = joints[k].composite_step @ composite              # ... moved into {j}, plus body j
+            carried = unit_loads[k:]                                      # the loads of joints k.. into {j}
+            pairs = carried.reshape(nq - k, 2, 3, N)[:, :, :2]   # (x, y) of f and n
+            _turn(pairs, cos[k], sin_forward[:, k], swapped=pairs[:, :, ::-1])
             np.matmul(joints[k].to_parent, carried, out=carried)
-        np.matmul(consts.column, composite, out=columns[j])
-        M[j, j:] = columns[j:, 5]                         # z_j · n
-        M[j + 1:, j] = columns[j + 1:, 5]
+        np.matmul(maps.unit_load, composite, out=unit_loads[j])
+        M[j, j:] = unit_loads[j:, 5]                      # z_j · n
+        M[j + 1:, j] = unit_loads[j + 1:, 5]
     return M
 
 
@@ -483,35 +484,32 @@ def velocity_term(chain: Chain, q, v):
 def mass_matrix(chain: Chain, q):
     """Joint-space inertia M(q) by composite rigid bodies, shape (B..., nq, nq), kg·m²."""
     q = np.asarray(q, dtype=float)
-    batch, nq = q.shape[:-1], q.shape[-1]
-    consts = _constants(chain)
+    nq = q.shape[-1]
+    maps = _constants(chain)
     qs = q.reshape(-1, nq)
     out = np.empty((qs.shape[0], nq, nq))
     for part in _chunks(qs.shape[0]):
-        out[part] = _crba(consts, _columns(qs[part])).transpose(2, 0, 1)
-    return out.reshape(batch + (nq, nq))
+        out[part] = _crba(maps, qs[part].T).transpose(2, 0, 1)
+    return out.reshape(q.shape + (nq,))
 
 
 def _evaluate(chain, q, v, a, g, tip_force):
     q, v, a = (np.asarray(x, dtype=float) for x in (q, v, a))
-    batch, nq = q.shape[:-1], q.shape[-1]
-    consts = _constants(chain)
+    nq = q.shape[-1]
+    maps = _constants(chain)
     qs, vs, accs = (x.reshape(-1, nq) for x in (q, v, a))
     forces = None if tip_force is None else np.asarray(tip_force, dtype=float).reshape(-1, 3)
     out = np.empty(qs.shape)
-    work = np.empty((nq, K_ROWS, min(CHUNK, qs.shape[0])))
+    work = None
     for part in _chunks(qs.shape[0]):
-        # as (k, N) views; only qd is read often enough to be worth a contiguous copy
+        N = part.stop - part.start
+        if work is None or work.N != N:                   # the first chunk, and the last, shorter one
+            work = _Workspace(nq, N)
         F = None if forces is None else forces[part].T
-        _rnea(consts, qs[part].T, _columns(vs[part]), accs[part].T, g, F, work, tau=out[part].T)
-    return out.reshape(batch + (nq,))
+        _rnea(maps, qs[part].T, vs[part].T, accs[part].T, g, F, work, tau=out[part].T)
+    return out.reshape(q.shape)
 
 
 def _chunks(n_states: int):
     for start in range(0, n_states, CHUNK):
         yield slice(start, min(start + CHUNK, n_states))
-
-
-def _columns(rows):
-    """(N, k) states as rows -> (k, N), contiguous: one state per column."""
-    return np.ascontiguousarray(rows.T)
