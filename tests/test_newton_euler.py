@@ -15,7 +15,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import subprocess
 import sys
 
@@ -266,13 +265,9 @@ def test_runs_without_pinocchio_loaded():
 
 
 # --------------------------------------------------------------------------
-# Three-way check, once the Lagrange-Euler backend exists
-
-needs_le = pytest.mark.skipif(importlib.util.find_spec("backhoe.dynamics.lagrange_euler") is None,
-                              reason="backhoe.dynamics.lagrange_euler not present")
+# Against the independent Lagrange-Euler backend
 
 
-@needs_le
 def test_agrees_with_lagrange_euler(any_model):
     q, v, a = states(any_model, seed=18)
     force = random_forces(N_STATES, seed=19)

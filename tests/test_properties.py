@@ -359,7 +359,6 @@ def test_every_reading_of_a_consistent_set_describes_the_same_bodies(data, readi
 # 1. Every pair of methods agrees
 
 
-@pytest.mark.skipif(len(METHODS) < 2, reason="needs two independent methods")
 @examples(1000)
 @given(models_and_states())
 def test_every_pair_of_methods_agrees(example):

@@ -66,21 +66,21 @@ d²T_p/dq_j dq_k = 0T_j Q_j jT_k Q_k kT_p = Δ_j Δ_k 0T_p for j <= k <= p.
 
 The sums regrouped (what the backend functions evaluate)
 --------------------------------------------------------
-Write W_p = 0T_p J_p 0T_pᵀ, body p's pseudo-inertia in the base frame.
-Since d_pj = Δ_j 0T_p, every term of eq. (11) is Tr(Δ_j W_p Δ_iᵀ), and only
+Write Jb_p = 0T_p J_p 0T_pᵀ, body p's pseudo-inertia in the base frame.
+Since d_pj = Δ_j 0T_p, every term of eq. (11) is Tr(Δ_j Jb_p Δ_iᵀ), and only
 p >= max(i, j) contribute; the sum over p moves inside the trace::
 
-    M_ij = sum_{p >= max(i,j)} Tr(Δ_j W_p Δ_iᵀ) = Tr(Δ_j Ŵ_max(i,j) Δ_iᵀ),
-    Ŵ_k  = sum_{p >= k} W_p        (the composite pseudo-inertia of bodies k..n)
+    M_ij = sum_{p >= max(i,j)} Tr(Δ_j Jb_p Δ_iᵀ) = Tr(Δ_j Ĵb_max(i,j) Δ_iᵀ),
+    Ĵb_k = sum_{p >= k} Jb_p       (the composite pseudo-inertia of bodies k..n)
 
 In the same way T̈_p = A_p 0T_p with A_p = sum_{j<=p} Δ_j a_j +
 sum_{j,k<=p} v_j v_k Δ_min(j,k) Δ_max(j,k) (eqs. 15, 16), so that
-Tr(T̈_p J_p d_piᵀ) = Tr(A_p W_p Δ_iᵀ) and::
+Tr(T̈_p J_p d_piᵀ) = Tr(A_p Jb_p Δ_iᵀ) and::
 
-    M a + h   (row i) = sum_{p >= i} Tr(A_p W_p Δ_iᵀ) = Tr(Ŝ_i Δ_iᵀ),   Ŝ_i = sum_{p >= i} A_p W_p
+    M a + h   (row i) = sum_{p >= i} Tr(A_p Jb_p Δ_iᵀ) = Tr(Ŝ_i Δ_iᵀ),   Ŝ_i = sum_{p >= i} A_p Jb_p
     G_i       = -sum_{p >= i} m_p gᵀ Δ_i 0T_p r_p   = -gᵀ Δ_i ŵ_i,      ŵ_i = sum_{p >= i} m_p 0T_p r_p
 
-(ŵ_i is the last column of Ŵ_i: the composite first moment of mass.)  The
+(ŵ_i is the last column of Ĵb_i: the composite first moment of mass.)  The
 velocity part of A_p follows body by body, as :func:`d2_along` does: with
 Ω_p = sum_{j<=p} v_j Δ_j, the pairs with max(j, k) = p add
 (Ω_{p-1} + Ω_p) v_p Δ_p.  Nothing is approximated: the terms are those of
@@ -92,12 +92,13 @@ How it is evaluated
 * Each body frame is turned once, by a constant rotation, so that its joint
   axis is z (as in the paper's DH frames): then every Q_j is the paper's Q,
   Rot(z, q) touches two columns of a transform, and Δ_j = [[skew(u_j),
-  o_j × u_j], [0, 0]] with u_j, o_j the z axis and origin of 0T_j (columns
-  2 and 3; Q conjugated by a rotation about the point o_j).  The
+  ℓ_j], [0, 0]] with u_j, o_j the z axis and origin of 0T_j (columns 2 and
+  3) and ℓ_j = o_j × u_j the moment of the axis line about the base origin
+  (Q conjugated by a rotation about the point o_j).  The
   pseudo-inertias J_p are expressed in these frames once per chain.
 * A trace with a generator, Tr(P Δᵀ), reads six numbers of P: its 3x3 block
   less the transpose (as a vector ρ) and its last column τ
-  (:func:`generator_part`); so of A_p W_p = T̈_p J_p 0T_pᵀ only those six are
+  (:func:`generator_part`); so of A_p Jb_p = T̈_p J_p 0T_pᵀ only those six are
   formed, body by body, and summed into Ŝ_i.
 * A batch of 4x4 matrices is an array (4, r, N): its four columns, each r
   rows of N states (r = 3 when the last row is (0, 0, 0, 1) or 0, which is
@@ -119,10 +120,8 @@ import functools
 import numpy as np
 
 TAKES = "chain"
-# States per chunk: numpy's per-call overhead (~0.3 µs, about 300 calls per
-# chunk) against the cache.  For tau with a tip force at 100,000 states
-# (backhoe / z1): 1024 ran at 0.97 / 1.7 µs per state, 2048 at 0.86 / 1.4,
-# 4096 at 0.62 / 1.1, 8192 at 0.61 / -.
+# States per chunk: numpy's per-call overhead (a few hundred calls per chunk)
+# spread over many states, against the cache.
 CHUNK = 4096
 
 
@@ -176,7 +175,7 @@ def aligning_rotation(axis):
     return np.column_stack([x, np.cross(z, x), z])
 
 
-class _Constants:
+class _AlignedChain:
     """What the regrouped sums need of a chain, with every joint axis turned to z.
 
     ``origins[p]``: the joint origin of body p in body p-1's frame; ``pseudo[p]``:
@@ -201,9 +200,9 @@ class _Constants:
 
 
 @functools.lru_cache(maxsize=8)
-def _constants(chain) -> _Constants:
+def _constants(chain) -> _AlignedChain:
     """The chain's constants, built on first use (chains are immutable, hashed by identity)."""
-    return _Constants(chain)
+    return _AlignedChain(chain)
 
 
 # --------------------------------------------------------------------------
@@ -268,39 +267,38 @@ def times_transform(A, T, out):
     return out
 
 
-def add_generator_product(X, u1, u2, m2):
-    """X += Δ1 Δ2 for Δ_k = [[skew(u_k), m_k], [0, 0]]: [[skew(u1) skew(u2), u1 × m2], [0, 0]].
+def add_generator_product(X, u1, u2, moment2):
+    """X += Δ1 Δ2 for Δ_k = [[skew(u_k), ℓ_k], [0, 0]]: [[skew(u1) skew(u2), u1 × ℓ2], [0, 0]].
 
-    X (4, 3, N); u1, u2, m2 (3, N).  skew(u1) skew(u2) = u2 u1ᵀ - (u1 · u2) 1:
+    X (4, 3, N); u1, u2, ``moment2`` = ℓ2 (3, N).  skew(u1) skew(u2) = u2 u1ᵀ - (u1 · u2) 1:
     its column k is u2 u1_k - (u1 · u2) e_k.
     """
     X[:3] += u1[:, None] * u2[None]
-    u1_u2 = dot(u1, u2)
-    for k in range(3):
-        X[k, k] -= u1_u2
-    X[3] += cross(u1, m2)
+    diagonal = X[:3].reshape(9, -1)[::4]              # X[0, 0], X[1, 1], X[2, 2] (X is C-contiguous)
+    diagonal -= (u1 * u2).sum(axis=0)
+    X[3] += cross(u1, moment2)
 
 
-def add_generator(X, u, m):
-    """X += [[skew(u), m], [0, 0]] in place; X (4, 3, N), u, m (3, N)."""
+def add_generator(X, u, moment):
+    """X += [[skew(u), ℓ], [0, 0]] in place; X (4, 3, N), u, ``moment`` = ℓ (3, N)."""
     X[0, 1] += u[2]
     X[0, 2] -= u[1]
     X[1, 0] -= u[2]
     X[1, 2] += u[0]
     X[2, 0] += u[1]
     X[2, 1] -= u[0]
-    X[3] += m
+    X[3] += moment
 
 
-def generator_times(u, m, X):
-    """Δ X for Δ = [[skew(u), m], [0, 0]] and X (..., 4, 4, N): column b is u × X[b, :3] + m X[b, 3]."""
-    return cross(u[..., None, :, :], X[..., :, :3, :]) + m[..., None, :, :] * X[..., :, 3, None, :]
+def generator_times(u, moment, X):
+    """Δ X for Δ = [[skew(u), ℓ], [0, 0]] and X (..., 4, 4, N): column b is u × X[b, :3] + ℓ X[b, 3]."""
+    return cross(u[..., None, :, :], X[..., :, :3, :]) + moment[..., None, :, :] * X[..., :, 3, None, :]
 
 
 def generator_part(P, out=None):
     """The six numbers (ρ, τ) of P (..., 4, 3, N) that Tr(P Δᵀ) sees, (..., 2, 3, N).
 
-    For Δ = [[skew(u), m], [0, 0]], Tr(P Δᵀ) = sum_ab P_ab Δ_ab = u · ρ + m · τ
+    For Δ = [[skew(u), ℓ], [0, 0]], Tr(P Δᵀ) = sum_ab P_ab Δ_ab = u · ρ + ℓ · τ
     with ρ = (P_21 - P_12, P_02 - P_20, P_10 - P_01) (P's 3x3 block less its
     transpose, as a vector) and τ = P[:3, 3].
     """
@@ -313,9 +311,9 @@ def generator_part(P, out=None):
     return out
 
 
-def trace_with_generator(part, u, m):
-    """Tr(P Δᵀ) = u · ρ + m · τ from ``part`` = (ρ, τ) of P (:func:`generator_part`)."""
-    return dot(u, part[..., 0, :, :]) + dot(m, part[..., 1, :, :])
+def trace_with_generator(part, u, moment):
+    """Tr(P Δᵀ) = u · ρ + ℓ · τ from ``part`` = (ρ, τ) of P (:func:`generator_part`), ``moment`` = ℓ."""
+    return dot(u, part[..., 0, :, :]) + dot(moment, part[..., 1, :, :])
 
 
 def suffix_sums(X):
@@ -330,13 +328,14 @@ def suffix_sums(X):
 
 
 class _Kinematics:
-    """0T_p and Δ_p = [[skew(u_p), m_p], [0, 0]] of every body for a chunk of states (N, n).
+    """0T_p and Δ_p = [[skew(u_p), ℓ_p], [0, 0]] of every body for a chunk of states (N, n).
 
     ``T`` (n, 4, 3, N): 0T_p in column layout; ``u`` (n, 3, N): joint p's axis
-    (column z of 0T_p); ``m`` (n, 3, N): o_p × u_p, o_p the origin of 0T_p.
+    (column z of 0T_p); ``axis_moment`` (n, 3, N): ℓ_p = o_p × u_p, the moment of joint p's
+    axis line about the base origin, o_p the origin of 0T_p.
     """
 
-    def __init__(self, consts: _Constants, q):
+    def __init__(self, consts: _AlignedChain, q):
         n, N = q.shape[1], q.shape[0]
         c, s = cos_sin(np.ascontiguousarray(q.T))
         T = np.empty((n, 4, 3, N))
@@ -355,24 +354,24 @@ class _Kinematics:
         self.consts = consts
         self.T = T
         self.u = T[:, 2]
-        self.m = cross(T[:, 3], self.u)
+        self.axis_moment = cross(T[:, 3], self.u)
 
     def pseudo_inertias(self):
-        """W_p = 0T_p J_p 0T_pᵀ, (n, 4, 4, N): the 3x3 block is sum_c (T J)[:, c] ⊗ T[:, c]."""
+        """Jb_p = 0T_p J_p 0T_pᵀ, (n, 4, 4, N): the 3x3 block is sum_c (T J)[:, c] ⊗ T[:, c]."""
         T = self.T
-        W = np.empty(T.shape[:1] + (4, 4) + T.shape[-1:])
+        pseudo_base = np.empty(T.shape[:1] + (4, 4) + T.shape[-1:])
         for p in range(T.shape[0]):
             TJ = times_constant(T[p], self.consts.pseudo[p])
-            block = W[p, :3, :3]
+            block = pseudo_base[p, :3, :3]
             np.multiply(TJ[0, :, None], T[p, 0, None], out=block)
             for c in range(1, 4):
                 block += TJ[c, :, None] * T[p, c, None]
-            W[p, 3, :3] = W[p, :3, 3] = TJ[3]          # (T J)[:3, 3]: T's last row is e_4
-        W[:, 3, 3] = self.consts.masses[:, None]
-        return W
+            pseudo_base[p, 3, :3] = pseudo_base[p, :3, 3] = TJ[3]  # (T J)[:3, 3]: T's last row is e_4
+        pseudo_base[:, 3, 3] = self.consts.masses[:, None]
+        return pseudo_base
 
     def first_moments(self):
-        """m_p 0T_p r_p (n, 3, N): the last column of W_p, without forming W_p."""
+        """m_p 0T_p r_p (n, 3, N): the last column of Jb_p, without forming Jb_p."""
         n, N = self.T.shape[0], self.T.shape[-1]
         out = np.empty((n, 3, N))
         for p in range(n):
@@ -390,7 +389,7 @@ def _sums_seen_by_generators(kin: _Kinematics, v, a):
     Of Y_p = T̈_p J_p 0T_pᵀ = X 0T_pᵀ = sum_c x_c t_cᵀ (X = T̈_p J_p; x_c, t_c
     the columns of X and 0T_p): ρ = sum_c t_c × x_c, τ = x_3.
     """
-    T, u, m, pseudo = kin.T, kin.u, kin.m, kin.consts.pseudo
+    T, u, moment, pseudo = kin.T, kin.u, kin.axis_moment, kin.consts.pseudo
     n, N = T.shape[0], T.shape[-1]
     v = np.ascontiguousarray(v.T)
     a = None if a is None else np.ascontiguousarray(a.T)
@@ -399,13 +398,13 @@ def _sums_seen_by_generators(kin: _Kinematics, v, a):
     omega_u = np.zeros((3, N))                        # Ω_{p-1}: its skew block, as a vector
     T_dd, X, t_x = np.empty((4, 3, N)), np.empty((4, 3, N)), np.empty((4, 3, N))
     for p in range(n):
-        v_u, v_m = u[p] * v[p], m[p] * v[p]           # v_p Δ_p
+        v_u, v_moment = u[p] * v[p], moment[p] * v[p]  # v_p Δ_p
         both = 2.0 * omega_u
         both += v_u                                   # Ω_{p-1} + Ω_p
-        add_generator_product(A, both, v_u, v_m)
+        add_generator_product(A, both, v_u, v_moment)
         omega_u += v_u                                # Ω_p
         if a is not None:
-            add_generator(A, u[p] * a[p], m[p] * a[p])
+            add_generator(A, u[p] * a[p], moment[p] * a[p])
         times_transform(A, T[p], out=T_dd)           # T̈_p = A_p 0T_p
         times_constant(T_dd, pseudo[p], out=X)        # T̈_p J_p
         cross(T[p], X, out=t_x)
@@ -419,19 +418,19 @@ def _sums_seen_by_generators(kin: _Kinematics, v, a):
 
 def _gravity_rows(kin: _Kinematics):
     """G_i = -gᵀ Δ_i ŵ_i, ŵ_i = (y_i, μ_i) = sum_{p>=i} m_p 0T_p r_p: (n, N)."""
-    y = suffix_sums(kin.first_moments())
-    mu = suffix_sums(kin.consts.masses.copy())
-    delta_w = cross(kin.u, y)                          # Δ_i ŵ_i = u_i × y_i + m_i μ_i
-    delta_w += kin.m * mu[:, None, None]
+    first_moment = suffix_sums(kin.first_moments())   # y_i
+    mass_beyond = suffix_sums(kin.consts.masses.copy())  # μ_i, the mass of bodies i..
+    delta_w = cross(kin.u, first_moment)               # Δ_i ŵ_i = u_i × y_i + ℓ_i μ_i
+    delta_w += kin.axis_moment * mass_beyond[:, None, None]
     return -dot(kin.consts.gravity[:, None], delta_w)
 
 
 def _tip_columns(kin: _Kinematics):
-    """J_tip[:, j] = Δ_j 0T_tip r_tip = u_j × p + m_j (j <= tip body, else 0), (n, 3, N)."""
+    """J_tip[:, j] = Δ_j 0T_tip r_tip = u_j × p + ℓ_j (j <= tip body, else 0), (n, 3, N)."""
     consts = kin.consts
     point = (consts.tip @ kin.T[consts.tip_body].reshape(4, -1)).reshape(3, -1)  # 0T_tip r_tip
     columns = cross(kin.u, point)
-    columns += kin.m
+    columns += kin.axis_moment
     columns[consts.tip_body + 1:] = 0.0
     return columns
 
@@ -439,7 +438,7 @@ def _tip_columns(kin: _Kinematics):
 def _tau_chunk(consts, q, v, a, force):
     """Eq. (10) on one chunk, regrouped: Tr(Ŝ_i Δ_iᵀ) + G_i, less J_tipᵀ F when a force is given."""
     kin = _Kinematics(consts, q)
-    tau = trace_with_generator(_sums_seen_by_generators(kin, v, a), kin.u, kin.m)
+    tau = trace_with_generator(_sums_seen_by_generators(kin, v, a), kin.u, kin.axis_moment)
     tau += _gravity_rows(kin)
     if force is not None:
         tau -= dot(_tip_columns(kin), np.ascontiguousarray(force.T))
@@ -447,14 +446,14 @@ def _tau_chunk(consts, q, v, a, force):
 
 
 def _mass_matrix_chunk(consts, q):
-    """M_ij = Tr(Δ_j Ŵ_k Δ_iᵀ), k = max(i, j), eq. (11) regrouped: (N, n, n)."""
+    """M_ij = Tr(Δ_j Ĵb_k Δ_iᵀ), k = max(i, j), eq. (11) regrouped: (N, n, n)."""
     kin = _Kinematics(consts, q)
-    W_hat = suffix_sums(kin.pseudo_inertias())                   # Ŵ_k = sum_{p>=k} W_p
+    composite = suffix_sums(kin.pseudo_inertias())               # Ĵb_k = sum_{p>=k} Jb_p
     n, N = q.shape[1], q.shape[0]
     M = np.empty((n, n, N))
     for k in range(n):
-        part = generator_part(generator_times(kin.u[k], kin.m[k], W_hat[k]))  # of Δ_k Ŵ_k
-        M[:k + 1, k] = trace_with_generator(part, kin.u[:k + 1], kin.m[:k + 1])
+        part = generator_part(generator_times(kin.u[k], kin.axis_moment[k], composite[k]))  # of Δ_k Ĵb_k
+        M[:k + 1, k] = trace_with_generator(part, kin.u[:k + 1], kin.axis_moment[:k + 1])
         M[k, :k] = M[:k, k]
     return M.transpose(2, 0, 1)
 
@@ -462,7 +461,7 @@ def _mass_matrix_chunk(consts, q):
 def _velocity_chunk(consts, q, v):
     """h_i = Tr(Ŝ_i Δ_iᵀ) with the velocity part of A_p only, eqs. (12), (16) regrouped: (N, n)."""
     kin = _Kinematics(consts, q)
-    return trace_with_generator(_sums_seen_by_generators(kin, v, None), kin.u, kin.m).T
+    return trace_with_generator(_sums_seen_by_generators(kin, v, None), kin.u, kin.axis_moment).T
 
 
 def _gravity_chunk(consts, q):
