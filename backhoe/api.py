@@ -26,7 +26,9 @@ def as_state(value, name: str, nq: int, per: str = "one value per joint") -> np.
         raise StateError(name, repr(value), f"numbers, shape (..., {nq})") from None
     if array.ndim == 0 or array.shape[-1] != nq:
         raise StateError(name, f"shape {array.shape}", f"shape (..., {nq}), {per}")
-    if math.isfinite(array.sum()):  # cheap test first: a sum is finite only if every entry is
+    # cheap test first: a sum (of squares, for one state: a cheaper call) is finite only if every
+    # entry is; an overflow to inf only sends it to the exact test below
+    if math.isfinite(array.dot(array) if array.ndim == 1 else array.sum()):
         return array
     bad = ~np.isfinite(array)
     if np.any(bad):

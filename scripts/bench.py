@@ -9,7 +9,9 @@ For each robot and N (default 1, 1,000 and 100,000 seeded random states) it
 times, per method, ``inverse_dynamics`` with a tip force (the soil load on the
 backhoe, a random force elsewhere) and ``mass_matrix``, through the public
 API (input validation included); and two Pinocchio Python loops over the same
-states:
+states.  N = 1 is one state of shape ``(nq,)``, the way a simulator or a
+controller calls the dynamics, one state at a time; the per-call overhead is
+all of its cost.  The loops:
 
 * the *bare* loop: ``rnea`` per state, no external force, the cheapest thing
   Pinocchio offers from Python and the baseline of the targets.  It is the
@@ -78,11 +80,11 @@ def best_time(function, repeat: int) -> float:
 def pinocchio_loops(model, q, v, a, forces):
     """The two baseline loops a user writes in Python, as closures over the states."""
     import pinocchio as pin
-    pm = model._pinocchio
-    mdl, data = pm.model, pm.data
-    configs = np.ascontiguousarray(pm.configs(q))
+    mdl, data = model.pin_model, model.pin_data  # what the loader gives a user
+    configs = np.ascontiguousarray(model._pinocchio.configs(q))  # (cos, sin) for continuous joints
     rnea = pin.rnea
-    tip_frame, tip_joint = pm.tip_id, pm.tip_joint
+    tip_frame = mdl.getFrameId(model.tip_frame)
+    tip_joint = mdl.frames[tip_frame].parentJoint
 
     def bare():
         return [rnea(mdl, data, qk, vk, ak) for qk, vk, ak in zip(configs, v, a)]
@@ -110,10 +112,12 @@ def bench_robot(name: str, sizes, repeat: int) -> list:
         t_bare = best_time(bare, reps)
         t_user = best_time(with_force, reps)
         timed = {}
+        # one state as a single (nq,) state, not a batch of one
+        state = (q[0], v[0], a[0], forces[0]) if n == 1 else (q, v, a, forces)
         for method in methods:
-            t_tau = best_time(lambda: backhoe.inverse_dynamics(model, q, v, a, method=method, tip_force=forces),
+            t_tau = best_time(lambda: backhoe.inverse_dynamics(model, *state[:3], method=method, tip_force=state[3]),
                               reps)
-            t_mass = best_time(lambda: backhoe.mass_matrix(model, q, method=method), reps)
+            t_mass = best_time(lambda: backhoe.mass_matrix(model, state[0], method=method), reps)
             timed[method] = (t_tau / n, t_mass / n)
             print(f"  {name} N={n} {method}: tau {1e6 * t_tau / n:.3f} us/state", file=sys.stderr)
         t_bare = min(t_bare, best_time(bare, reps)) / n

@@ -20,7 +20,7 @@ RTOL = 1e-10  # measured ~1e-15; anything near this is a bug, not round-off
 N_STATES = 20
 
 
-def _states(model, seed=0):
+def _seeded_states(model, seed=0):
     return random_states(model.nq, N_STATES, seed)
 
 
@@ -29,14 +29,14 @@ def _states(model, seed=0):
 
 
 def test_tau_matches_pinocchio_without_load(any_model):
-    q, v, a = _states(any_model, seed=1)
+    q, v, a = _seeded_states(any_model, seed=1)
     ours = backhoe.inverse_dynamics(any_model, q, v, a, method="lagrange_euler")
     ref = backhoe.inverse_dynamics(any_model, q, v, a, method="pinocchio")
     assert rel_diff(ours, ref) < RTOL
 
 
 def test_tau_matches_pinocchio_with_tip_force(any_model):
-    q, v, a = _states(any_model, seed=2)
+    q, v, a = _seeded_states(any_model, seed=2)
     force = random_forces(N_STATES, seed=3)
     ours = backhoe.inverse_dynamics(any_model, q, v, a, method="lagrange_euler", tip_force=force)
     ref = backhoe.inverse_dynamics(any_model, q, v, a, method="pinocchio", tip_force=force)
@@ -47,28 +47,28 @@ def test_tau_matches_pinocchio_with_tip_force(any_model):
 
 
 def test_mass_matrix_matches_pinocchio(any_model):
-    q, _, _ = _states(any_model, seed=4)
+    q, _, _ = _seeded_states(any_model, seed=4)
     ours = backhoe.mass_matrix(any_model, q, method="lagrange_euler")
     ref = backhoe.mass_matrix(any_model, q, method="pinocchio")
     assert rel_diff(ours, ref) < RTOL
 
 
 def test_gravity_matches_pinocchio(any_model):
-    q, _, _ = _states(any_model, seed=5)
+    q, _, _ = _seeded_states(any_model, seed=5)
     ours = backhoe.gravity(any_model, q, method="lagrange_euler")
     ref = backhoe.gravity(any_model, q, method="pinocchio")
     assert rel_diff(ours, ref) < RTOL
 
 
 def test_velocity_term_matches_pinocchio(any_model):
-    q, v, _ = _states(any_model, seed=6)
+    q, v, _ = _seeded_states(any_model, seed=6)
     ours = backhoe.velocity_term(any_model, q, v, method="lagrange_euler")
     ref = backhoe.velocity_term(any_model, q, v, method="pinocchio")
     assert rel_diff(ours, ref) < RTOL
 
 
 def test_tip_jacobian_matches_pinocchio(any_model):
-    q, _, _ = _states(any_model, seed=7)
+    q, _, _ = _seeded_states(any_model, seed=7)
     ours = le.tip_jacobian(any_model.chain, q)
     ref = pinocchio_.tip_jacobian(any_model, q)
     assert ours.shape == (N_STATES, 3, any_model.nq)

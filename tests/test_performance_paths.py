@@ -301,3 +301,30 @@ def test_paper_coefficients_refuse_an_expression_that_is_not_affine(monkeypatch)
     chain = load_named("patel2014").chain
     with pytest.raises(ValueError, match="not affine"):
         paper._ClosedForm(chain)
+
+
+# --------------------------------------------------------------------------
+# The single-state path
+
+
+@pytest.mark.parametrize("method", ["newton_euler", "lagrange_euler", "pinocchio", "paper"])
+def test_one_state_equals_its_row_of_a_batch_and_leaves_the_inputs_alone(method):
+    """A (nq,) state gives the row a batch gives (one code path; BLAS may round a batch of one and of
+    six differently, by an ulp), and the caller's arrays, passed through without a copy when they
+    are float64 already, are never written to."""
+    import backhoe
+    model = load_named("patel2014")
+    q, v, a, forces = backhoe_states(model, 6, seed=39, swing_at_rest=True)
+    inputs = [x.copy() for x in (q, v, a, forces)]
+    batch = {"tau": backhoe.inverse_dynamics(model, q, v, a, method=method, tip_force=forces),
+             "M": backhoe.mass_matrix(model, q, method=method), "g": backhoe.gravity(model, q, method=method),
+             "h": backhoe.velocity_term(model, q, v, method=method)}
+    for k in range(6):
+        one = {"tau": backhoe.inverse_dynamics(model, q[k], v[k], a[k], method=method, tip_force=forces[k]),
+               "M": backhoe.mass_matrix(model, q[k], method=method), "g": backhoe.gravity(model, q[k], method=method),
+               "h": backhoe.velocity_term(model, q[k], v[k], method=method)}
+        for key, value in one.items():
+            assert value.shape == batch[key].shape[1:], key
+            assert rel_diff(value, batch[key][k]) < 1e-14, key
+    for given, kept in zip((q, v, a, forces), inputs):
+        np.testing.assert_array_equal(given, kept)

@@ -47,9 +47,12 @@ class PinModel:
         self.tip_joint = model.frames[self.tip_id].parentJoint
         self.idx_q = [model.joints[j].idx_q for j in range(1, model.njoints)]
         self.is_unbounded = [model.joints[j].nq == 2 for j in range(1, model.njoints)]
+        self.has_unbounded = any(self.is_unbounded)
         # the tip frame's origin in its joint's frame, as a translation-only placement
         self.tip_in_joint = pin.SE3(np.eye(3), model.frames[self.tip_id].placement.translation.copy())
-        # one external-force vector per model, zero but for the tip joint's entry (written per state)
+        # where crba writes M (the upper triangle), and one external-force vector per model, zero
+        # but for the tip joint's entry (written per state)
+        self.upper = np.triu(np.ones((model.nv, model.nv), dtype=bool))
         self.fext = pin.StdVec_Force()
         for _ in range(model.njoints):
             self.fext.append(pin.Force.Zero())
@@ -60,7 +63,7 @@ class PinModel:
 
     def configs(self, qs: np.ndarray) -> np.ndarray:
         """Pinocchio configurations of joint angles qs (N, nq), shape (N, nq_pin)."""
-        if not any(self.is_unbounded):
+        if not self.has_unbounded:
             return qs
         out = np.empty((qs.shape[0], self.model.nq))
         for i, (start, unbounded) in enumerate(zip(self.idx_q, self.is_unbounded)):
@@ -115,9 +118,7 @@ def mass_matrix(model, q):
     upper = np.empty((configs.shape[0],) + q.shape[-1:] * 2)
     for k, config in enumerate(configs):
         upper[k] = crba(mdl, data, config)
-    upper = np.triu(upper)
-    out = upper + np.swapaxes(np.triu(upper, 1), -1, -2)
-    return out.reshape(q.shape + q.shape[-1:])
+    return np.where(pm.upper, upper, upper.swapaxes(-1, -2)).reshape(q.shape + q.shape[-1:])
 
 
 def gravity(model, q):
