@@ -167,7 +167,6 @@ def _vector(text: str, name: str, nq: int):
 
 def state_from_args(args, model):
     """(q, v, a, label) from --state or --q/--v/--a."""
-    from backhoe.reports.compare import is_backhoe
     from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
     if args.state and args.q is not None:
         raise BackhoeError("give --state or --q/--v/--a, not both")
@@ -178,9 +177,9 @@ def state_from_args(args, model):
         zero = ",".join(["0"] * nq)
         return (_vector(args.q, "--q", nq), _vector(args.v or zero, "--v", nq),
                 _vector(args.a or zero, "--a", nq), "given")
-    state = args.state or ("paper" if is_backhoe(model) else "zero")
+    state = args.state or ("paper" if model.chain.is_backhoe else "zero")
     if state == "paper":
-        if not is_backhoe(model):
+        if not model.chain.is_backhoe:
             raise BackhoeError(f"--state paper needs the backhoe's joints swing, boom, arm, bucket; "
                                f"model {model.name!r} has {', '.join(model.joint_names)}")
         return list(PAPER_Q), list(PAPER_V), list(PAPER_A), "paper (Table I)"
@@ -224,26 +223,33 @@ def _cmd_compare(args):
     return model, compare_report(model, q, v, a, methods, load_from_args(args), label)
 
 
+def _progress(args):
+    """A status line on stderr when it is a terminal, none with --format json."""
+    from backhoe.progress import Progress
+    return Progress(enabled=False) if args.format == "json" else Progress()
+
+
 def _cmd_check(args):
-    from backhoe.reports.compare import INDEPENDENT, check_report
+    from backhoe.reports.check import INDEPENDENT, check_report
     model = load_model_from_args(args)
     from backhoe import dynamics
     default = [m for m in INDEPENDENT if m in dynamics.available_methods()]
     methods = methods_from_args(args.methods, default)
-    return model, check_report(model, methods, args.samples, args.seed, args.rtol)
+    return model, check_report(model, methods, args.samples, args.seed, args.rtol, progress=_progress(args))
 
 
 def _cmd_audit(args):
-    from backhoe.paper.audit import audit_report
+    from backhoe.reports.audit import audit_report
     return None, audit_report()
 
 
 def _cmd_cycle(args):
     from backhoe.reports.compare import default_methods
-    from backhoe.motion.cycle import cycle_report
+    from backhoe.reports.cycle import cycle_report
     model = load_model_from_args(args)
     methods = methods_from_args(args.methods, default_methods(model))
-    return model, cycle_report(model, methods, args.samples, plot=args.plot, csv_path=args.csv)
+    return model, cycle_report(model, methods, args.samples, plot=args.plot, csv_path=args.csv,
+                               progress=_progress(args))
 
 
 def _write_or_print(text: str, path, force: bool = True):
@@ -287,7 +293,7 @@ def _run(args) -> int:
     if args.command in _FILE_COMMANDS:
         return _FILE_COMMANDS[args.command](args)
     model, report = _REPORT_COMMANDS[args.command](args)
-    warnings = tuple(model.warnings) if model is not None else ()
+    warnings = (tuple(model.warnings) if model is not None else ()) + tuple(report.warnings)
     _emit_warnings(warnings)
     report.data.setdefault("warnings", list(warnings))
     sys.stdout.write(render(report, args.format))

@@ -45,7 +45,8 @@ import numpy as np
 
 import backhoe  # the installed package: method paper's compiled loop is built by pip
 from backhoe import dynamics
-from backhoe.reports.compare import default_methods, random_states
+from backhoe.reports.compare import default_methods
+from backhoe.sampling import random_states
 
 ERD = {"double_pendulum": "double_pendulum_description/urdf/double_pendulum.urdf",
        "ur5": "ur_description/urdf/ur5_robot.urdf",

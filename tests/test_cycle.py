@@ -14,6 +14,7 @@ import pytest
 import backhoe
 from backhoe.motion import cycle as cy
 from backhoe.cli import main
+from backhoe.progress import Progress
 from backhoe.reports.compare import compare_report, default_methods
 from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
 from backhoe.soil import PAPER_LOAD
@@ -29,7 +30,7 @@ def model():
 
 @pytest.fixture(scope="module")
 def result(model):
-    return cy.evaluate_cycle(model, default_methods(model), SAMPLES, progress=cy.Progress(enabled=False))
+    return cy.evaluate_cycle(model, default_methods(model), SAMPLES, progress=Progress(enabled=False))
 
 
 def run(capsys, *argv):
@@ -130,9 +131,9 @@ class _Terminal(io.StringIO):
 
 def test_progress_only_on_a_terminal(model):
     quiet, loud = io.StringIO(), _Terminal()
-    cy.Progress(quiet)("working")
+    Progress(quiet)("working")
     assert quiet.getvalue() == ""
-    progress = cy.Progress(loud)
+    progress = Progress(loud)
     cy.evaluate_cycle(model, ["newton_euler"], 1200, progress=progress)
     assert "cycle: newton_euler (1/1)" in loud.getvalue()
     assert loud.getvalue().endswith("\r\x1b[K")  # the status line is cleared at the end

@@ -27,7 +27,7 @@ import pytest
 import backhoe
 from backhoe import cli
 from backhoe.model.chain import translation
-from backhoe.reports.compare import random_states as backhoe_states
+from backhoe.sampling import random_states as backhoe_states
 from backhoe.dynamics import paper
 from backhoe.model.presets import TABLE_I
 from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V

@@ -29,7 +29,7 @@ import pytest
 from backhoe.dynamics import lagrange_euler as le
 from backhoe.dynamics import newton_euler as ne
 from backhoe.dynamics import paper, pinocchio_
-from backhoe.reports.compare import random_states as backhoe_states
+from backhoe.sampling import random_states as backhoe_states
 
 from conftest import MODEL_NAMES, load_named, random_forces, random_states, rel_diff
 

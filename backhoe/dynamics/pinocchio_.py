@@ -165,3 +165,91 @@ def tip_position(model, q):
         pin.framesForwardKinematics(pm.model, pm.data, config)
         out[k] = pm.data.oMf[pm.tip_id].translation
     return out.reshape(batch + (3,))
+
+
+# --------------------------------------------------------------------------
+# Every quantity of a batch of states in one pass (for `backhoe check`)
+
+
+def _weightless(pm: PinModel):
+    """A copy of the Pinocchio model without gravity, its data and a pool of both, built once per model."""
+    cached = getattr(pm, "_weightless", None)
+    if cached is None:
+        model = pin.Model(pm.model)
+        model.gravity.linear = np.zeros(3)
+        parallel = hasattr(pin, "rneaInParallel")  # builds without OpenMP lack it
+        cached = (model, model.createData(),
+                  (pin.ModelPool(pm.model, 1), pin.ModelPool(model, 1)) if parallel else None)
+        pm._weightless = cached
+    return cached
+
+
+def _rnea_all(pm: PinModel, with_gravity: bool, configs, v, a) -> np.ndarray:
+    """RNEA of every state, shape (N, nv): one C++ call over the states (one thread) where available."""
+    model, data, pools = _weightless(pm)
+    if with_gravity:
+        model, data = pm.model, pm.data
+    if pools is None:
+        return np.array([pin.rnea(model, data, c, vk, ak) for c, vk, ak in zip(configs, v, a)]).reshape(v.shape)
+    out = np.empty((v.shape[1], v.shape[0]), order="F")
+    pin.rneaInParallel(1, pools[0 if with_gravity else 1], np.asfortranarray(configs.T),
+                       np.asfortranarray(v.T), np.asfortranarray(a.T), out)
+    return out.T
+
+
+def _mass_and_tip_jacobian(pm: PinModel, configs, nv: int):
+    """M (N, nv, nv) by CRBA and the tip frame's Jacobian (N, 6, nv) in world axes, one pass per state."""
+    mass = np.empty((configs.shape[0], nv, nv))
+    jacobian = np.empty((configs.shape[0], 6, nv))
+    mdl, data, tip, frame = pm.model, pm.data, pm.tip_id, pin.LOCAL_WORLD_ALIGNED
+    for k, config in enumerate(configs):
+        pin.computeJointJacobians(mdl, data, config)  # the kinematics the Jacobian is read from
+        jacobian[k] = pin.getFrameJacobian(mdl, data, tip, frame)
+        mass[k] = pin.crba(mdl, data, config)
+    below = np.tril_indices(nv, -1)
+    mass[:, below[0], below[1]] = mass[:, below[1], below[0]]  # the C++ fills the upper triangle
+    return mass, jacobian
+
+
+def all_quantities(model, q, v, a, tip_force) -> dict:
+    """tau, tau with the tip force, M, g and h of a batch of states, sharing the work between them.
+
+    The results are those of this module's functions up to round-off (tau, g
+    and M are bitwise the same; h and the load term agree to ~1e-16 relative):
+
+    * tau (no load), g and h by RNEA over all states in one C++ call each
+      (``rneaInParallel``): g is RNEA at v = a = 0, h = C(q, v) v is RNEA at
+      a = 0 on a copy of the model without gravity (no g - g cancellation);
+    * one Python pass per state for the rest: ``computeJointJacobians`` (the
+      kinematics), the tip frame's Jacobian from it, and ``crba``;
+    * tau with load = tau - J_tipᵀ F, with J_tip the linear part of the tip
+      frame's Jacobian in world axes.
+
+    Parameters
+    ----------
+    model : Model
+    q, v, a : ndarray, shape (B..., nq)
+        rad, rad/s, rad/s².
+    tip_force : ndarray, shape (B..., 3)
+        World force on the body at the tip frame, N.
+
+    Returns
+    -------
+    dict
+        ``tau``, ``tau_load``, ``gravity``, ``velocity_term`` of shape
+        (B..., nq) in N·m, ``mass_matrix`` of shape (B..., nq, nq) in kg·m².
+    """
+    pm = model.pin_model
+    batch, (qs, vs, accs) = _states(q, v, a)
+    configs = pm.configs(qs)
+    still = np.zeros_like(vs)
+    tau = _rnea_all(pm, True, configs, vs, accs)
+    gravity_torque = _rnea_all(pm, True, configs, still, still)
+    velocity_torque = _rnea_all(pm, False, configs, vs, still)
+    mass, jacobian = _mass_and_tip_jacobian(pm, configs, qs.shape[1])
+    tau_load = tau - np.einsum("kij,ki->kj", jacobian[:, :3], tip_force.reshape(-1, 3))
+    nv = qs.shape[1]
+    shape = batch + (nv,)
+    return {"tau": tau.reshape(shape), "tau_load": tau_load.reshape(shape),
+            "mass_matrix": mass.reshape(batch + (nv, nv)), "gravity": gravity_torque.reshape(shape),
+            "velocity_term": velocity_torque.reshape(shape)}

@@ -105,6 +105,11 @@ class Chain:
     def joint_names(self) -> tuple:
         return tuple(j.name for j in self.joints)
 
+    @property
+    def is_backhoe(self) -> bool:
+        """Whether the joints are the backhoe's :data:`BACKHOE_JOINTS`, in that order."""
+        return self.joint_names == BACKHOE_JOINTS
+
 
 def translation(xyz) -> np.ndarray:
     """Homogeneous transform of a pure translation, shape (4, 4)."""

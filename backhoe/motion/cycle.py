@@ -3,11 +3,11 @@
 The cycle is :func:`backhoe.motion.trajectory.paper_cycle` (section IX of the
 paper, reconstructed; its docstring says how).  Along it acts a soil force
 profile (:class:`SoilProfile`), and every requested method computes
-``tau = M a + h + g - J_teethᵀ F`` at each time sample.  The report gives the
-peak torque per joint per method, the torques at the breakout instant next
-to the published ones, and the largest disagreement between methods over the
-whole cycle (per-state relative difference, as in
-:func:`backhoe.reports.compare.differences`).
+``tau = M a + h + g - J_teethᵀ F`` at each time sample.  The report
+(:mod:`backhoe.reports.cycle`) gives the peak torque per joint per method
+over the samples and the breakout instant (:func:`peak_torques`), the
+torques at the breakout next to the published ones, and the largest
+disagreement between methods over the whole cycle (:func:`backhoe.metrics.pairwise`).
 
 The soil force profile
 ----------------------
@@ -37,64 +37,26 @@ The soil force profile
   direction of that force, so on this reconstruction the "resistive" force
   does positive work on the bucket (see the report).
 
-The CSV time series
--------------------
-One row per time sample, columns:
-
-``t``
-    time, s (0 = the arm starts moving; the breakout is at 7.54 s).
-``q_<joint>``, ``v_<joint>``, ``a_<joint>``
-    joint angle (rad), velocity (rad/s), acceleration (rad/s²), one column
-    per joint in chain order (swing, boom, arm, bucket).
-``Fx``, ``Fy``, ``Fz``
-    soil force acting on the bucket at the teeth, world frame, N.
-``tau_<method>_<joint>``
-    joint torque by each method (in the order of the methods), N·m.
+The CSV time series is described in :mod:`backhoe.reports.cycle`.
 """
 
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from backhoe import api
-from backhoe.reports.compare import is_backhoe, pairwise
 from backhoe.exceptions import BackhoeError
+from backhoe.metrics import pairwise
+from backhoe.progress import Progress
 from backhoe.reports.plot import frame_positions
 from backhoe.soil import PAPER_LOAD, SoilLoad, soil_force_at
-from backhoe.motion.trajectory import Cycle, paper_cycle
+from backhoe.motion.trajectory import Cycle, paper_cycle, wrap_angle
 
 PAPER_GROUND_Z = 0.0  # m, base frame
 _CHUNK = 500  # states per call, so that progress can be shown
-
-
-# --------------------------------------------------------------------------
-# Progress
-
-
-class Progress:
-    """One self-overwriting status line on stderr, only when stderr is a terminal."""
-
-    def __init__(self, stream=None, enabled=None):
-        self.stream = sys.stderr if stream is None else stream
-        isatty = getattr(self.stream, "isatty", None)
-        self.enabled = bool(isatty and isatty()) if enabled is None else bool(enabled)
-        self._shown = False
-
-    def __call__(self, text: str) -> None:
-        if self.enabled:
-            self.stream.write("\r\x1b[K" + text)
-            self.stream.flush()
-            self._shown = True
-
-    def done(self) -> None:
-        if self.enabled and self._shown:
-            self.stream.write("\r\x1b[K")
-            self.stream.flush()
-            self._shown = False
 
 
 # --------------------------------------------------------------------------
@@ -190,7 +152,8 @@ class CycleResult:
 
     Arrays: ``time`` (N,) s; ``q, v, a`` (N, nq); ``force`` (N, 3) N, world;
     ``tau`` method -> (N, nq) N·m.  ``breakout``: the same quantities at the
-    breakout instant, shapes (nq,) and (3,).
+    breakout instant, shapes (nq,) and (3,), at the state as published
+    (:func:`breakout_state_as_given`; ``cycle_q`` the cycle's own angles).
     """
 
     model_name: str
@@ -236,6 +199,54 @@ def _torques(model, method, q, v, a, force, progress, label) -> np.ndarray:
     return np.concatenate(parts, axis=0)
 
 
+def breakout_state_as_given(cycle: Cycle) -> np.ndarray:
+    """The breakout angles as published, shape (nq,), rad.
+
+    The paper's cycle passes through Table I's state with the arm and bucket
+    angles taken modulo 2π (5.1569 -> -1.1263 rad); the report shows and
+    evaluates them as Table I gives them.  Another cycle's are its own.
+    """
+    if cycle.name == "paper":
+        from backhoe.paper.state import PAPER_Q
+        return np.asarray(PAPER_Q, dtype=float)
+    return np.asarray(cycle.breakout_q, dtype=float)
+
+
+def _breakout(model, methods, cycle: Cycle, profile: SoilProfile) -> dict:
+    """The breakout instant: its state as given, the cycle's state, torques, soil force and power."""
+    chain, t_b = model.chain, np.array(cycle.breakout_time)
+    cycle_q, cycle_v, cycle_a = cycle.trajectory.evaluate(t_b)
+    q_b, v_b, a_b = breakout_state_as_given(cycle), cycle.breakout_v, cycle.breakout_a
+    f_b = profile.force(chain, t_b, q_b)
+    tau_b = {m: api.inverse_dynamics(model, q_b, v_b, a_b, method=m, tip_force=f_b) for m in methods}
+    teeth = frame_positions(chain, cycle_q)[-1]
+    # teeth velocity by a central difference of the exact positions (only for the power figure)
+    dt = 1e-6
+    teeth_v = (frame_positions(chain, cycle.trajectory.evaluate(t_b + dt)[0])[-1]
+               - frame_positions(chain, cycle.trajectory.evaluate(t_b - dt)[0])[-1]) / (2 * dt)
+    state_diff = max(np.max(np.abs(wrap_angle(cycle_q - q_b))), np.max(np.abs(cycle_v - v_b)),
+                     np.max(np.abs(cycle_a - a_b)))
+    return {"time_s": float(t_b), "q": q_b, "v": v_b, "a": a_b, "cycle_q": cycle_q,
+            "max_state_diff": float(state_diff), "force_world_N": f_b, "teeth_position_m": teeth,
+            "teeth_velocity_m_s": teeth_v, "soil_power_W": float(np.dot(f_b, teeth_v)), "tau": tau_b}
+
+
+def peak_torques(result: CycleResult) -> dict:
+    """method -> joint -> {"tau_Nm": signed value of the largest |tau|, "time_s": when}.
+
+    The largest over the samples and the breakout instant: the soil force
+    peaks at the breakout, which in general falls between two samples.
+    """
+    time = np.append(result.time, result.breakout_time)
+    out = {}
+    for m in result.methods:
+        tau = np.vstack([result.tau[m], result.breakout["tau"][m]])
+        index = np.argmax(np.abs(tau), axis=0)
+        out[m] = {j: {"tau_Nm": float(tau[index[i], i]), "time_s": float(time[index[i]])}
+                  for i, j in enumerate(result.joint_names)}
+    return out
+
+
 def evaluate_cycle(model, methods, samples: int, cycle: Cycle = None, load: SoilLoad = PAPER_LOAD,
                    ground_z: float = PAPER_GROUND_Z, progress=None) -> CycleResult:
     """Torques of every method at ``samples`` equally spaced times of the cycle.
@@ -250,10 +261,10 @@ def evaluate_cycle(model, methods, samples: int, cycle: Cycle = None, load: Soil
     cycle : Cycle, optional
         Default :func:`backhoe.motion.trajectory.paper_cycle`.
     progress : callable, optional
-        Receives status text; default :class:`Progress` (stderr, terminals only).
+        Receives status text, e.g. :class:`backhoe.progress.Progress`; default none.
     """
     from backhoe.paper.state import PUBLISHED_TAU
-    if not is_backhoe(model):
+    if not model.chain.is_backhoe:
         raise BackhoeError(f"the digging cycle needs the backhoe's joints swing, boom, arm, bucket; "
                            f"model {model.name!r} has {', '.join(model.joint_names)}")
     methods = tuple(methods)
@@ -261,7 +272,7 @@ def evaluate_cycle(model, methods, samples: int, cycle: Cycle = None, load: Soil
         raise BackhoeError("cycle needs at least one method")
     if int(samples) != samples or samples < 2:
         raise BackhoeError(f"--samples: got {samples}, expected a whole number >= 2")
-    progress = Progress() if progress is None else progress
+    progress = Progress(enabled=False) if progress is None else progress
     cycle = paper_cycle(model.joint_names) if cycle is None else cycle
     chain = model.chain
     profile = soil_profile(chain, cycle, load, ground_z)
@@ -272,22 +283,7 @@ def evaluate_cycle(model, methods, samples: int, cycle: Cycle = None, load: Soil
         tau[name] = _torques(model, name, q, v, a, force, progress, f"{name} ({k + 1}/{len(methods)})")
     progress.done()
 
-    t_b = np.array(cycle.breakout_time)
-    q_b, v_b, a_b = cycle.trajectory.evaluate(t_b)
-    f_b = profile.force(chain, t_b, q_b)
-    tau_b = {m: api.inverse_dynamics(model, q_b, v_b, a_b, method=m, tip_force=f_b) for m in methods}
-    teeth = frame_positions(chain, q_b)[-1]
-    # teeth velocity by a central difference of the exact positions (only for the power figure)
-    dt = 1e-6
-    teeth_v = (frame_positions(chain, cycle.trajectory.evaluate(t_b + dt)[0])[-1]
-               - frame_positions(chain, cycle.trajectory.evaluate(t_b - dt)[0])[-1]) / (2 * dt)
-    breakout = {"time_s": float(t_b), "q": q_b, "v": v_b, "a": a_b,
-                "table_i": {"q": cycle.breakout_q, "v": cycle.breakout_v, "a": cycle.breakout_a},
-                "max_state_diff": float(max(np.max(np.abs(q_b - cycle.breakout_q)),
-                                            np.max(np.abs(v_b - cycle.breakout_v)),
-                                            np.max(np.abs(a_b - cycle.breakout_a)))),
-                "force_world_N": f_b, "teeth_position_m": teeth, "teeth_velocity_m_s": teeth_v,
-                "soil_power_W": float(np.dot(f_b, teeth_v)), "tau": tau_b}
+    breakout = _breakout(model, methods, cycle, profile)
     pairs = pairwise(tau, batch_ndim=1, model=model)
     published = {i + 1: value for i, value in enumerate(PUBLISHED_TAU["lagrange_euler"])}
     return CycleResult(model.name, tuple(model.joint_names), methods, cycle, profile, time, q, v, a,
@@ -296,115 +292,5 @@ def evaluate_cycle(model, methods, samples: int, cycle: Cycle = None, load: Soil
                        max((p["rel"] for p in pairs.values()), default=0.0), published)
 
 
-# --------------------------------------------------------------------------
-# Report
-
-
-def csv_header(joint_names, methods) -> list:
-    """The CSV columns (see the module docstring)."""
-    return (["t"] + [f"{x}_{j}" for x in ("q", "v", "a") for j in joint_names] + ["Fx", "Fy", "Fz"]
-            + [f"tau_{m}_{j}" for m in methods for j in joint_names])
-
-
-def csv_rows(result: CycleResult) -> list:
-    """Header and one row per sample."""
-    table = np.column_stack([result.time, result.q, result.v, result.a, result.force]
-                            + [result.tau[m] for m in result.methods])
-    return [csv_header(result.joint_names, result.methods)] + [[float(x) for x in row] for row in table]
-
-
-def peak_torques(result: CycleResult) -> dict:
-    """method -> joint -> {"tau_Nm": signed value of largest |tau|, "time_s": when}."""
-    out = {}
-    for m in result.methods:
-        index = np.argmax(np.abs(result.tau[m]), axis=0)
-        out[m] = {j: {"tau_Nm": float(result.tau[m][index[i], i]), "time_s": float(result.time[index[i]])}
-                  for i, j in enumerate(result.joint_names)}
-    return out
-
-
-def cycle_report(model, methods, samples: int, plot=None, csv_path=None, progress=None):
-    """The ``backhoe cycle`` report; writes the CSV to ``csv_path`` and the PNG to ``plot`` if given."""
-    from backhoe.fileio import check_writable, write_bytes_atomic, write_text_atomic
-    from backhoe.reports.report import Report, table, to_csv
-    if plot is not None:
-        from backhoe.reports.plot import require_matplotlib
-        require_matplotlib()  # before any work: BackhoeError with the install hint
-    for path in (plot, csv_path):  # before any work
-        if path is not None:
-            check_writable(path)
-
-    result = evaluate_cycle(model, methods, samples, progress=progress)
-    joints, methods = list(result.joint_names), list(result.methods)
-    peaks = peak_torques(result)
-    rows = csv_rows(result)
-    limits = [None if j.limits is None else (j.limits.lower, j.limits.upper) for j in model.chain.joints]
-    violations = result.cycle.trajectory.limit_violations(limits)
-    profile = result.soil
-    load = profile.load
-    breakout = result.breakout
-    worst_pair = max(result.pairs.items(), key=lambda item: item[1]["rel"])[0] if result.pairs else None
-
-    files = {}
-    if csv_path is not None:
-        write_text_atomic(csv_path, to_csv(rows))
-        files["csv"] = str(csv_path)
-    if plot is not None:
-        from backhoe.reports.plot import cycle_figure_png
-        write_bytes_atomic(plot, cycle_figure_png(result, model.chain))
-        files["plot"] = str(plot)
-    for path in files.values():
-        print(f"wrote {path}", file=sys.stderr)
-
-    data = {
-        "model": model.name, "source": model.chain.source, "cycle": result.cycle.name,
-        "joints": joints, "methods": methods, "samples": len(result.time),
-        "duration_s": float(result.time[-1] - result.time[0]),
-        "breakout_time_s": result.breakout_time,
-        "trajectory": {
-            "start_q": result.q[0], "end_q": result.q[-1],
-            "joint_motion_s": {j: [p.start, p.end] for j, p in zip(joints, result.cycle.trajectory.paths)},
-            "limit_violations": [{"joint": j, "limit": side, "limit_rad": lim, "reached_rad": val,
-                                  "excess_rad": exc} for j, side, lim, val, exc in violations]},
-        "soil": {"resistive_force_N": load.resistive_force,
-                 "digging_angle_deg": math.degrees(load.digging_angle), "eta_rad": load.eta,
-                 "ground_z_m": profile.ground_z, "contact_start_s": profile.contact_start,
-                 "contact_end_s": profile.contact_end},
-        "peak_torque": peaks,
-        "breakout": {**breakout,
-                     "published_tau": {"lagrange_euler": [None] + list(result.published_tau.values())}},
-        "pairs": result.pairs, "max_abs_diff": result.max_abs_diff, "max_rel_diff": result.max_rel_diff,
-        "csv_columns": rows[0], "files": files,
-    }
-
-    text = (f"model {model.name} ({model.chain.source}): {result.cycle_title}\n"
-            f"{len(result.time)} samples over {data['duration_s']:.2f} s, breakout at "
-            f"t = {result.breakout_time:g} s; methods {', '.join(methods)}\n"
-            f"soil load: Fr = {load.resistive_force:g} N at breakout, rho = "
-            f"{math.degrees(load.digging_angle):.2f} deg, eta = {load.eta:g} rad; teeth below ground "
-            f"(z < {profile.ground_z:g} m) from {profile.contact_start:.3f} s to {profile.contact_end:.3f} s\n\n")
-    text += "peak torque over the samples [N·m] (at time [s])\n"
-    text += table(["joint"] + methods,
-                  [[j] + [f"{peaks[m][j]['tau_Nm']:.1f} ({peaks[m][j]['time_s']:.2f})" for m in methods]
-                   for j in joints])
-    text += (f"\nat the breakout, t = {result.breakout_time:g} s (Table I state; the cycle's q, v, a "
-             f"differ from it by {breakout['max_state_diff']:.1e}) [N·m]\n")
-    published = ["", *(f"{x:g}" for x in result.published_tau.values())]
-    text += table(["joint", "q [rad]", "v [rad/s]", "a [rad/s²]"] + methods + ["paper L-E"],
-                  [[j, f"{breakout['q'][i]:.4f}", f"{breakout['v'][i]:.4f}", f"{breakout['a'][i]:.4f}"]
-                   + [f"{breakout['tau'][m][i]:.1f}" for m in methods] + [published[i]]
-                   for i, j in enumerate(joints)])
-    text += (f"soil force {np.round(breakout['force_world_N'], 1).tolist()} N; its power on the "
-             f"moving teeth {breakout['soil_power_W']:.0f} W\n")
-    for j, side, lim, val, exc in violations:
-        text += f"note: {j} reaches {val:.4f} rad, beyond its {side} limit {lim:g} rad by {exc:.3f} rad\n"
-    if worst_pair is not None:
-        text += (f"\nlargest disagreement between methods over the cycle: max rel diff "
-                 f"{result.max_rel_diff:.3e} ({worst_pair}), max abs diff {result.max_abs_diff:.3e} N·m\n")
-    else:
-        text += "\none method: no disagreement to measure\n"
-    return Report(data, text, rows)
-
-
-__all__ = ["Progress", "SoilProfile", "soil_profile", "teeth_height", "CycleResult", "evaluate_cycle",
-           "csv_header", "csv_rows", "peak_torques", "cycle_report"]
+__all__ = ["SoilProfile", "soil_profile", "teeth_height", "CycleResult", "evaluate_cycle",
+           "breakout_state_as_given", "peak_torques"]

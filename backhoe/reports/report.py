@@ -20,13 +20,16 @@ class Report:
     """What a command produced.
 
     ``data`` is the JSON object; ``table`` the text for people; ``rows`` the
-    CSV (first row the header); ``failed`` makes the command exit 1.
+    CSV (first row the header); ``failed`` makes the command exit 1;
+    ``warnings`` are the command's own findings (one ``warning:`` line each,
+    listed in JSON ``warnings`` after the model's).
     """
 
     data: dict
     table: str
     rows: list = field(default_factory=list)
     failed: bool = False
+    warnings: tuple = ()
 
 
 def _clean(value):
