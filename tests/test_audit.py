@@ -18,7 +18,7 @@ import pinocchio as pin
 import pytest
 
 import backhoe
-from backhoe.paper import audit
+from backhoe.reports import audit
 from backhoe import cli
 from backhoe.model.presets import TABLE_I
 from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V, PUBLISHED_TAU

@@ -211,11 +211,13 @@ def test_cli_csv_file_parses_with_documented_columns(capsys, tmp_path, model):
     assert np.all(force[t < 3.0] == 0.0)
     data = json.loads(out)
     assert data["files"]["csv"] == str(path)
-    for method in methods:  # peaks in the JSON are the CSV's
-        for joint in joints:
-            column = np.array([r[f"tau_{method}_{joint}"] for r in rows])
-            peak = data["peak_torque"][method][joint]["tau_Nm"]
-            assert peak == column[np.argmax(np.abs(column))]
+    for method in methods:  # peaks in the JSON are the largest of the CSV's and the breakout's
+        for i, joint in enumerate(joints):
+            column = np.array([r[f"tau_{method}_{joint}"] for r in rows]
+                              + [data["breakout"]["tau"][method][i]])
+            peak = data["peak_torque"][method][joint]
+            assert peak["tau_Nm"] == column[np.argmax(np.abs(column))]
+            assert peak["time_s"] == np.append(t, data["breakout_time_s"])[np.argmax(np.abs(column))]
 
 
 def test_cli_csv_on_stdout_equals_the_file(capsys, tmp_path):
