@@ -87,8 +87,8 @@ def test_states_lie_in_the_ranges_and_the_soil_load_law(model):
     ranges = sampling.sample_ranges(model.chain)
     assert np.all((q >= ranges.lower) & (q <= ranges.upper))
     assert np.all(np.abs(v) <= ranges.speed) and np.all(np.abs(a) <= sampling.ACCELERATION_RANGE)
-    # the soil force lies in the boom plane (y = 0 with the swing frame's forward axis along x at q0 = 0
-    # only after undoing the swing) with |F| <= 10 kN
+    # the soil force lies in the boom plane (no component across the swing frame's forward axis,
+    # (cos q_swing, sin q_swing, 0)) and |F| <= 10 kN
     forward = np.stack([np.cos(q[:, 0]), np.sin(q[:, 0])], axis=-1)
     sideways = forces[:, 0] * -forward[:, 1] + forces[:, 1] * forward[:, 0]
     assert np.max(np.abs(sideways)) < 1e-9

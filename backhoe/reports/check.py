@@ -32,7 +32,7 @@ CHUNK = 16 * BLOCK  # states per evaluation: about 100 MB of results and work ar
 
 def evaluate_chunk(model, method: str, q, v, a, forces) -> dict:
     """quantity -> result array of one method on states (N, nq) with tip forces (N, 3)."""
-    if method == "pinocchio":
+    if method == "pinocchio":  # the one backend with a pass that shares the work between quantities
         from backhoe.dynamics.pinocchio_ import all_quantities
         return all_quantities(model, q, v, a, forces)
     return {"tau": api.inverse_dynamics(model, q, v, a, method=method),
@@ -42,7 +42,8 @@ def evaluate_chunk(model, method: str, q, v, a, forces) -> dict:
             "velocity_term": api.velocity_term(model, q, v, method=method)}
 
 
-def check_tally(model, methods, samples: int, seed: int, chunk: int = CHUNK, progress=None) -> DiscrepancyTally:
+def check_tally(model, methods, samples: int, seed: int, chunk: int = CHUNK, progress=None,
+                ranges=None) -> DiscrepancyTally:
     """The discrepancy metrics of ``methods`` over ``samples`` seeded random states, chunk by chunk.
 
     Parameters
@@ -51,11 +52,13 @@ def check_tally(model, methods, samples: int, seed: int, chunk: int = CHUNK, pro
         States per evaluation, a positive multiple of :data:`backhoe.sampling.BLOCK`.
     progress : callable, optional
         Receives status text after each chunk (e.g. :class:`backhoe.progress.Progress`).
+    ranges : SampleRanges, optional
+        Default :func:`backhoe.sampling.sample_ranges` of the model's chain.
     """
     if chunk <= 0 or chunk % BLOCK:
         raise BackhoeError(f"chunk: got {chunk}, expected a positive multiple of {BLOCK} states")
     progress = Progress(enabled=False) if progress is None else progress
-    ranges = sample_ranges(model.chain)
+    ranges = sample_ranges(model.chain) if ranges is None else ranges
     tally = DiscrepancyTally(model, methods, UNITS)
     for first in range(0, samples, chunk):
         count = min(chunk, samples - first)
@@ -99,7 +102,7 @@ def check_report(model, methods, samples: int, seed: int, rtol: float, chunk: in
     if len(methods) < 2:
         raise BackhoeError(f"check needs at least two methods, got {', '.join(methods) or 'none'}")
     sampling = sample_ranges(model.chain)
-    quantities = check_tally(model, methods, samples, seed, chunk, progress).summary()
+    quantities = check_tally(model, methods, samples, seed, chunk, progress, sampling).summary()
     worst = max(p["rel"] for per in quantities.values() for p in per.values())
     failed = not worst <= rtol
     ranges = sampling.as_data(model.joint_names)
