@@ -296,3 +296,9 @@ def test_progress_line_on_a_terminal_only():
     assert "check:" not in err and "\r" not in err and "passed" in out
     out, err = _check_process("--samples", "3000", "--format", "json", stderr_tty=True)
     assert "check:" not in err and json.loads(out)["passed"]
+
+
+def test_negative_seed_on_the_cli_is_one_line_exit_2(capsys):
+    code, out, err = run(capsys, "--seed", "-1")
+    assert code == 2 and out == ""
+    assert err.strip().splitlines() == ["backhoe check: error: seed: got -1, expected a whole number >= 0"]
