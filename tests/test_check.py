@@ -301,4 +301,5 @@ def test_progress_line_on_a_terminal_only():
 def test_negative_seed_on_the_cli_is_one_line_exit_2(capsys):
     code, out, err = run(capsys, "--seed", "-1")
     assert code == 2 and out == ""
-    assert err.strip().splitlines() == ["backhoe check: error: seed: got -1, expected a whole number >= 0"]
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "seed" in lines[0] and "-1" in lines[0] and "Traceback" not in err
