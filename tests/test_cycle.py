@@ -283,3 +283,35 @@ def test_frame_positions_of_the_stretched_arm(model):
     p = frame_positions(model.chain, np.array([0.0, math.pi / 2, 0.0, 0.0]))
     assert p[-1, 2] == pytest.approx(0.4 + 1.34658 + 0.72296 + 0.547)
     assert p[-1, 0] == pytest.approx(0.2, abs=1e-12)
+
+
+# --------------------------------------------------------------------------
+# The peak includes the breakout; the breakout's angles are shown as given
+
+
+def test_peak_torque_is_at_least_the_breakout_torque(capsys, model):
+    code, out, _ = run(capsys, "--samples", "200", "--format", "json")
+    data = json.loads(out)
+    for method in data["methods"]:
+        for i, joint in enumerate(data["joints"]):
+            peak = data["peak_torque"][method][joint]
+            assert abs(peak["tau_Nm"]) >= abs(data["breakout"]["tau"][method][i])
+    # on this cycle the boom's largest torque is the breakout's (the soil force peaks there)
+    boom = data["peak_torque"][data["methods"][0]]["boom"]
+    assert boom["time_s"] == data["breakout_time_s"]
+    assert boom["tau_Nm"] == data["breakout"]["tau"][data["methods"][0]][1]
+
+
+def test_breakout_angles_are_shown_as_table_i_gives_them(capsys):
+    code, out, _ = run(capsys, "--samples", "20", "--format", "json")
+    data = json.loads(out)
+    assert data["breakout"]["q"] == list(PAPER_Q)  # 5.1569 and 6.2832, not wrapped
+    np.testing.assert_allclose(np.array(data["breakout"]["cycle_q"])[2:] + 2 * np.pi, PAPER_Q[2:], atol=1e-12)
+    code, out, _ = run(capsys, "--samples", "20")
+    rows = {line.split()[0]: line.split() for line in out.splitlines() if line.split()[:1] in (["arm"], ["bucket"])}
+    assert rows["arm"][1] == "5.1569" and rows["bucket"][1] == "6.2832"
+
+
+def test_evaluate_cycle_prints_nothing_by_default(model, capsys):
+    cy.evaluate_cycle(model, ["newton_euler"], 600)
+    assert capsys.readouterr().err == ""
