@@ -27,7 +27,13 @@ UNITS = {"tau": "N·m", "tau_load": "N·m", "mass_matrix": "kg·m²", "gravity":
 QUANTITIES = tuple(UNITS)
 # The independent implementations; "paper" joins when asked for.
 INDEPENDENT = ("lagrange_euler", "newton_euler", "pinocchio")
-CHUNK = 16 * BLOCK  # states per evaluation: about 100 MB of results and work arrays
+CHUNK_ENTRIES = 2 ** 21  # result entries per method and chunk: 65,536 states of the backhoe, ~17 MB
+
+
+def default_chunk(nq: int) -> int:
+    """States per evaluation: whole blocks holding about :data:`CHUNK_ENTRIES` results per method."""
+    per_state = 4 * nq + nq * nq  # tau, tau_load, g, h and M
+    return max(1, CHUNK_ENTRIES // per_state // BLOCK) * BLOCK
 
 
 def evaluate_chunk(model, method: str, q, v, a, forces) -> dict:
@@ -42,19 +48,21 @@ def evaluate_chunk(model, method: str, q, v, a, forces) -> dict:
             "velocity_term": api.velocity_term(model, q, v, method=method)}
 
 
-def check_tally(model, methods, samples: int, seed: int, chunk: int = CHUNK, progress=None,
+def check_tally(model, methods, samples: int, seed: int, chunk: int = None, progress=None,
                 ranges=None) -> DiscrepancyTally:
     """The discrepancy metrics of ``methods`` over ``samples`` seeded random states, chunk by chunk.
 
     Parameters
     ----------
-    chunk : int
-        States per evaluation, a positive multiple of :data:`backhoe.sampling.BLOCK`.
+    chunk : int, optional
+        States per evaluation, a positive multiple of :data:`backhoe.sampling.BLOCK`;
+        default :func:`default_chunk`.  The result does not depend on it.
     progress : callable, optional
         Receives status text after each chunk (e.g. :class:`backhoe.progress.Progress`).
     ranges : SampleRanges, optional
         Default :func:`backhoe.sampling.sample_ranges` of the model's chain.
     """
+    chunk = default_chunk(model.nq) if chunk is None else chunk
     if chunk <= 0 or chunk % BLOCK:
         raise BackhoeError(f"chunk: got {chunk}, expected a positive multiple of {BLOCK} states")
     progress = Progress(enabled=False) if progress is None else progress
@@ -91,7 +99,7 @@ def _csv_rows(quantities: dict, rtol: float) -> list:
                        for k, per in quantities.items() for pair, p in per.items()]
 
 
-def check_report(model, methods, samples: int, seed: int, rtol: float, chunk: int = CHUNK,
+def check_report(model, methods, samples: int, seed: int, rtol: float, chunk: int = None,
                  progress=None) -> Report:
     """Every quantity of every method on seeded random states; failed when a pair exceeds rtol.
 
