@@ -5,7 +5,11 @@ the discrepancy metrics (:mod:`backhoe.metrics`) are reduced as they go, so
 memory stays bounded whatever ``--samples`` is.  The chunks are whole
 sampling blocks, so every backend call starts on a block boundary: the
 result, down to the bytes of the JSON, does not depend on the chunk size
-(tests/test_check.py checks it).
+(tests/test_check.py checks it).  The boundary matters: a state's last bit
+can depend on where it falls in a call (Newton-Euler and the closed form
+work 4096 states at a time, and numpy's vector loops may round an array's
+tail differently), and calls that start on block boundaries of 4096 cut
+every state's work the same way.
 
 Pinocchio's quantities come from :func:`backhoe.dynamics.pinocchio_.all_quantities`
 (one pass per state, the same numbers as its separate functions to
