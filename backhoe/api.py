@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from backhoe import dynamics
-from backhoe.exceptions import BackhoeError, StateError
+from backhoe.exceptions import BackhoeError, ResultError, StateError
 
 DEFAULT_METHOD = "newton_euler"
 
@@ -23,8 +23,9 @@ def as_state(value, name: str, nq: int, per: str = "one value per joint") -> np.
         raise StateError(name, repr(value), f"numbers, shape (..., {nq})") from None
     if array.ndim == 0 or array.shape[-1] != nq:
         raise StateError(name, f"shape {array.shape}", f"shape (..., {nq}), {per}")
-    if np.isfinite(array.sum()):  # cheap test first: a sum is finite only if every entry is
-        return array
+    with np.errstate(over="ignore", invalid="ignore"):  # a sum of large finite entries may overflow
+        if np.isfinite(array.sum()):  # cheap test first: a sum is finite only if every entry is
+            return array
     bad = ~np.isfinite(array)
     if np.any(bad):
         where = np.argwhere(bad)[:3]
@@ -55,12 +56,36 @@ def _tip_force(tip_force, batch):
         raise StateError("tip_force", f"shape {force.shape}", f"shape {allowed} to match the state") from None
 
 
+_QUANTITY = {"inverse_dynamics": "tau", "mass_matrix": "M", "gravity": "g", "velocity_term": "h"}
+
+
 def _call(method: str, model, function: str, *args):
     if not dynamics.supports(method, model):
         raise BackhoeError(f"method {method!r} cannot evaluate model {model.name!r}: "
                            f"{dynamics.backend(method).SUPPORTS_TEXT}")
     backend = dynamics.backend(method)
-    return getattr(backend, function)(dynamics.model_argument(method, model), *args)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # overflow is reported below, once
+        result = getattr(backend, function)(dynamics.model_argument(method, model), *args)
+    return finite_result(result, _QUANTITY.get(function, function), method, args)
+
+
+def finite_result(result: np.ndarray, quantity: str, method: str, inputs) -> np.ndarray:
+    """``result`` itself if every entry is finite; ResultError naming ``quantity`` otherwise.
+
+    Finite inputs (checked on the way in) give a non-finite result only when
+    float64 overflows, e.g. for a tip force of 1e308 N.
+    """
+    with np.errstate(over="ignore", invalid="ignore"):
+        if np.isfinite(result.sum()):  # cheap test first: a sum is finite only if every entry is
+            return result
+    bad = ~np.isfinite(result)
+    if not np.any(bad):  # the sum overflowed, the entries did not
+        return result
+    where = np.argwhere(bad)[:3]
+    shown = ", ".join(f"{result[tuple(i)]} at {tuple(int(k) for k in i)}" for i in where)
+    largest = max((float(np.max(np.abs(x))) for x in inputs if x is not None and np.size(x)), default=0.0)
+    raise ResultError(quantity, method, shown + (", ..." if bad.sum() > 3 else ""),
+                      f"largest input magnitude {largest:.3g}")
 
 
 def inverse_dynamics(model, q, v, a, method: str = DEFAULT_METHOD, tip_force=None) -> np.ndarray:

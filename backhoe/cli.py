@@ -13,6 +13,7 @@ import argparse
 import math
 import sys
 
+from backhoe import soil
 from backhoe.exceptions import BackhoeError
 
 FORMATS = ("table", "json", "csv")
@@ -59,13 +60,76 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"got {text!r}, expected a whole number >= 0") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"got {value}, expected a whole number >= 0")
+    return value
+
+
+def _number_in(low: float, high: float, unit: str):
+    """An option type: a finite number from ``low`` to ``high`` (inclusive; ``high`` may be inf)."""
+    def parse(text: str) -> float:
+        value = _finite_float(text)
+        if not low <= value <= high:
+            span = f">= {low:g}" if high == math.inf else f"from {low:g} to {high:g}"
+            raise argparse.ArgumentTypeError(f"got {text!r}, expected a number {span} ({unit})")
+        return value
+    return parse
+
+
+def _file_name(text: str) -> str:
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"got {text!r}, expected a file name")
+    return text
+
+
+def _name(text: str) -> str:
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"got {text!r}, expected a name")
+    return text
+
+
+PLOT_SUFFIX = ".png"  # plots are PNG only: matplotlib's PNG is byte-stable, its PDF/SVG carry dates
+
+
+def _png_name(text: str) -> str:
+    from pathlib import Path
+    if Path(_file_name(text)).suffix.lower() != PLOT_SUFFIX:
+        raise argparse.ArgumentTypeError(f"got {text!r}, expected a file name ending in {PLOT_SUFFIX} "
+                                         "(the plot is written as PNG)")
+    return text
+
+
+def _preset_names() -> str:
+    from backhoe.model.presets import DEFAULT_PRESET, PRESETS
+    return ", ".join(f"{name} (default)" if name == DEFAULT_PRESET else name for name in PRESETS)
+
+
+def _preset_descriptions() -> str:
+    """One paragraph per preset, from the registry: the epilog of ``backhoe params --help``."""
+    import textwrap
+
+    from backhoe.model.presets import PRESETS
+    lines = ["presets:"]
+    for name, build in PRESETS.items():
+        lines.append(f"  {name}")
+        lines += textwrap.wrap(build()["description"], 76, initial_indent="    ", subsequent_indent="    ")
+    return "\n".join(lines)
+
+
 def _add_model(parser):
     group = parser.add_argument_group("model (default: --preset patel2014)")
     exclusive = group.add_mutually_exclusive_group()
-    exclusive.add_argument("--preset", help="a built-in parameter set (see `backhoe params --help`)")
-    exclusive.add_argument("--params", metavar="FILE", help="a JSON parameter file")
-    exclusive.add_argument("--urdf", metavar="FILE", help="any URDF of a serial revolute chain")
-    group.add_argument("--tip-frame", metavar="NAME", help="tip frame of a URDF (default bucket_teeth, else the last link)")
+    exclusive.add_argument("--preset", type=_name, metavar="NAME",
+                           help=f"a built-in parameter set: {_preset_names()} (described in `backhoe params --help`)")
+    exclusive.add_argument("--params", type=_file_name, metavar="FILE", help="a JSON parameter file")
+    exclusive.add_argument("--urdf", type=_file_name, metavar="FILE", help="any URDF of a serial revolute chain")
+    group.add_argument("--tip-frame", type=_name, metavar="NAME",
+                       help="tip frame of a URDF (default bucket_teeth, else the last link)")
 
 
 def _add_state(parser):
@@ -80,10 +144,15 @@ def _add_load(parser):
     group = parser.add_argument_group("soil load at the bucket teeth (default: none)")
     group.add_argument("--load", choices=("none", "paper"),
                        help="none, or the paper's Fr = 7626 N, rho = 75.82 deg, eta = 0.1 rad")
-    group.add_argument("--soil-force", type=_finite_float, metavar="FR", help="resistive force Fr, N")
-    group.add_argument("--digging-angle", type=_finite_float, metavar="DEG",
-                       help="digging angle rho, degrees (default 75.82)")
-    group.add_argument("--eta", type=_finite_float, metavar="RAD", help="angle eta, rad (default 0.1)")
+    group.add_argument("--soil-force", type=_number_in(soil.RESISTIVE_FORCE_MIN, math.inf, "N, a magnitude"),
+                       metavar="FR", help="resistive force Fr, N, >= 0")
+    rho_low, rho_high = (math.degrees(x) for x in soil.DIGGING_ANGLE_RANGE)
+    group.add_argument("--digging-angle", type=_number_in(rho_low, rho_high, "degrees"), metavar="DEG",
+                       help=f"digging angle rho, degrees, {rho_low:g} to {rho_high:g} (default 75.82)")
+    eta_low, eta_high = soil.ETA_RANGE
+    group.add_argument("--eta", type=_number_in(eta_low, eta_high, "rad"), metavar="RAD",
+                       help=f"eta, rad, {eta_low:g} to {eta_high:.6g} (pi/2): Ft = Fr cos(eta), Fn = Fr sin(eta) "
+                            "(default 0.1)")
 
 
 def _add_format(parser):
@@ -96,6 +165,7 @@ def _add_methods(parser, help_text: str):
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="backhoe", description="Excavator inverse dynamics, three independent ways, cross-checked.")
+    parser.add_argument("--version", action="version", version=_version_text())
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
 
     p = sub.add_parser("compare", help="torques of every method at one state, side by side")
@@ -106,7 +176,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("check", help="all methods on seeded random states; exit 1 on disagreement")
     _add_model(p)
     p.add_argument("--samples", type=_positive_int, default=200, metavar="N", help="number of random states (default 200)")
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+    p.add_argument("--seed", type=_seed, default=0, metavar="S", help="random seed, a whole number >= 0 (default 0)")
     p.add_argument("--rtol", type=_positive_float, default=1e-9, metavar="R", help="largest accepted relative difference (default 1e-9)")
     _add_methods(p, "comma-separated methods (default: lagrange_euler, newton_euler, pinocchio)")
     _add_format(p)
@@ -117,21 +187,28 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("cycle", help="torques along the paper's digging cycle")
     _add_model(p)
     p.add_argument("--samples", type=_positive_int, default=200, metavar="N", help="time samples (default 200)")
-    p.add_argument("--plot", metavar="FILE.png", help="write a PNG of torques and poses (needs matplotlib)")
-    p.add_argument("--csv", metavar="FILE", help="write the time series as CSV")
+    p.add_argument("--plot", type=_png_name, metavar="FILE.png", help="write a PNG of torques and poses (needs matplotlib)")
+    p.add_argument("--csv", type=_file_name, metavar="FILE", help="write the time series as CSV")
     _add_methods(p, "comma-separated methods (default: every available one)")
     _add_format(p)
 
     p = sub.add_parser("urdf", help="write the URDF of a model")
     _add_model(p)
-    p.add_argument("-o", "--output", metavar="FILE", help="output file (default: stdout)")
+    p.add_argument("-o", "--output", type=_file_name, metavar="FILE", help="output file (default: stdout)")
     p.add_argument("--allow-unphysical", action="store_true", help="write even if an inertia is physically impossible")
 
-    p = sub.add_parser("params", help="write a parameter file to start from")
-    p.add_argument("--preset", default="patel2014", help="the preset to copy (default patel2014)")
-    p.add_argument("-o", "--output", metavar="FILE", help="output file (default: stdout)")
+    p = sub.add_parser("params", help="write a parameter file to start from", epilog=_preset_descriptions(),
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--preset", type=_name, default="patel2014", metavar="NAME",
+                   help=f"the preset to copy: {_preset_names()}")
+    p.add_argument("-o", "--output", type=_file_name, metavar="FILE", help="output file (default: stdout)")
     p.add_argument("--force", action="store_true", help="overwrite FILE if it exists")
     return parser
+
+
+def _version_text() -> str:
+    from backhoe import __version__
+    return f"backhoe {__version__}"
 
 
 # --------------------------------------------------------------------------
@@ -140,13 +217,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 def load_model_from_args(args):
     from backhoe.model.load import load_model
-    if args.tip_frame and not args.urdf:
+    if args.tip_frame is not None and args.urdf is None:
         raise BackhoeError("--tip-frame goes with --urdf")
-    if args.urdf:
+    if args.urdf is not None:
         return load_model(urdf=args.urdf, tip_frame=args.tip_frame)
-    if args.params:
+    if args.params is not None:
         return load_model(params=args.params)
-    return load_model(args.preset or "patel2014")
+    return load_model(args.preset if args.preset is not None else "patel2014")
 
 
 def _vector(text: str, name: str, nq: int):
@@ -209,6 +286,9 @@ def methods_from_args(text, default):
         raise BackhoeError(f"--methods: got {text!r}, expected comma-separated names of {', '.join(dynamics.available_methods())}")
     for name in names:
         dynamics.backend(name)  # UnknownNameError lists the available ones
+    twice = sorted({name for name in names if names.count(name) > 1})
+    if twice:
+        raise BackhoeError(f"--methods: got {', '.join(twice)} more than once in {text!r}, expected each method once")
     return names
 
 
@@ -260,10 +340,15 @@ def _write_or_print(text: str, path, force: bool = True):
 
 
 def _cmd_urdf(args):
+    from backhoe.exceptions import UnphysicalModelError
     from backhoe.model.urdf import to_xml
     model = load_model_from_args(args)
+    try:
+        xml = to_xml(model.chain, allow_unphysical=args.allow_unphysical)
+    except UnphysicalModelError as exc:  # the findings are in the one line: no warning lines before it
+        raise BackhoeError(exc.advice("--allow-unphysical")) from None
     _emit_warnings(model.warnings)
-    _write_or_print(to_xml(model.chain, allow_unphysical=args.allow_unphysical), args.output)
+    _write_or_print(xml, args.output)
     return 0
 
 

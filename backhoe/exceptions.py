@@ -88,10 +88,31 @@ class UnphysicalModelError(BackhoeError, ValueError):
 
     def __init__(self, findings):
         self.findings = tuple(findings)
+        super().__init__(self.advice("allow_unphysical=True"))
+
+    def advice(self, how: str) -> str:
+        """The message, telling the reader to pass ``how`` (the CLI says ``--allow-unphysical``)."""
         lines = "; ".join(str(f) for f in self.findings)
-        super().__init__(
-            f"refusing to write a URDF from a physically inconsistent model "
-            f"({lines}); pass --allow-unphysical (allow_unphysical=True) to write it anyway")
+        return (f"refusing to write a URDF from a physically inconsistent model "
+                f"({lines}); pass {how} to write it anyway")
+
+
+class ResultError(BackhoeError, ArithmeticError):
+    """A computation on finite inputs gave non-finite numbers (float64 overflowed).
+
+    Attributes
+    ----------
+    quantity : str
+        What was computed, e.g. ``"tau"``.
+    method : str
+    where : str
+        The first non-finite entries and their indices.
+    """
+
+    def __init__(self, quantity: str, method: str, where: str, largest_input: str):
+        self.quantity, self.method, self.where = quantity, method, where
+        super().__init__(f"{quantity} by method {method!r}: got non-finite values ({where}), expected finite "
+                         f"numbers; the inputs are too large for float64 arithmetic ({largest_input})")
 
 
 class NotBuiltError(BackhoeError, ImportError):

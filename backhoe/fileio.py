@@ -1,4 +1,7 @@
-"""Writing output files atomically: never a half-written file in place of a good one."""
+"""Files: inputs read with one wording for every failure; outputs written atomically.
+
+An output is never a half-written file in place of a good one.
+"""
 
 from __future__ import annotations
 
@@ -23,8 +26,35 @@ def _mode_for(path: Path) -> int:
         return 0o666 & ~_umask()
 
 
+def read_text(path, error) -> str:
+    """The UTF-8 text of an input file.
+
+    Parameters
+    ----------
+    path : str or Path
+    error : callable
+        ``error(reason)`` builds the BackhoeError to raise, e.g. a URDFError
+        naming the file; ``reason`` is one of "no such file", "is a directory,
+        expected a file", "not UTF-8 text (...)", "cannot be read (...)".
+    """
+    if not str(path).strip():
+        raise error("expected a file name")
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise error("no such file") from None
+    except IsADirectoryError:
+        raise error("is a directory, expected a file") from None
+    except UnicodeDecodeError as exc:
+        raise error(f"not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    except OSError as exc:
+        raise error(f"cannot be read ({exc.strerror or exc})") from None
+
+
 def check_writable(path) -> None:
     """BackhoeError unless ``path`` names a file in an existing folder (checked before long work too)."""
+    if not str(path).strip():
+        raise BackhoeError(f"cannot write {str(path)!r}: expected a file name")
     path = Path(path)
     if not path.parent.is_dir():
         raise BackhoeError(f"cannot write {path}: folder {path.parent} does not exist")
@@ -37,8 +67,8 @@ def write_bytes_atomic(path, data: bytes) -> None:
 
     Raises BackhoeError when the folder does not exist or cannot be written.
     """
-    path = Path(path)
     check_writable(path)
+    path = Path(path)
     folder = path.parent
     try:
         handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)

@@ -19,16 +19,38 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from backhoe.exceptions import StateError
+
 KOIVO_ETA = 0.1  # rad
+
+# The ranges the convention gives the three numbers.  Fr is a magnitude; rho
+# turns t once round the boom plane; eta splits Fr into parts Ft = Fr cos(eta)
+# and Fn = Fr sin(eta) that are both >= 0 (the direction of F is rho + eta, so
+# every direction is still reachable).  Outside them a value is a typo, not a
+# load: SoilLoad refuses it.
+RESISTIVE_FORCE_MIN = 0.0                       # N
+DIGGING_ANGLE_RANGE = (-math.pi, math.pi)       # rad
+ETA_RANGE = (0.0, math.pi / 2)                  # rad
 
 
 @dataclass(frozen=True)
 class SoilLoad:
-    """Resistive force magnitude [N], digging angle rho [rad], eta [rad]."""
+    """Resistive force magnitude Fr [N] >= 0, digging angle rho [rad] in [-pi, pi], eta [rad] in [0, pi/2].
+
+    Raises
+    ------
+    StateError
+        A value that is not a finite number in its range, naming the field.
+    """
 
     resistive_force: float
     digging_angle: float
     eta: float = KOIVO_ETA
+
+    def __post_init__(self):
+        _check_range("resistive_force", self.resistive_force, RESISTIVE_FORCE_MIN, math.inf, "N, a magnitude")
+        _check_range("digging_angle", self.digging_angle, *DIGGING_ANGLE_RANGE, "rad")
+        _check_range("eta", self.eta, *ETA_RANGE, "rad")
 
     @property
     def tangential(self) -> float:
@@ -37,6 +59,16 @@ class SoilLoad:
     @property
     def normal(self) -> float:
         return self.resistive_force * math.sin(self.eta)
+
+
+def _check_range(name: str, value, low: float, high: float, unit: str) -> None:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise StateError(name, repr(value), f"a number ({unit})") from None
+    if not (math.isfinite(number) and low <= number <= high):
+        span = f">= {low:.6g}" if high == math.inf else f"from {low:.6g} to {high:.6g}"
+        raise StateError(name, repr(value), f"a finite number {span} ({unit})")
 
 
 PAPER_LOAD = SoilLoad(7626.0, math.radians(75.82), KOIVO_ETA)  # Table I

@@ -1,4 +1,4 @@
-"""The catalogue of bad inputs (issue 8), each with its test.
+"""The catalogue of bad inputs, each with its test.
 
 Every bad input gives, through the CLI, exactly one line on stderr that names
 the problem and what was expected, exit code 2, nothing on stdout and no
@@ -15,7 +15,7 @@ attributes of :class:`backhoe.StateError`, the remaining CLI options and
 values, and a broken pipe.
 
 Several cases here first failed (a traceback, several lines, a wrong mode)
-and were fixed in the library (commit 03f9807): a parameter file that is not
+and were fixed in the library: a parameter file that is not
 UTF-8, a top-level value that is not an object, a URDF that is not XML
 (yourdfpy's log lines), a joint naming a link that does not exist, a negative
 first value after ``--q``, an absurd ``--samples``.
@@ -52,10 +52,10 @@ def run(capsys, *argv):
     return code, out, err
 
 
-def run_process(*argv, **kwargs):
+def run_process(*argv, timeout=120, **kwargs):
     """``python -m backhoe.cli ARGV`` in a fresh process (stderr as the user sees it)."""
     return subprocess.run([sys.executable, "-m", "backhoe.cli", *map(str, argv)],
-                          capture_output=True, text=True, timeout=120, **kwargs)
+                          capture_output=True, text=True, timeout=timeout, **kwargs)
 
 
 def assert_one_line_error(code, out, err, *fragments):
@@ -164,7 +164,7 @@ def test_parameter_file_errors_through_the_api_carry_path_and_reason(tmp_path):
     assert info.value.path == str(path) and info.value.reason.startswith("not valid JSON")
     with pytest.raises(backhoe.ParameterFileError) as info:
         backhoe.load_model(params=tmp_path / "absent.json")
-    assert info.value.path == str(tmp_path / "absent.json") and "No such file" in info.value.reason
+    assert info.value.path == str(tmp_path / "absent.json") and info.value.reason == "no such file"
     # ParameterError through a file carries field, value and expected
     with pytest.raises(backhoe.ParameterError) as info:
         backhoe.load_model(params=edited_params(tmp_path, "links.arm.mass", float("nan")))
@@ -194,12 +194,10 @@ def test_inconsistent_inertia_in_a_file_warns_and_computing_goes_on(capsys, tmp_
 
 def test_urdf_of_an_inconsistent_file_is_refused_unless_allowed(capsys, tmp_path):
     path, target = _triangle_violating_file(tmp_path), tmp_path / "out.urdf"
-    code, out, err = run(capsys, "urdf", "--params", path, "-o", target)
-    lines = err.strip().splitlines()
-    assert code == 2 and out == "" and not target.exists() and "Traceback" not in err
-    assert lines[0].startswith("warning: link 'arm_link': triangle inequality")
-    assert lines[1].startswith("backhoe urdf: error: refusing to write") and "--allow-unphysical" in lines[1]
-    assert len(lines) == 2
+    assert_one_line_error(*run(capsys, "urdf", "--params", path, "-o", target),
+                          "backhoe urdf: error: refusing to write", "link 'arm_link': triangle inequality",
+                          "pass --allow-unphysical to write it anyway")
+    assert not target.exists()
     code, out, err = run(capsys, "urdf", "--params", path, "-o", target, "--allow-unphysical")
     assert code == 0 and target.read_text().startswith("<?xml")
     assert len(warning_lines(err)) == 1
@@ -249,7 +247,7 @@ BAD_URDFS = [  # (id, text, fragments)
      ["has no revolute or continuous joint"]),
     ("no root (a cycle)", _robot(LINK.format("a"), LINK.format("b"), JOINT.format("ja", "revolute", "a", "b"),
                                  JOINT.format("jb", "revolute", "b", "a")),
-     ["expected one root link, found 0"]),
+     ["kinematic loop and no root link: joints 'ja', 'jb' close a loop through links 'b', 'a'"]),
     ("negative mass", GOOD_URDF.replace('<mass value="1"/>', '<mass value="-2"/>', 2),
      ["link 'a' has mass -2.0, expected >= 0"]),
     ("non-finite mass", GOOD_URDF.replace('<mass value="1"/>', '<mass value="nan"/>', 2),
@@ -298,7 +296,7 @@ def test_urdf_that_is_not_xml_gives_one_line_in_a_real_process(tmp_path):
 def test_urdf_that_is_not_utf8(capsys, tmp_path):
     path = tmp_path / "binary.urdf"
     path.write_bytes(b"\xff\xfe<robot/>")
-    assert_one_line_error(*run(capsys, "compare", "--urdf", path), f"URDF {path}: cannot be read")
+    assert_one_line_error(*run(capsys, "compare", "--urdf", path), f"URDF {path}: not UTF-8 text")
 
 
 def test_unknown_tip_frame_through_the_cli(capsys, tmp_path):
@@ -326,8 +324,8 @@ def test_inconsistent_inertia_in_a_urdf_warns_and_urdf_refuses(capsys, tmp_path)
     (line,) = err.strip().splitlines()
     assert line.startswith("warning: link 'a': inertia about the COM not positive definite: principal moments (-0.5")
     assert json.loads(out)["warnings"] == [line[len("warning: "):]]
-    code, out, err = run(capsys, "urdf", "--urdf", path)
-    assert code == 2 and out == "" and err.strip().splitlines()[-1].startswith("backhoe urdf: error: refusing")
+    assert_one_line_error(*run(capsys, "urdf", "--urdf", path), "backhoe urdf: error: refusing", "link 'a'",
+                          "--allow-unphysical")
     code, out, err = run(capsys, "urdf", "--urdf", path, "--allow-unphysical")
     assert code == 0 and out.startswith("<?xml") and len(warning_lines(err)) == 1
 
@@ -497,7 +495,7 @@ CLI_CASES = [  # (argv, fragments)
     (["compare", "--format", "xml"], ["argument --format: invalid choice: 'xml' (choose from 'table', 'json', 'csv')"]),
     (["audit", "--format", "yaml"], ["argument --format: invalid choice: 'yaml'"]),
     (["urdf", "--format", "json"], ["unrecognized arguments: --format json"]),
-    (["check", "--seed", "abc"], ["argument --seed: invalid int value: 'abc'"]),
+    (["check", "--seed", "abc"], ["argument --seed: got 'abc', expected a whole number >= 0"]),
     (["check", "--samples", "1.5"], ["argument --samples: got '1.5', expected a whole number > 0"]),
     (["check", "--samples", ""], ["argument --samples: got '', expected a whole number > 0"]),
     (["check", "--rtol", "nan"], ["argument --rtol: got 'nan', expected a finite number"]),
@@ -583,3 +581,165 @@ def test_a_source_tree_without_the_compiled_loop_says_how_to_build_it(tmp_path):
     result = run_process("compare", "--state", "paper", cwd=tree, env=env)
     assert_one_line_error(result.returncode, result.stdout, result.stderr, f"source tree {tree}",
                           "pip install -e .")
+
+
+# --------------------------------------------------------------------------
+# What a new user hit: each case below gave a hang, a traceback, a silent
+# default or a wrong file before it was fixed.
+
+RIGID = '<inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>'
+LOOP_URDF = _robot('<link name="base"/>', *(f'<link name="{n}">{RIGID}</link>' for n in "abc"),
+                   JOINT.format("ja", "revolute", "base", "a"), JOINT.format("jb", "revolute", "a", "b"),
+                   JOINT.format("jc", "revolute", "b", "c"), JOINT.format("jd", "revolute", "c", "b"))
+DETACHED_LOOP_URDF = _robot('<link name="base"/>', *(f'<link name="{n}">{RIGID}</link>' for n in "abc"),
+                            JOINT.format("ja", "fixed", "base", "a"), JOINT.format("jb", "revolute", "c", "b"),
+                            JOINT.format("jc", "revolute", "b", "c"))
+
+
+def test_a_kinematic_loop_fails_at_once_naming_the_link(tmp_path):
+    """`check` on it ran for 10 minutes and grew to 16.7 GB: a real process, with a deadline far above a second."""
+    path = _urdf_file(tmp_path, LOOP_URDF, "loop.urdf")
+    result = run_process("check", "--urdf", path, timeout=20)  # a hang grows by about 1 GB in 20 s
+    assert_one_line_error(result.returncode, result.stdout, result.stderr,
+                          f"URDF {path}: kinematic loop: link 'b' is the child of two joints, "
+                          "'jb' (parent 'a') and 'jd' (parent 'c')")
+
+
+def test_a_loop_not_attached_to_the_root_says_so(capsys, tmp_path):
+    path = _urdf_file(tmp_path, DETACHED_LOOP_URDF)
+    assert_one_line_error(*run(capsys, "compare", "--urdf", path),
+                          "kinematic loop not attached to the root link 'base': joints 'jc', 'jb' "
+                          "close a loop through links 'c', 'b'")
+
+
+NEW_USER_CASES = [  # (argv, fragments of the one line)
+    (["check", "--seed", "-1"], ["argument --seed: got -1, expected a whole number >= 0"]),
+    (["compare", "--soil-force", "-100"], ["argument --soil-force: got '-100', expected a number >= 0 (N"]),
+    (["compare", "--soil-force", "100", "--digging-angle", "400"],
+     ["argument --digging-angle: got '400', expected a number from -180 to 180 (degrees)"]),
+    (["compare", "--soil-force", "100", "--digging-angle", "-180.5"], ["argument --digging-angle: got '-180.5'"]),
+    (["compare", "--soil-force", "100", "--eta", "100"],
+     ["argument --eta: got '100', expected a number from 0 to 1.5708 (rad)"]),
+    (["compare", "--soil-force", "100", "--eta", "-0.1"], ["argument --eta: got '-0.1', expected a number from 0"]),
+    (["compare", "--params", ""], ["argument --params: got '', expected a file name"]),
+    (["compare", "--urdf", " "], ["argument --urdf: got ' ', expected a file name"]),
+    (["compare", "--preset", ""], ["argument --preset: got '', expected a name"]),
+    (["params", "--preset", ""], ["argument --preset: got '', expected a name"]),
+    (["compare", "--urdf", "r.urdf", "--tip-frame", ""], ["argument --tip-frame: got '', expected a name"]),
+    (["compare", "--methods", "newton_euler,newton_euler"],
+     ["--methods: got newton_euler more than once in 'newton_euler,newton_euler', expected each method once"]),
+    (["urdf", "-o", ""], ["argument -o/--output: got '', expected a file name"]),
+    (["params", "-o", ""], ["argument -o/--output: got '', expected a file name"]),
+    (["cycle", "--csv", ""], ["argument --csv: got '', expected a file name"]),
+    (["cycle", "--plot", "c.jpg"], ["argument --plot: got 'c.jpg', expected a file name ending in .png"]),
+    (["cycle", "--plot", "c"], ["argument --plot: got 'c', expected a file name ending in .png"]),
+]
+
+
+@pytest.mark.parametrize("argv, fragments", NEW_USER_CASES, ids=[" ".join(a) for a, _ in NEW_USER_CASES])
+def test_what_a_new_user_hit(capsys, tmp_path, monkeypatch, argv, fragments):
+    monkeypatch.chdir(tmp_path)
+    assert_one_line_error(*run(capsys, *argv), *fragments)
+    assert not list(tmp_path.iterdir()), "nothing is written"
+
+
+@pytest.mark.parametrize("argv", [["--soil-force", "0"], ["--soil-force", "5", "--digging-angle", "-180"],
+                                  ["--soil-force", "5", "--digging-angle", "180", "--eta", "0"],
+                                  ["--soil-force", "5", "--eta", "1.5707963267948966"]])
+def test_soil_load_at_the_ends_of_its_ranges_is_accepted(capsys, argv):
+    code, out, err = run(capsys, "compare", *argv, "--format", "json")
+    assert code == 0 and err == ""
+    assert all(np.isfinite(tau).all() for tau in json.loads(out)["tau"].values())
+
+
+@pytest.mark.parametrize("field, value, expected", [
+    ("resistive_force", -100.0, "a finite number >= 0 (N, a magnitude)"),
+    ("resistive_force", float("inf"), "a finite number >= 0 (N, a magnitude)"),
+    ("digging_angle", 7.0, "a finite number from -3.14159 to 3.14159 (rad)"),
+    ("eta", 100.0, "a finite number from 0 to 1.5708 (rad)"),
+    ("eta", "x", "a number (rad)"),
+])
+def test_soil_load_out_of_range_through_the_api(field, value, expected):
+    from backhoe.soil import SoilLoad
+    given = {"resistive_force": 1000.0, "digging_angle": 1.0, "eta": 0.1, field: value}
+    with pytest.raises(backhoe.StateError) as info:
+        SoilLoad(**given)
+    assert (info.value.name, info.value.value, info.value.expected) == (field, repr(value), expected)
+
+
+def test_a_huge_soil_force_is_an_error_naming_the_quantity_and_no_warning_leaks(capsys):
+    import warnings
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = run(capsys, "compare", "--soil-force", "1e308")
+    assert_one_line_error(*result, "backhoe compare: error: tau by method ", "got non-finite values",
+                          "expected finite numbers", "too large for float64")
+    assert [str(w.message) for w in caught] == []
+
+
+@pytest.mark.parametrize("method", backhoe.available_methods())
+def test_non_finite_results_are_errors_through_the_api(method):
+    """Finite inputs that overflow float64: tau from a huge force, h from a huge velocity; never inf or nan."""
+    import warnings
+    model = _model()
+    q, v = np.array([0.0, 0.3, -1.0, 0.5]), np.zeros(4)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a numpy RuntimeWarning would raise here
+        with pytest.raises(backhoe.BackhoeError, match=f"^tau by method '{method}': got non-finite values") as info:
+            backhoe.inverse_dynamics(model, q, v, v, method=method, tip_force=[1e308, 0.0, -1e308])
+        assert (info.value.quantity, info.value.method) == ("tau", method)
+        with pytest.raises(backhoe.BackhoeError, match="^h by method .*largest input magnitude 1e\\+200"):
+            backhoe.velocity_term(model, q, np.full(4, 1e200), method=method)
+
+
+def test_large_finite_results_pass_the_check():
+    """The quick test sums the result; a sum that overflows while every entry is finite is not an error."""
+    from backhoe.api import finite_result
+    import warnings
+    big = np.array([1e308, 1e308])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert finite_result(big, "tau", "m", [big]) is big
+        assert backhoe.inverse_dynamics(_model(), np.full(4, 1e308), Q0, Q0).shape == (4,)
+
+
+def test_missing_and_unreadable_files_are_worded_alike(capsys, tmp_path):
+    for option, kind in (("--params", "parameter file"), ("--urdf", "URDF")):
+        absent, folder = tmp_path / "absent", tmp_path
+        assert_one_line_error(*run(capsys, "compare", option, absent), f"{kind} {absent}: no such file")
+        assert_one_line_error(*run(capsys, "compare", option, folder), f"{kind} {folder}: is a directory, expected a file")
+        binary = tmp_path / "binary"
+        binary.write_bytes(b"\xff\xfe\x00")
+        assert_one_line_error(*run(capsys, "compare", option, binary), f"{kind} {binary}: not UTF-8 text (")
+
+
+def test_an_empty_output_name_through_the_api(tmp_path):
+    from backhoe.fileio import write_text_atomic
+    with pytest.raises(backhoe.BackhoeError, match="^cannot write '': expected a file name$"):
+        write_text_atomic("", "x")
+
+
+def test_compare_help_lists_the_presets_of_the_registry(capsys, monkeypatch):
+    """Generated from the registry: a preset added to it shows up in both help pages."""
+    from backhoe.model import presets as registry
+
+    def quarry():
+        return {**registry.patel2014(), "name": "quarry", "description": "a test preset that exists only here"}
+
+    monkeypatch.setitem(registry.PRESETS, "quarry", quarry)
+    with pytest.raises(SystemExit):
+        main(["compare", "--help"])
+    compare_help = " ".join(capsys.readouterr().out.split())
+    assert "--preset NAME a built-in parameter set: patel2014 (default), patel2014-literal, quarry" in compare_help
+    assert "`backhoe params --help`" in compare_help
+    with pytest.raises(SystemExit):
+        main(["params", "--help"])
+    params_help = " ".join(capsys.readouterr().out.split())
+    for name, build in registry.PRESETS.items():
+        assert f"{name} {build()['description']}" in params_help
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["--version"])
+    assert info.value.code == 0 and capsys.readouterr().out == f"backhoe {backhoe.__version__}\n"

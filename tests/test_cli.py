@@ -59,7 +59,10 @@ def test_literal_preset_warns_on_stderr_and_in_json(capsys):
 def test_urdf_command_refuses_unphysical_unless_allowed(capsys, tmp_path):
     target = tmp_path / "literal.urdf"
     code, _, err = run(capsys, "urdf", "--preset", "patel2014-literal", "-o", str(target))
-    assert code == 2 and "--allow-unphysical" in err.splitlines()[-1] and not target.exists()
+    (line,) = err.splitlines()  # the findings are in the error line, not repeated as warnings before it
+    assert code == 2 and not target.exists()
+    assert "boom_link" in line and "bucket_link" in line
+    assert line.endswith("pass --allow-unphysical to write it anyway") and "allow_unphysical=True" not in line
     code, _, _ = run(capsys, "urdf", "--preset", "patel2014-literal", "-o", str(target), "--allow-unphysical")
     assert code == 0 and target.read_text().startswith("<?xml")
 
@@ -96,7 +99,7 @@ BAD_INPUT = [  # argv, fragment of the one line on stderr
     (["compare", "--v", "0,0,0,0"], "--v and --a need --q"),
     (["compare", "--methods", "magic"], "unknown method 'magic'; available:"),
     (["compare", "--preset", "nope"], "unknown preset 'nope'; available: patel2014, patel2014-literal"),
-    (["compare", "--params", "/nonexistent/p.json"], "parameter file /nonexistent/p.json: No such file"),
+    (["compare", "--params", "/nonexistent/p.json"], "parameter file /nonexistent/p.json: no such file"),
     (["compare", "--urdf", "/nonexistent/r.urdf"], "URDF /nonexistent/r.urdf: no such file"),
     (["compare", "--soil-force", "abc"], "argument --soil-force: got 'abc', expected a number"),
     (["compare", "--load", "heavy"], "argument --load: invalid choice: 'heavy'"),

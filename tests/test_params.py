@@ -61,7 +61,7 @@ def test_parameter_error_through_a_file(tmp_path):
 
 
 def test_missing_file(tmp_path):
-    with pytest.raises(backhoe.ParameterFileError, match="No such file"):
+    with pytest.raises(backhoe.ParameterFileError, match="no such file"):
         params.load(tmp_path / "absent.json")
 
 

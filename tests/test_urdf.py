@@ -102,7 +102,7 @@ def test_urdf_round_trip_gives_the_same_chain(preset):
 
 def test_unphysical_model_is_refused_unless_allowed():
     literal = chain.from_params(params.preset("patel2014-literal"))
-    with pytest.raises(backhoe.UnphysicalModelError, match="boom_link.*allow-unphysical"):
+    with pytest.raises(backhoe.UnphysicalModelError, match="boom_link.*pass allow_unphysical=True"):
         urdf.to_xml(literal)
     assert "<robot" in urdf.to_xml(literal, allow_unphysical=True)
 

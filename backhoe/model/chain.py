@@ -24,13 +24,13 @@ from __future__ import annotations
 import io
 import logging
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Optional
 from xml.etree import ElementTree
 
 import numpy as np
 
 from backhoe.exceptions import URDFError, UnknownNameError
+from backhoe.fileio import read_text
 from backhoe.model.params import LINK_NAMES, JointLimits, ParameterSet, neutral_inertials
 
 DEFAULT_TIP_FRAME = "bucket_teeth"
@@ -161,14 +161,31 @@ def _parse_urdf(xml: str, source: str):
 
 
 def read_urdf_text(path) -> str:
-    """The text of a URDF file; URDFError when missing or unreadable."""
-    path = Path(path)
-    if not path.is_file():
-        raise URDFError(str(path), "no such file")
-    try:
-        return path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise URDFError(str(path), f"cannot be read ({exc})") from None
+    """The text of a URDF file; URDFError when missing or unreadable (worded as for any input file)."""
+    return read_text(path, lambda reason: URDFError(str(path), reason))
+
+
+def with_limits_for_urdfdom(xml: str) -> str:
+    """The URDF text with every revolute joint given the ``<limit>`` urdfdom insists on.
+
+    urdfdom (Pinocchio's parser) rejects a revolute joint without ``<limit>``,
+    or whose ``<limit>`` lacks ``effort`` or ``velocity``, as exporters often
+    write them; this reader accepts them.  The missing element or attributes
+    are added as 0 (the URDF default of ``lower`` and ``upper``), which no
+    dynamics algorithm reads.  Text that needs nothing is returned unchanged.
+    """
+    root = ElementTree.fromstring(xml)
+    incomplete = [j for j in root.iter("joint") if j.get("type") == "revolute"
+                  and (j.find("limit") is None or None in (j.find("limit").get("effort"), j.find("limit").get("velocity")))]
+    if not incomplete:
+        return xml
+    for joint in incomplete:
+        limit = joint.find("limit")
+        if limit is None:
+            limit = ElementTree.SubElement(joint, "limit")
+        for attribute in ("effort", "velocity"):
+            limit.set(attribute, limit.get(attribute, "0"))
+    return ElementTree.tostring(root, encoding="unicode")
 
 
 def _check_finite(values, source: str, what: str):
@@ -220,9 +237,13 @@ _SUPPORTED = ("revolute", "continuous", "fixed")
 
 
 def _tree(robot, source: str):
-    """Children joints per link, the root link, after checking joint types."""
-    children, child_links = {}, set()
+    """Children joints per link, the root link, after checking joint types and the tree's shape.
+
+    Every link must be the child of at most one joint and be reached from the
+    one root: a closed loop is refused here, before anything walks the tree.
+    """
     names = {link.name for link in robot.links}
+    children, parent_joint = {}, {}
     for joint in robot.joints:
         for role, link in (("parent", joint.parent), ("child", joint.child)):
             if link not in names:
@@ -233,12 +254,49 @@ def _tree(robot, source: str):
         if joint.mimic is not None and joint.type != "fixed":
             raise URDFError(source, f"joint {joint.name!r} mimics {joint.mimic.joint!r}; "
                                     "mimic joints are not supported (every joint must be independent)")
+        if joint.child in parent_joint:
+            first = parent_joint[joint.child]
+            raise URDFError(source, f"kinematic loop: link {joint.child!r} is the child of two joints, "
+                                    f"{first.name!r} (parent {first.parent!r}) and {joint.name!r} "
+                                    f"(parent {joint.parent!r}); expected a tree, each link the child of one joint")
+        parent_joint[joint.child] = joint
         children.setdefault(joint.parent, []).append(joint)
-        child_links.add(joint.child)
-    roots = [link.name for link in robot.links if link.name not in child_links]
+    roots = [link.name for link in robot.links if link.name not in parent_joint]
+    reached = _reachable(roots[0], children) if len(roots) == 1 else set()
+    unreached = [link.name for link in robot.links if link.name not in reached]
+    if len(roots) <= 1 and unreached:
+        # Each link has one parent at most: following parents from a link the
+        # root does not reach can only go round a closed loop.
+        loop = _loop_through(unreached[0], parent_joint)
+        where = f"not attached to the root link {roots[0]!r}" if roots else "and no root link"
+        raise URDFError(source, f"kinematic loop {where}: joints {', '.join(repr(j.name) for j in loop)} "
+                                f"close a loop through links {', '.join(repr(j.child) for j in loop)}; "
+                                "expected one tree hanging from one root link")
     if len(roots) != 1:
         raise URDFError(source, f"expected one root link, found {len(roots)}: {roots}")
     return children, roots[0]
+
+
+def _reachable(root: str, children) -> set:
+    """Links reached from ``root`` through the joints (each link has one parent: this terminates)."""
+    reached, stack = {root}, [root]
+    while stack:
+        for joint in children.get(stack.pop(), []):
+            if joint.child not in reached:
+                reached.add(joint.child)
+                stack.append(joint.child)
+    return reached
+
+
+def _loop_through(link: str, parent_joint) -> list:
+    """The joints of the closed loop met by following parents up from ``link``, in loop order."""
+    path, seen = [], {}
+    while link not in seen:
+        seen[link] = len(path)
+        joint = parent_joint[link]
+        path.append(joint)
+        link = joint.parent
+    return path[seen[link]:][::-1]
 
 
 def from_urdf(path, tip_frame: Optional[str] = None) -> Chain:
@@ -315,9 +373,21 @@ def _joint(joint, origin, source: str) -> Joint:
     norm = np.linalg.norm(axis)
     if norm == 0.0:
         raise URDFError(source, f"joint {joint.name!r} has a zero axis; expected a non-zero vector")
-    limits = None
-    if joint.type == "revolute" and joint.limit is not None and joint.limit.lower is not None:
-        lim = joint.limit
-        limits = JointLimits(float(lim.lower), float(lim.upper),
-                             float(lim.velocity or 0.0), float(lim.effort or 0.0))
-    return Joint(joint.name, origin, axis / norm, limits)
+    return Joint(joint.name, origin, axis / norm, _limits(joint, source))
+
+
+def _limits(joint, source: str) -> Optional[JointLimits]:
+    """The range of a revolute joint; None when it has none (continuous, or no ``<limit>``).
+
+    As in the URDF specification, a ``<limit>`` without ``lower`` or ``upper``
+    means 0 there; lower = upper (a joint exported as locked) is kept as given,
+    and whoever samples the range says what it does with it.
+    """
+    lim = joint.limit
+    if joint.type != "revolute" or lim is None:
+        return None
+    lower, upper, velocity, effort = (float(x or 0.0) for x in (lim.lower, lim.upper, lim.velocity, lim.effort))
+    _check_finite([lower, upper, velocity, effort], source, f"joint {joint.name!r} limit (lower, upper, velocity, effort)")
+    if lower > upper:
+        raise URDFError(source, f"joint {joint.name!r} has limits lower {lower} > upper {upper}; expected lower <= upper")
+    return JointLimits(lower, upper, velocity, effort)

@@ -109,7 +109,7 @@ def _shipped_urdf(preset: str) -> Optional[str]:
 def _from_urdf(path: str, tip_frame: Optional[str]) -> Model:
     xml = _chain.read_urdf_text(path)
     chain = _chain.from_urdf_string(xml, tip_frame=tip_frame, source=path)
-    return Model(chain, xml, None, _warnings(chain))
+    return Model(chain, _chain.with_limits_for_urdfdom(xml), None, _warnings(chain))
 
 
 def _warnings(chain) -> tuple:

@@ -300,13 +300,8 @@ def dumps(params: ParameterSet) -> str:
 
 def load(path) -> ParameterSet:
     """Read and validate a JSON parameter file."""
-    try:
-        with open(path, encoding="utf-8") as handle:
-            text = handle.read()
-    except OSError as exc:
-        raise ParameterFileError(str(path), exc.strerror or str(exc)) from None
-    except UnicodeDecodeError as exc:
-        raise ParameterFileError(str(path), f"not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    from backhoe.fileio import read_text
+    text = read_text(path, lambda reason: ParameterFileError(str(path), reason))
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
