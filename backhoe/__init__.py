@@ -19,4 +19,4 @@ __all__ = [
     "BackhoeError", "ParameterError", "ParameterFileError", "URDFError", "StateError",
     "UnknownNameError", "UnphysicalModelError",
 ]
-__version__ = "0.1.0"
+__version__ = "0.1.0"  # the only place; pyproject.toml reads it (setuptools dynamic version)

@@ -11,11 +11,21 @@ import pytest
 
 import backhoe
 
-# Child processes (`python -m backhoe.cli`, `python -c ...`) import the backhoe
-# these tests import, the installed one, not the source tree in the working
-# directory: that has no compiled _paper_kernel unless installed editable
-# (Python >= 3.11 reads this variable).
-os.environ["PYTHONSAFEPATH"] = "1"
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _start_outside_the_source_tree(tmp_path_factory):
+    """Tests, and the processes they start, work in an empty folder.
+
+    ``python -m backhoe.cli`` and ``python -c`` put the working folder first on
+    sys.path: started in a checkout, they would import its source tree instead
+    of the installed package these tests import.  (PYTHONSAFEPATH would do it
+    from Python 3.11 on; a neutral folder does it on every supported Python.)
+    """
+    previous = os.getcwd()
+    os.chdir(tmp_path_factory.mktemp("cwd"))
+    yield
+    os.chdir(previous)
 
 # Third-party URDFs of serial revolute chains in example-robot-data
 # (robot name -> path below its robots/ folder).

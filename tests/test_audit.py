@@ -25,6 +25,8 @@ from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V, PUBLISHED_TAU
 from backhoe.soil import PAPER_LOAD
 from conftest import pinocchio_terms
 
+pytestmark = pytest.mark.slow  # the audit runs the sympy check (seconds, once per session)
+
 Q, V, A = (np.array(x) for x in (PAPER_Q, PAPER_V, PAPER_A))
 LINKS = ("boom", "arm", "bucket")
 RTOL = 1e-10

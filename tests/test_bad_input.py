@@ -283,6 +283,7 @@ def test_bad_urdf_through_the_api_carries_source_and_reason(tmp_path, text, frag
     assert all(f in info.value.reason for f in fragments)
 
 
+@pytest.mark.slow  # a process
 def test_urdf_that_is_not_xml_gives_one_line_in_a_real_process(tmp_path):
     """In a real process: yourdfpy's log lines would reach stderr there (pytest captures logging)."""
     path = _urdf_file(tmp_path, "this is not xml <")
@@ -548,6 +549,7 @@ def test_output_path_below_a_file(capsys, tmp_path):
 # A broken pipe (`backhoe ... | head`): no traceback, no noise
 
 
+@pytest.mark.slow  # a process
 @pytest.mark.parametrize("argv", [["urdf"], ["params"], ["compare", "--format", "json"],
                                   ["check", "--samples", "5", "--format", "csv"]])
 def test_broken_pipe_is_quiet(argv):
@@ -572,6 +574,7 @@ def test_broken_pipe_in_process(monkeypatch, capsys):
     assert main(["params"]) == 0
 
 
+@pytest.mark.slow  # a process
 def test_a_source_tree_without_the_compiled_loop_says_how_to_build_it(tmp_path):
     """`python -m backhoe.cli` run inside a source tree imports that tree, which has no compiled loop."""
     tree = tmp_path / "checkout"
@@ -596,6 +599,7 @@ DETACHED_LOOP_URDF = _robot('<link name="base"/>', *(f'<link name="{n}">{RIGID}<
                             JOINT.format("jc", "revolute", "b", "c"))
 
 
+@pytest.mark.slow  # a process
 def test_a_kinematic_loop_fails_at_once_naming_the_link(tmp_path):
     """`check` on it ran for 10 minutes and grew to 16.7 GB: a real process, with a deadline far above a second."""
     path = _urdf_file(tmp_path, LOOP_URDF, "loop.urdf")
@@ -743,3 +747,17 @@ def test_version(capsys):
     with pytest.raises(SystemExit) as info:
         main(["--version"])
     assert info.value.code == 0 and capsys.readouterr().out == f"backhoe {backhoe.__version__}\n"
+
+
+@pytest.mark.slow  # a process
+def test_version_from_a_source_checkout_that_is_not_installed(tmp_path):
+    """The version is written once, in backhoe/__init__.py; pyproject reads it, so a bare checkout knows it too."""
+    import importlib.metadata
+    tree = tmp_path / "checkout"
+    shutil.copytree(Path(backhoe.__file__).parent, tree / "backhoe",
+                    ignore=shutil.ignore_patterns("*.so", "*.pyd", "__pycache__"))
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONSAFEPATH"}  # the checkout comes first on sys.path
+    result = run_process("--version", cwd=tree, env=env)
+    assert (result.returncode, result.stderr) == (0, "")
+    assert result.stdout == f"backhoe {backhoe.__version__}\n"
+    assert importlib.metadata.version("backhoe") == backhoe.__version__

@@ -239,6 +239,7 @@ def test_cli_rejects_one_sample(capsys):
 # CLI: the plot
 
 
+@pytest.mark.slow  # matplotlib
 def test_cli_plot_png(capsys, tmp_path):
     pytest.importorskip("matplotlib")
     import matplotlib.image as mpimg

@@ -67,16 +67,25 @@ STDOUT_COMMANDS = {
 }
 
 
+@pytest.mark.slow  # processes
 @pytest.mark.parametrize("name", list(STDOUT_COMMANDS))
-def test_stdout_is_byte_identical_across_processes(tmp_path, name):
+def test_stdout_is_byte_identical_across_processes(tmp_path, capsys, monkeypatch, name):
+    """A fresh process and this one (another hash seed, warm caches) print the same bytes.
+
+    One child process per command, not two: the audit's sympy check alone takes seconds.
+    """
     argv = STDOUT_COMMANDS[name]
-    first = cli(argv, tmp_path, hash_seed=1)
-    second = cli(argv, tmp_path, hash_seed=2)
+    other_seed = 2 if os.environ.get("PYTHONHASHSEED") == "1" else 1  # never this process's seed
+    first = cli(argv, tmp_path, hash_seed=other_seed)
+    monkeypatch.chdir(tmp_path)
+    code = main(list(argv))
+    out, err = capsys.readouterr()
     assert first.stdout, "empty output"
-    assert first.stdout == second.stdout
-    assert (first.returncode, first.stderr) == (second.returncode, second.stderr)
+    assert first.stdout == out.encode("utf-8")
+    assert (first.returncode, first.stderr) == (code, err.encode("utf-8"))
 
 
+@pytest.mark.slow  # processes
 def test_outputs_of_other_models_are_byte_identical(tmp_path, unphysical_and_products_params):
     ur5 = erd_urdf("ur5")
     for argv in (["compare", "--urdf", ur5, "--tip-frame", "tool0", "--format", "json"],
@@ -96,6 +105,7 @@ FILE_COMMANDS = {  # name -> (argv with {out} for the output file, output file n
 }
 
 
+@pytest.mark.slow  # processes
 @pytest.mark.parametrize("name", list(FILE_COMMANDS))
 def test_files_are_byte_identical_across_processes(tmp_path, name):
     argv, filename = FILE_COMMANDS[name]
@@ -245,6 +255,7 @@ _KILL_MIDWAY = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow  # processes
 @pytest.mark.parametrize("argv", [["urdf", "-o"], ["params", "--force", "-o"],
                                   ["cycle", "--samples", "20", "--csv"]])
 def test_process_killed_midway_leaves_the_good_file(tmp_path, argv):

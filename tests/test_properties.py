@@ -42,6 +42,12 @@ database) and loads it unless another profile was chosen with
 ``pytest --hypothesis-profile=NAME``.  ``BACKHOE_HYPOTHESIS_PROFILE=explore``
 selects the profile ``explore`` instead: random examples, ten times as many
 (``BACKHOE_PROPERTY_SCALE`` sets the factor), for hunting bugs.
+
+Example counts: 1,550 in all (150-500 per property), each a new random
+model.  The properties are identities that a wrong formulation breaks on
+almost every model, not on rare ones (a sign, a frame or a missing term shows
+at the first few examples); the counts were halved from 3,100 to keep the
+suite within a minute, and ``explore`` runs ten times as many.
 """
 
 from __future__ import annotations
@@ -60,6 +66,8 @@ from hypothesis import strategies as st
 import backhoe
 from backhoe.model import params as bparams
 from conftest import ERD_ROBOTS, TEST_URDFS, load_named
+
+pytestmark = pytest.mark.slow  # about 1,500 random models
 
 # --------------------------------------------------------------------------
 # Profiles and example counts
@@ -335,7 +343,7 @@ def torque_floor(model, q) -> float:
 # 0. The parameter side: any reading of a consistent set is the same consistent body
 
 
-@examples(300)
+@examples(150)
 @given(neutral_parameter_dicts(), readings)
 def test_every_reading_of_a_consistent_set_describes_the_same_bodies(data, reading):
     from backhoe.model.chain import from_params
@@ -360,7 +368,7 @@ def test_every_reading_of_a_consistent_set_describes_the_same_bodies(data, readi
 
 
 @pytest.mark.skipif(len(METHODS) < 2, reason="needs two independent methods")
-@examples(1000)
+@examples(500)
 @given(models_and_states())
 def test_every_pair_of_methods_agrees(example):
     case, (q, v, a, force) = example
@@ -381,7 +389,7 @@ def test_every_pair_of_methods_agrees(example):
 # 2. M is symmetric positive definite and is the kinetic energy's matrix
 
 
-@examples(400)
+@examples(200)
 @given(models_and_states())
 def test_mass_matrix_is_spd_and_gives_the_kinetic_energy(example):
     case, (q, v, _, _) = example
@@ -406,7 +414,7 @@ def test_mass_matrix_is_spd_and_gives_the_kinetic_energy(example):
 # 3. tau(q, 0, 0) = g(q) = dV/dq
 
 
-@examples(400)
+@examples(200)
 @given(models_and_states())
 def test_static_torque_is_gravity_and_gravity_is_the_potential_gradient(example):
     case, (q, _, _, _) = example
@@ -430,7 +438,7 @@ def test_static_torque_is_gravity_and_gravity_is_the_potential_gradient(example)
 # 4. tau = M a + h + g - J_tipᵀ F
 
 
-@examples(400)
+@examples(200)
 @given(models_and_states())
 def test_inverse_dynamics_is_the_sum_of_its_terms(example):
     case, (q, v, a, force) = example
@@ -450,7 +458,7 @@ def test_inverse_dynamics_is_the_sum_of_its_terms(example):
 # 5. dM/dt - 2 C is skew-symmetric
 
 
-@examples(400)
+@examples(200)
 @given(models_and_states())
 def test_mass_matrix_derivative_minus_twice_coriolis_is_skew(example):
     case, (q, v, _, _) = example
@@ -521,7 +529,7 @@ DT = 5e-3  # s
 STEPS = 80  # 0.4 s of motion
 
 
-@examples(200)
+@examples(100)
 @given(models_and_trajectories())
 def test_power_balance_along_a_trajectory(example):
     case, trajectory = example

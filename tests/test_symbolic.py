@@ -21,6 +21,7 @@ from backhoe.dynamics import paper  # noqa: E402
 from conftest import pinocchio_terms  # noqa: E402
 
 symbolic = pytest.importorskip("backhoe.paper.symbolic")
+pytestmark = pytest.mark.slow  # sympy
 
 
 @pytest.fixture(scope="module")
