@@ -27,6 +27,17 @@ def test_ci_runs_the_readme_test_command():
     assert commands[1] in (ROOT / ".ci" / "run").read_text(encoding="utf-8")
 
 
+def test_ci_runs_the_main_job_on_the_oldest_supported_python():
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
+    main_job = re.search(r"^MAIN_JOB=\((.*?)\)", ci, re.M).group(1)
+    assert re.findall(r"```sh\n(.*?)\n```", README, re.S)[0].endswith(f"&& backhoe {main_job}")
+    oldest = re.search(r"^OLDEST_PYTHON=(\S+)", ci, re.M).group(1)
+    pyproject = (ROOT / "pyproject.toml").read_text(encoding="utf-8")
+    assert f'requires-python = ">={oldest}"' in pyproject
+    assert f"Python {oldest} or later" in README
+    assert '/bin/pytest" -q -m "not slow"' in ci and "set -euo pipefail" in ci
+
+
 # --------------------------------------------------------------------------
 # The README's audit table says what `backhoe audit` says
 
