@@ -175,17 +175,26 @@ def with_limits_for_urdfdom(xml: str) -> str:
     dynamics algorithm reads.  Text that needs nothing is returned unchanged.
     """
     root = ElementTree.fromstring(xml)
-    incomplete = [j for j in root.iter("joint") if j.get("type") == "revolute"
-                  and (j.find("limit") is None or None in (j.find("limit").get("effort"), j.find("limit").get("velocity")))]
+    incomplete = [joint for joint in root.iter("joint") if _lacks_urdfdom_limit(joint)]
     if not incomplete:
         return xml
     for joint in incomplete:
         limit = joint.find("limit")
         if limit is None:
             limit = ElementTree.SubElement(joint, "limit")
-        for attribute in ("effort", "velocity"):
+        for attribute in _URDFDOM_LIMIT:
             limit.set(attribute, limit.get(attribute, "0"))
     return ElementTree.tostring(root, encoding="unicode")
+
+
+_URDFDOM_LIMIT = ("effort", "velocity")  # what urdfdom requires of a revolute joint's <limit>
+
+
+def _lacks_urdfdom_limit(joint) -> bool:
+    if joint.get("type") != "revolute":
+        return False
+    limit = joint.find("limit")
+    return limit is None or any(limit.get(attribute) is None for attribute in _URDFDOM_LIMIT)
 
 
 def _check_finite(values, source: str, what: str):
