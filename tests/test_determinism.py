@@ -74,27 +74,30 @@ def test_stdout_is_byte_identical_across_processes(tmp_path, capsys, monkeypatch
 
     One child process per command, not two: the audit's sympy check alone takes seconds.
     """
-    argv = STDOUT_COMMANDS[name]
+    _same_here_and_in_a_process(STDOUT_COMMANDS[name], tmp_path, capsys, monkeypatch)
+
+
+def _same_here_and_in_a_process(argv, folder, capsys, monkeypatch):
+    """``backhoe ARGV`` prints the same bytes in a child process and in this one."""
     other_seed = 2 if os.environ.get("PYTHONHASHSEED") == "1" else 1  # never this process's seed
-    first = cli(argv, tmp_path, hash_seed=other_seed)
-    monkeypatch.chdir(tmp_path)
-    code = main(list(argv))
+    first = cli(argv, folder, hash_seed=other_seed)
+    monkeypatch.chdir(folder)
+    code = main(list(map(str, argv)))
     out, err = capsys.readouterr()
-    assert first.stdout, "empty output"
-    assert first.stdout == out.encode("utf-8")
-    assert (first.returncode, first.stderr) == (code, err.encode("utf-8"))
+    assert first.stdout, f"empty output of {argv}"
+    assert first.stdout == out.encode("utf-8"), argv
+    assert (first.returncode, first.stderr) == (code, err.encode("utf-8")), argv
 
 
 @pytest.mark.slow  # processes
-def test_outputs_of_other_models_are_byte_identical(tmp_path, unphysical_and_products_params):
+def test_outputs_of_other_models_are_byte_identical(tmp_path, capsys, monkeypatch, unphysical_and_products_params):
     ur5 = erd_urdf("ur5")
     for argv in (["compare", "--urdf", ur5, "--tip-frame", "tool0", "--format", "json"],
                  ["check", "--urdf", ur5, "--samples", "10", "--format", "csv"],
                  ["urdf", "--urdf", ur5],
                  ["urdf", "--params", unphysical_and_products_params, "--allow-unphysical"],
                  ["compare", "--params", unphysical_and_products_params, "--format", "json"]):
-        first, second = cli(argv, tmp_path, 1), cli(argv, tmp_path, 2)
-        assert first.stdout and first.stdout == second.stdout, argv
+        _same_here_and_in_a_process(argv, tmp_path, capsys, monkeypatch)
 
 
 FILE_COMMANDS = {  # name -> (argv with {out} for the output file, output file name)
