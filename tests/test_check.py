@@ -63,7 +63,10 @@ def write_two_links(tmp_path, lower=-3.0, upper=3.0):
 
 
 def run(capsys, *argv):
-    code = main(["check", *argv])
+    try:
+        code = main(["check", *argv])
+    except SystemExit as stop:  # argparse's own errors exit 2
+        code = stop.code
     out, err = capsys.readouterr()
     return code, out, err
 
