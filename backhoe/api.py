@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from backhoe import dynamics
-from backhoe.exceptions import BackhoeError, StateError
+from backhoe.exceptions import BackhoeError, ResultError, StateError
 
 DEFAULT_METHOD = "newton_euler"
 
@@ -26,9 +26,7 @@ def as_state(value, name: str, nq: int, per: str = "one value per joint") -> np.
         raise StateError(name, repr(value), f"numbers, shape (..., {nq})") from None
     if array.ndim == 0 or array.shape[-1] != nq:
         raise StateError(name, f"shape {array.shape}", f"shape (..., {nq}), {per}")
-    # cheap test first: a sum (of squares, for one state: a cheaper call) is finite only if every
-    # entry is; an overflow to inf only sends it to the exact test below
-    if math.isfinite(array.dot(array) if array.ndim == 1 else array.sum()):
+    if _sum_is_finite(array):  # cheap test first: a sum is finite only if every entry is
         return array
     bad = ~np.isfinite(array)
     if np.any(bad):
@@ -37,6 +35,23 @@ def as_state(value, name: str, nq: int, per: str = "one value per joint") -> np.
         raise StateError(name, f"non-finite values ({shown}{', ...' if bad.sum() > 3 else ''})",
                          "finite numbers")
     return array
+
+
+# Up to this many entries (one state, its mass matrix) a sum of Python floats is cheaper than a numpy
+# reduction inside np.errstate, and silent on overflow
+_FEW_ENTRIES = 64
+
+
+def _sum_is_finite(array: np.ndarray) -> bool:
+    """Whether the sum of the entries is finite: it is when every entry is, barring an overflow.
+
+    An overflow (entries near 1e308) only sends the caller on to its exact,
+    entry by entry test; no numpy warning is raised either way.
+    """
+    if array.size <= _FEW_ENTRIES:
+        return math.isfinite(sum(array.ravel().tolist()))
+    with np.errstate(over="ignore", invalid="ignore"):
+        return bool(np.isfinite(array.sum()))
 
 
 def _broadcast(named: dict, nq: int):
@@ -65,11 +80,16 @@ def _tip_force(tip_force, batch):
         raise StateError("tip_force", f"shape {force.shape}", f"shape {allowed} to match the state") from None
 
 
+_QUANTITY = {"inverse_dynamics": "tau", "mass_matrix": "M", "gravity": "g", "velocity_term": "h"}
+
+
 def _call(method: str, model, function: str, *args):
     if not isinstance(method, str):
         dynamics.backend(method)  # raises UnknownNameError, listing the methods
     backend, argument = _backend_for(method, model)
-    return getattr(backend, function)(argument, *args)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # overflow is reported below, once
+        result = getattr(backend, function)(argument, *args)
+    return finite_result(result, _QUANTITY.get(function, function), method, args)
 
 
 @functools.lru_cache(maxsize=32)
@@ -83,6 +103,24 @@ def _backend_for(method: str, model):
         raise BackhoeError(f"method {method!r} cannot evaluate model {model.name!r}: "
                            f"{dynamics.backend(method).SUPPORTS_TEXT}")
     return dynamics.backend(method), dynamics.model_argument(method, model)
+
+
+def finite_result(result: np.ndarray, quantity: str, method: str, inputs) -> np.ndarray:
+    """``result`` itself if every entry is finite; ResultError naming ``quantity`` otherwise.
+
+    Finite inputs (checked on the way in) give a non-finite result only when
+    float64 overflows, e.g. for a tip force of 1e308 N.
+    """
+    if _sum_is_finite(result):  # cheap test first: a sum is finite only if every entry is
+        return result
+    bad = ~np.isfinite(result)
+    if not np.any(bad):  # the sum overflowed, the entries did not
+        return result
+    where = np.argwhere(bad)[:3]
+    shown = ", ".join(f"{result[tuple(i)]} at {tuple(int(k) for k in i)}" for i in where)
+    largest = max((float(np.max(np.abs(x))) for x in inputs if x is not None and np.size(x)), default=0.0)
+    raise ResultError(quantity, method, shown + (", ..." if bad.sum() > 3 else ""),
+                      f"largest input magnitude {largest:.3g}")
 
 
 def inverse_dynamics(model, q, v, a, method: str = DEFAULT_METHOD, tip_force=None) -> np.ndarray:

@@ -18,12 +18,14 @@ import pinocchio as pin
 import pytest
 
 import backhoe
-from backhoe.paper import audit
+from backhoe.reports import audit
 from backhoe import cli
 from backhoe.model.presets import TABLE_I
 from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V, PUBLISHED_TAU
 from backhoe.soil import PAPER_LOAD
 from conftest import pinocchio_terms
+
+pytestmark = pytest.mark.slow  # the audit runs the sympy check (seconds, once per session)
 
 Q, V, A = (np.array(x) for x in (PAPER_Q, PAPER_V, PAPER_A))
 LINKS = ("boom", "arm", "bucket")
