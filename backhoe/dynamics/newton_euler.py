@@ -117,7 +117,7 @@ a batch of scalars is a contiguous row (N,), so that a batch of 3-vectors is
 three rows and every elementwise operation runs over a contiguous row.  Each
 body's rows are stacked in one (24, N) array (``F_ROWS`` .. ``CHILD_ROWS``):
 the outward pass writes them, the BLAS products read contiguous blocks of
-them.  The base is a body -1 with ``w = dw = 0``, ``dv = -g``.  ``Rz(q)``
+them.  Body 0 is the same step from the base, where ``w = dw = 0``, ``dv = -g``.  ``Rz(q)``
 turns the (x, y) pairs of all the vectors of a stack at once (three numpy
 operations, :func:`_turn`), so that one state costs few numpy calls as well;
 every array a chunk works in is allocated once per call (:class:`_Workspace`).
@@ -350,11 +350,30 @@ class _Workspace:
     def __init__(self, nq: int, N: int):
         self.N = N
         self.stacks = np.empty((nq, STACK_ROWS, N))       # every body's rows
-        self.base = np.empty((PRODUCT_ROWS.stop, N))      # the base's rows, as a body -1
         self.turns = np.empty((3, nq, N))                 # cos q, sin q, -sin q
         self.rates = np.empty((3, nq, N))                 # qd, qdd, -qd
         self.scratch = np.empty((4, 2, N))                # one intermediate of a turn
         self.base_load = np.empty((6, N))                 # (f_0, n_0)
+
+
+def _first_body(joint: _JointMaps, g, F, cos, sin_back, qd, qdd, stack, scratch):
+    """Body 0's rows: the outward step from the base, where w = dw = 0 and dv = -g (no terms in w, dw)."""
+    N = stack.shape[-1]
+    stack[W_ROWS.start:DV_ROWS.start] = 0.0               # w = z qd, dw = z qdd
+    stack[5], stack[8] = qd, qdd
+    minus_g = -np.asarray(g, dtype=float)
+    stack[DV_ROWS] = (minus_g if joint.R0T is None else joint.R0T @ minus_g)[:, None]  # R0ᵀ (-g)
+    stack[PRODUCT_ROWS] = 0.0                             # ww = (0, 0, qd², 0, 0, 0)
+    np.multiply(qd, qd, out=stack[14])
+    if F is None:
+        turned = stack[DV_ROWS.start:DV_ROWS.stop - 1].reshape(1, 2, N)  # (x, y) of dv
+    else:
+        if joint.R0T is None:
+            stack[F_ROWS] = F
+        else:
+            np.matmul(joint.R0T, F, out=stack[F_ROWS])
+        turned = stack[:DV_ROWS.stop].reshape(4, 3, N)[::3, :2]  # (x, y) of F and dv
+    _turn(turned, cos, sin_back, turned[:, ::-1], scratch[:len(turned)])  # Rz(q)ᵀ
 
 
 def _rnea(maps: _RecursionMaps, q, qd, qdd, g, F, work: _Workspace, tau):
@@ -371,14 +390,11 @@ def _rnea(maps: _RecursionMaps, q, qd, qdd, g, F, work: _Workspace, tau):
     rates[0], rates[1] = qd, qdd
     np.negative(rates[0], out=rates[2])
 
-    # Outward, from the base: w = dw = 0, dv = -g, the tip force F.
-    prev = work.base
-    prev[...] = 0.0
-    prev[DV_ROWS] = -np.asarray(g, dtype=float)[:, None]
-    if F is not None:
-        prev[F_ROWS] = F
-    for i, joint in enumerate(joints):
-        stack = stacks[i]
+    # Outward: body 0 from the base (w = dw = 0, dv = -g, the tip force F), then body by body.
+    _first_body(joints[0], g, F, cos[0], sin_back[:, 0], rates[0, 0], rates[1, 0], stacks[0], scratch)
+    prev = stacks[0]
+    for i in range(1, nq):
+        joint, stack = joints[i], stacks[i]
         first = F_ROWS.start if F is not None and i <= tip_body else W_ROWS.start
         if joint.R0T is None:                             # R0ᵀ = 1: F, w, dw as they are
             stack[first:DV_ROWS.start] = prev[first:DV_ROWS.start]
