@@ -102,3 +102,20 @@ class NotBuiltError(BackhoeError, ImportError):
         super().__init__(f"backhoe was imported from the source tree {folder}, where the compiled loop of "
                          "method 'paper' (_paper_kernel.c) is not built; run from another folder to use the "
                          "installed package, or build it here with `pip install -e .`")
+
+
+class NoActuatorsError(BackhoeError, ValueError):
+    """Actuator quantities asked of a model that declares no cylinders."""
+
+    def __init__(self, model_name: str):
+        self.model_name = model_name
+        super().__init__(f"model {model_name!r} declares no actuators (cylinders); use a preset with "
+                         "cylinders (exactmpc, patel2014) or a parameter file with an \"actuators\" section")
+
+
+class ActuatorPoseError(BackhoeError, ValueError):
+    """A pose the linkage cannot take: the four-bar cannot close, or no pose has a given cylinder length."""
+
+    def __init__(self, cylinder: str, problem: str, expected: str):
+        self.cylinder, self.problem, self.expected = cylinder, problem, expected
+        super().__init__(f"{cylinder} cylinder: {problem}; expected {expected}")

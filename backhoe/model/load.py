@@ -52,6 +52,11 @@ class Model:
     def name(self) -> str:
         return self.chain.name
 
+    @property
+    def actuators(self):
+        """The cylinders and bucket four-bar (backhoe.actuation.layout.Actuators), None when none are declared."""
+        return None if self.params is None else self.params.actuators
+
     @cached_property
     def pin_model(self):
         """The Pinocchio model, built on first use from :attr:`urdf_xml`."""

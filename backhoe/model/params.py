@@ -100,6 +100,7 @@ class ParameterSet:
     gravity: float
     boom_foot: tuple
     links: Mapping[str, LinkParams]
+    actuators: object = None  # backhoe.actuation.layout.Actuators, or None
 
     def link(self, name: str) -> LinkParams:
         return self.links[name]
@@ -250,6 +251,7 @@ def _parse_link(value, field: str, name: str) -> LinkParams:
 
 
 TOP_KEYS = ("format", "name", "description", "reading", "gravity", "boom_foot", "links")
+OPTIONAL_TOP_KEYS = ("actuators",)  # cylinders and the bucket four-bar: backhoe.actuation.layout
 
 
 def from_dict(data) -> ParameterSet:
@@ -260,7 +262,8 @@ def from_dict(data) -> ParameterSet:
     ParameterError
         Naming the first offending field, its value and what was expected.
     """
-    _require_mapping(data, "", TOP_KEYS)
+    present = tuple(k for k in OPTIONAL_TOP_KEYS if isinstance(data, Mapping) and k in data)
+    _require_mapping(data, "", TOP_KEYS + present)
     if data["format"] != FILE_FORMAT:
         raise ParameterError("format", data["format"], repr(FILE_FORMAT))
     for key in ("name", "description"):
@@ -268,13 +271,17 @@ def from_dict(data) -> ParameterSet:
             raise ParameterError(key, data[key], "a string")
     reading = _require_mapping(data["reading"], "reading", ("com_from", "inertia_about"))
     links = _require_mapping(data["links"], "links", LINK_NAMES)
-    return ParameterSet(
+    params = ParameterSet(
         name=data["name"], description=data["description"],
         reading=Reading(_choice(reading["com_from"], "reading.com_from", COM_FROM),
                         _choice(reading["inertia_about"], "reading.inertia_about", INERTIA_ABOUT)),
         gravity=_number(data["gravity"], "gravity", positive=True),
         boom_foot=_vector(data["boom_foot"], "boom_foot", 2),
         links={n: _parse_link(links[n], f"links.{n}", n) for n in LINK_NAMES})
+    if data.get("actuators") is None:
+        return params
+    from backhoe.actuation import layout
+    return layout.attach(params, layout.from_dict(data["actuators"]))
 
 
 def to_dict(params: ParameterSet) -> dict:
@@ -290,7 +297,13 @@ def to_dict(params: ParameterSet) -> dict:
             "reading": {"com_from": params.reading.com_from,
                         "inertia_about": params.reading.inertia_about},
             "gravity": params.gravity, "boom_foot": list(params.boom_foot),
-            "links": {n: link_dict(n, params.links[n]) for n in LINK_NAMES}}
+            "links": {n: link_dict(n, params.links[n]) for n in LINK_NAMES},
+            **({} if params.actuators is None else {"actuators": _actuators_dict(params.actuators)})}
+
+
+def _actuators_dict(actuators) -> dict:
+    from backhoe.actuation import layout
+    return layout.to_dict(actuators)
 
 
 def dumps(params: ParameterSet) -> str:

@@ -20,6 +20,32 @@ the link length.  Everything else is our choice, stated here:
   limits are of the order of a mini excavator's (they are written to the
   URDF and never enforced by the dynamics).
 
+Actuators (the paper gives no linkage; every value below is our choice, see
+:data:`PATEL2014_ACTUATORS` and DESIGN.md "Actuation conventions"):
+
+* Working (relief) pressure 20 MPa (200 bar), no back pressure: the class
+  of a 1-1.5 t mini excavator (typically 20-24 MPa).  Bores / rods: boom
+  60/35 mm, arm 55/35 mm, bucket 50/30 mm, that class's sizes.
+* Pins (x, z) in m, in the link frames (origin at the link's joint, x to the
+  next joint): boom cylinder from (0.855, -0.44) on the swing link (ahead of
+  and below the boom foot) to (0.255, 0.12) on the boom; arm cylinder from
+  (0.35, 0.45) on the boom's back to (-0.30, 0.075) on the arm's heel behind
+  the arm joint; bucket cylinder from (0.05, 0.20) on the arm to H; four-bar
+  J = (0.637, -0.009) on the arm, K = (0.075, 0.058) on the bucket,
+  J-H 0.224 m, H-K 0.216 m, H left of J -> K.
+* Found by a seeded search for the largest smallest moment arm over the
+  joint limits below (which contain the digging cycle), with a dead length
+  (retracted length minus stroke) of at least 0.15 m, then rounded to the
+  mm: 160° of boom and arm travel and 206° of bucket travel from one
+  cylinder each need short levers (a real mini excavator moves its boom
+  through about 110°).  Extension raises the boom, crowds the arm and curls
+  the bucket.  Moment arms over the limits: boom 0.043-0.28 m, arm
+  0.052-0.31 m, bucket 0.045-0.14 m.
+* Strokes (pin to pin, retracted..extended): boom 0.785..1.345 m, arm
+  0.785..1.400 m, bucket 0.490..0.830 m: the lengths over the joint limits,
+  rounded out to 5 mm.  Along the digging cycle the cylinders stay within
+  0.90..1.34, 0.89..1.39 and 0.55..0.81 m.
+
 ``patel2014`` reads Table I physically: COM from the link's own joint, Izz
 about the COM.  ``patel2014-literal`` takes Table I as printed: COM from the
 paper's frame {i} at the distal end, Izz about that origin; boom and bucket
@@ -55,6 +81,23 @@ _SWING = {"mass": 45.0, "com": [0.12, 0.0, 0.15],
           "joint_limits": _LIMITS["swing"]}
 
 
+PATEL2014_ACTUATORS = {  # our choice for the paper's machine, see the module docstring
+    "cylinders": {
+        "boom": {"base_pin": [0.855, -0.44], "rod_pin": [0.255, 0.12], "bore": 0.060, "rod_diameter": 0.035,
+                 "retracted_length": 0.785, "extended_length": 1.345, "working_pressure": 20.0e6,
+                 "back_pressure": 0.0},
+        "arm": {"base_pin": [0.35, 0.45], "rod_pin": [-0.30, 0.075], "bore": 0.055, "rod_diameter": 0.035,
+                "retracted_length": 0.785, "extended_length": 1.400, "working_pressure": 20.0e6,
+                "back_pressure": 0.0},
+        "bucket": {"base_pin": [0.05, 0.20], "bore": 0.050, "rod_diameter": 0.030,
+                   "retracted_length": 0.490, "extended_length": 0.830, "working_pressure": 20.0e6,
+                   "back_pressure": 0.0},
+    },
+    "four_bar": {"J": [0.637, -0.009], "K": [0.075, 0.058], "length_JH": 0.224, "length_HK": 0.216,
+                 "assembly": "left"},
+}
+
+
 def _table_link(name: str) -> dict:
     row = TABLE_I[name]
     izz = row["izz"]
@@ -74,6 +117,7 @@ def patel2014() -> dict:
         "reading": {"com_from": "proximal_joint", "inertia_about": "com"},
         "gravity": GRAVITY, "boom_foot": [0.20, 0.40],
         "links": {"swing": copy.deepcopy(_SWING), **{n: _table_link(n) for n in TABLE_I}},
+        "actuators": copy.deepcopy(PATEL2014_ACTUATORS),
     }
 
 
@@ -107,5 +151,7 @@ def patel2014_literal() -> dict:
     return data
 
 
-PRESETS = {"patel2014": patel2014, "patel2014-literal": patel2014_literal}
+from backhoe.model.presets_exactmpc import exactmpc  # noqa: E402  (it reuses _params)
+
+PRESETS = {"patel2014": patel2014, "patel2014-literal": patel2014_literal, "exactmpc": exactmpc}
 DEFAULT_PRESET = "patel2014"

@@ -1,0 +1,219 @@
+"""Public actuation functions: validate at the boundary, then kinematics, forces, hydraulics.
+
+Arrays ``(..., 3)`` are in the order boom, arm, bucket; states ``(..., nq)``
+broadcast like the dynamics functions.  A model without actuators gives a
+:class:`~backhoe.exceptions.NoActuatorsError`; a pose the linkage cannot take
+an :class:`~backhoe.exceptions.ActuatorPoseError` naming the samples.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+
+from backhoe import api
+from backhoe.actuation import hydraulics, kinematics
+from backhoe.actuation.force_balance import force_balance
+from backhoe.actuation.layout import CYLINDER_NAMES, STROKE_TOLERANCE
+from backhoe.actuation.virtual_work import forces_from_torques
+from backhoe.exceptions import NoActuatorsError, StateError, UnknownNameError
+
+FORCE_BALANCE = "force_balance"
+
+
+@lru_cache(maxsize=32)
+def _geometry(chain) -> kinematics.LinkageGeometry:
+    return kinematics.geometry_of_chain(chain)
+
+
+def linkage(model):
+    """(LinkageGeometry, Actuators) of a model; NoActuatorsError when it declares none."""
+    actuators = getattr(model, "actuators", None)
+    if actuators is None:
+        raise NoActuatorsError(model.name)
+    return _geometry(model.chain), actuators
+
+
+def _states(model, **named):
+    arrays = {k: api.as_state(x, k, model.nq) for k, x in named.items()}
+    try:
+        batch = np.broadcast_shapes(*(x.shape[:-1] for x in arrays.values()))
+    except ValueError:
+        shapes = ", ".join(f"{k} {x.shape}" for k, x in arrays.items())
+        raise StateError("state", shapes, "batch shapes that broadcast together") from None
+    return batch, [np.broadcast_to(x, batch + (model.nq,)) for x in arrays.values()]
+
+
+def _tip_force(tip_force, batch):
+    if tip_force is None:
+        return None
+    force = api.as_state(tip_force, "tip_force", 3, per="a world force (Fx, Fy, Fz) in N")
+    try:
+        return np.broadcast_to(force, batch + (3,))
+    except ValueError:
+        raise StateError("tip_force", f"shape {force.shape}", f"shape (3,) or {batch + (3,)}") from None
+
+
+def _lengths_and_arms(model, q):
+    geometry, actuators = linkage(model)
+    return kinematics.lengths_and_moment_arms(geometry, actuators, q, model.joint_names)
+
+
+def cylinder_lengths(model, q) -> np.ndarray:
+    """Pin-to-pin cylinder lengths, shape (..., 3), m."""
+    _, (q,) = _states(model, q=q)
+    return _lengths_and_arms(model, q)[0]
+
+
+def cylinder_moment_arms(model, q) -> np.ndarray:
+    """Moment arms dl_c/dq_c of boom, arm and bucket cylinders (each on its own joint), shape (..., 3), m."""
+    _, (q,) = _states(model, q=q)
+    return _lengths_and_arms(model, q)[1]
+
+
+def cylinder_velocities(model, q, v) -> np.ndarray:
+    """Cylinder rates l' = (dl/dq) q', shape (..., 3), m/s (> 0 extends)."""
+    _, (q, v) = _states(model, q=q, v=v)
+    geometry, _ = linkage(model)
+    return _lengths_and_arms(model, q)[1] * v[..., list(geometry.joint_index)]
+
+
+def cylinder_forces(model, q, v, a, tip_force=None, method: str = "newton_euler") -> np.ndarray:
+    """Cylinder forces, shape (..., 3), N, > 0 pushes the pins apart.
+
+    ``method`` is an inverse-dynamics method (virtual work on its torques,
+    see :mod:`backhoe.actuation.virtual_work`) or ``"force_balance"`` (the
+    equilibrium of every body, :mod:`backhoe.actuation.force_balance`).
+    """
+    batch, (q, v, a) = _states(model, q=q, v=v, a=a)
+    force = _tip_force(tip_force, batch)
+    geometry, actuators = linkage(model)
+    if method == FORCE_BALANCE:
+        kinematics.check_closes(geometry, actuators, q, model.joint_names)
+        return force_balance(model.chain, geometry, actuators, q, v, a, force).forces
+    from backhoe import dynamics
+    if method not in dynamics.METHODS:
+        raise UnknownNameError("method", method, tuple(dynamics.METHODS) + (FORCE_BALANCE,))
+    tau = api.inverse_dynamics(model, q, v, a, method=method, tip_force=force)
+    return forces_from_torques(tau, _lengths_and_arms(model, q)[1], geometry.joint_index)
+
+
+def joint_angles_from_lengths(model, lengths) -> np.ndarray:
+    """Boom, arm and bucket angles from cylinder lengths (..., 3) m (what stroke sensors give), shape (..., 3), rad.
+
+    The branch of each inverse is the one the linkage is in at the middle
+    of the joint ranges; angles are wrapped to within pi of it.
+    """
+    geometry, actuators = linkage(model)
+    lengths = api.as_state(lengths, "lengths", 3, per="cylinder lengths of boom, arm, bucket in m")
+    joints = [model.chain.joints[i] for i in geometry.joint_index]
+    references = [0.5 * (j.limits.lower + j.limits.upper) if j.limits else 0.0 for j in joints]
+    return kinematics.joint_angles_from_lengths(geometry, actuators, lengths, references)
+
+
+def joint_torque_limits(model, q) -> tuple:
+    """(lower, upper) joint torques each cylinder can deliver at pose q, each (..., nq), N·m.
+
+    Pushing at the working pressure on the head side and pulling at it on
+    the rod side, minus the back pressure; +-inf for joints without a
+    cylinder (the swing) and for cylinders declared without a bore.
+    """
+    _, (q,) = _states(model, q=q)
+    geometry, actuators = linkage(model)
+    arms = _lengths_and_arms(model, q)[1]
+    lower = np.full(q.shape, -np.inf)
+    upper = np.full(q.shape, np.inf)
+    for k, (name, joint) in enumerate(zip(CYLINDER_NAMES, geometry.joint_index)):
+        pull, push = hydraulics.force_range(actuators.cylinders[name])
+        if not np.isfinite(push):
+            continue
+        ends = np.stack([pull * arms[..., k], push * arms[..., k]])
+        lower[..., joint], upper[..., joint] = ends.min(axis=0), ends.max(axis=0)
+    return lower, upper
+
+
+def stroke_findings(model, q, limit: int = 10) -> list:
+    """One line per sample and cylinder outside its stroke (cylinder, joint, angle, length), at most ``limit``."""
+    _, (q,) = _states(model, q=q)
+    geometry, actuators = linkage(model)
+    lengths = _lengths_and_arms(model, q)[0]
+    out, count = [], 0
+    for k, (name, joint) in enumerate(zip(CYLINDER_NAMES, geometry.joint_index)):
+        c = actuators.cylinders[name]
+        outside = (lengths[..., k] < c.retracted_length - STROKE_TOLERANCE) | \
+                  (lengths[..., k] > c.extended_length + STROKE_TOLERANCE)
+        for where in np.argwhere(np.atleast_1d(outside)):
+            count += 1
+            if len(out) < limit:
+                index = tuple(int(i) for i in where)
+                sample = f"sample {index[0] if len(index) == 1 else index}: " if q.ndim > 1 else ""
+                out.append(f"{sample}{name} cylinder out of stroke: length "
+                           f"{float(np.atleast_1d(lengths[..., k])[index]):.6g} m outside "
+                           f"{c.retracted_length:.6g}..{c.extended_length:.6g} m "
+                           f"({model.joint_names[joint]} = {float(np.atleast_1d(q[..., joint])[index]):.6g} rad)")
+    if count > limit:
+        out.append(f"... and {count - limit} more samples out of stroke")
+    return out
+
+
+@dataclass
+class CylinderState:
+    """One cylinder at the states: arrays (...), SI units; pressures and flow None without a bore."""
+
+    name: str
+    length: np.ndarray
+    velocity: np.ndarray
+    moment_arm: np.ndarray
+    force: np.ndarray
+    pressure_head: object
+    pressure_rod: object
+    flow: object
+    power: np.ndarray
+
+
+@dataclass
+class ActuatorState:
+    """Everything the actuation layer computes at states (..., nq).
+
+    ``forces`` by virtual work on ``method``'s torques, ``forces_balance`` by
+    the force balance, both (..., 3) N; ``pins`` name -> (..., 3) N (world,
+    in-plane, from the balance; see :data:`backhoe.actuation.force_balance.PIN_DOC`);
+    ``max_rel_diff`` the largest relative difference of the two force sets;
+    ``findings`` the samples out of stroke.
+    """
+
+    method: str
+    cylinders: dict
+    forces: np.ndarray
+    forces_balance: np.ndarray
+    pins: dict
+    max_rel_diff: float
+    findings: list = field(default_factory=list)
+
+
+def _max_rel_diff(x, y) -> float:
+    scale = max(float(np.max(np.abs(x), initial=0.0)), float(np.max(np.abs(y), initial=0.0)), 1e-300)
+    return float(np.max(np.abs(x - y), initial=0.0)) / scale
+
+
+def actuator_state(model, q, v, a, tip_force=None, method: str = "newton_euler") -> ActuatorState:
+    """Lengths, rates, moment arms, forces (two ways), pressures, flows, power and pin loads."""
+    batch, (q, v, a) = _states(model, q=q, v=v, a=a)
+    force = _tip_force(tip_force, batch)
+    geometry, actuators = linkage(model)
+    lengths, arms = _lengths_and_arms(model, q)
+    rates = arms * v[..., list(geometry.joint_index)]
+    forces = cylinder_forces(model, q, v, a, force, method=method)
+    balance = force_balance(model.chain, geometry, actuators, q, v, a, force)
+    cylinders = {}
+    for k, name in enumerate(CYLINDER_NAMES):
+        c = actuators.cylinders[name]
+        p = hydraulics.pressures(c, forces[..., k])
+        cylinders[name] = CylinderState(name, lengths[..., k], rates[..., k], arms[..., k], forces[..., k],
+                                        None if p is None else p[0], None if p is None else p[1],
+                                        hydraulics.flow(c, rates[..., k]),
+                                        hydraulics.power(forces[..., k], rates[..., k]))
+    return ActuatorState(method, cylinders, forces, balance.forces, balance.pins,
+                         _max_rel_diff(forces, balance.forces), stroke_findings(model, q))

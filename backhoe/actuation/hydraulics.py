@@ -1,0 +1,60 @@
+"""Pressures, flows and power of a cylinder from its force and its rate (DESIGN.md, "Signs and hydraulics").
+
+::
+
+    A_head = pi D² / 4,  A_rod = pi (D² - d²) / 4
+    F > 0 (pushing, head side):  p_head = (F + p_back A_rod) / A_head,  p_rod = p_back
+    F < 0 (pulling, rod side):   p_rod = (-F + p_back A_head) / A_rod,  p_head = p_back
+    Q = A_head l' extending,  A_rod |l'| retracting   (oil into the cylinder, m³/s)
+    P = F l'                                           (W, > 0 when the cylinder does work)
+
+With no back pressure this is the design notes' ``p_head = F / A_head``,
+``p_rod = -F / A_rod``.  A cylinder declared without a bore has no pressures
+and no flow: the functions return None for it.
+"""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from backhoe.actuation.layout import Cylinder
+
+
+def pressures(cylinder: Cylinder, force) -> Optional[tuple]:
+    """(p_head, p_rod), arrays like ``force`` (N), in Pa; None without a bore."""
+    if not cylinder.has_bore:
+        return None
+    force = np.asarray(force, dtype=float)
+    back = cylinder.back_pressure
+    head = np.where(force > 0.0, (force + back * cylinder.area_rod) / cylinder.area_head, back)
+    rod = np.where(force < 0.0, (-force + back * cylinder.area_head) / cylinder.area_rod, back)
+    return head, rod
+
+
+def flow(cylinder: Cylinder, rate) -> Optional[np.ndarray]:
+    """Oil flow into the cylinder, m³/s, from its rate l' (m/s); None without a bore."""
+    if not cylinder.has_bore:
+        return None
+    rate = np.asarray(rate, dtype=float)
+    return np.where(rate > 0.0, cylinder.area_head * rate, -cylinder.area_rod * rate)
+
+
+def power(force, rate) -> np.ndarray:
+    """Hydraulic (mechanical) power F l', W."""
+    return np.asarray(force, dtype=float) * np.asarray(rate, dtype=float)
+
+
+def force_range(cylinder: Cylinder) -> tuple:
+    """(most pulling, most pushing) force at the working pressure, N; (-inf, inf) without a bore.
+
+    Pushing: working pressure on the head side against the back pressure on
+    the rod side; pulling: the other way round.
+    """
+    if not cylinder.has_bore:
+        return -np.inf, np.inf
+    p, back = cylinder.working_pressure, cylinder.back_pressure
+    push = p * cylinder.area_head - back * cylinder.area_rod
+    pull = p * cylinder.area_rod - back * cylinder.area_head
+    return -pull, push

@@ -1,0 +1,279 @@
+"""Cylinder kinematics, exact from the geometry: lengths, moment arms, the bucket four-bar, and the inverse.
+
+Planar, in the boom plane, coordinates ``(x, z)``.  A point ``p`` of a link
+at joint angle ``theta`` is ``pivot + R(theta) p`` in the parent link's
+frame, with ``R`` the counter-clockwise rotation (seen from -y, the joint
+axis of boom, arm and bucket; DESIGN.md).  Each cylinder depends on its own
+joint only:
+
+* boom: ``l = |B + R(alpha) D - C|`` (C on the swing link, D on the boom,
+  B the boom joint in the swing frame): a triangle;
+* arm: ``l = |A + R(beta) F - E|`` in the boom frame (E on the boom, F on the
+  arm, A the arm joint): a triangle;
+* bucket: K is carried by the bucket, ``K_arm = L + R(gamma) K``; H is where
+  the circles of radius J-H about J and H-K about K_arm meet (on the declared
+  side of J -> K); ``l = |H - G|``.
+
+Moment arms ``dl/dq`` are differentiated exactly: for a triangle
+``dl/dtheta = u . perp(R p)`` (u the unit vector along the cylinder, perp the
++90° rotation); for the four-bar, H moves so that both link lengths stay
+fixed, ``(H - J) . dH = 0`` and ``(H - K) . (dH - dK) = 0``, whose solution is
+``dH = (n2 . dK) / (n1 x n2) perp(n1)``, ``n1 = H - J``, ``n2 = H - K``.
+
+Batched: angles of any shape ``(...)``; results ``(...)`` per cylinder or
+``(..., 3)`` in the order boom, arm, bucket.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from backhoe.actuation.layout import CYLINDER_NAMES, Actuators, FourBar
+from backhoe.exceptions import ActuatorPoseError
+
+CLOSE_TOLERANCE = 1e-12  # relative: a four-bar at exactly its dead point still closes
+
+
+@dataclass(frozen=True)
+class LinkageGeometry:
+    """Joint positions of the boom plane, m.
+
+    ``boom_pivot`` is the boom joint in the swing frame, ``arm_pivot`` the arm
+    joint in the boom frame, ``bucket_pivot`` the bucket joint in the arm
+    frame, ``teeth`` the tip frame in the bucket frame, each ``(x, z)``.
+    ``joint_index`` maps boom/arm/bucket to their index in q.
+    """
+
+    boom_pivot: tuple
+    arm_pivot: tuple
+    bucket_pivot: tuple
+    teeth: tuple
+    joint_index: tuple = (1, 2, 3)
+
+
+def geometry_of_chain(chain) -> LinkageGeometry:
+    """The boom-plane joint positions of a backhoe chain (joints swing, boom, arm, bucket)."""
+    def xz(transform):
+        return (float(transform[0, 3]), float(transform[2, 3]))
+    joints = chain.joints
+    return LinkageGeometry(xz(joints[1].origin), xz(joints[2].origin), xz(joints[3].origin),
+                           xz(chain.tip_origin))
+
+
+def rotate(theta, p):
+    """R(theta) p for angles (...) and a point (x, z): returns x, z arrays (...)."""
+    c, s = np.cos(theta), np.sin(theta)
+    return c * p[0] - s * p[1], s * p[0] + c * p[1]
+
+
+# --------------------------------------------------------------------------
+# Triangles (boom, arm)
+
+
+def _triangle(theta, pivot, fixed, moving):
+    """Length and dl/dtheta of |pivot + R(theta) moving - fixed|."""
+    rx, rz = rotate(theta, moving)
+    dx, dz = pivot[0] + rx - fixed[0], pivot[1] + rz - fixed[1]
+    length = np.hypot(dx, dz)
+    return length, (dx * -rz + dz * rx) / length
+
+
+def triangle_pins(geometry: LinkageGeometry, actuators: Actuators, name: str):
+    """(pivot, fixed pin, moving pin) of the boom or arm cylinder, in the parent frame / child frame."""
+    c = actuators.cylinders[name]
+    pivot = geometry.boom_pivot if name == "boom" else geometry.arm_pivot
+    return pivot, c.base_pin, c.rod_pin
+
+
+# --------------------------------------------------------------------------
+# The bucket four-bar
+
+
+def _k_in_arm(geometry, four_bar: FourBar, gamma):
+    kx, kz = rotate(gamma, four_bar.K)
+    return geometry.bucket_pivot[0] + kx, geometry.bucket_pivot[1] + kz, kx, kz
+
+
+def _closure(geometry, four_bar: FourBar, gamma):
+    """Distance J-K (...) and whether the links reach: |a - b| <= |JK| <= a + b."""
+    kx, kz, _, _ = _k_in_arm(geometry, four_bar, gamma)
+    dist = np.hypot(kx - four_bar.J[0], kz - four_bar.J[1])
+    a, b = four_bar.length_JH, four_bar.length_HK
+    slack = CLOSE_TOLERANCE * (a + b)
+    return dist, (dist <= a + b + slack) & (dist >= abs(a - b) - slack)
+
+
+def four_bar_closes(geometry, four_bar: FourBar, gamma) -> np.ndarray:
+    """Boolean (...): can the four-bar close at bucket angles gamma?"""
+    return _closure(geometry, four_bar, np.asarray(gamma, dtype=float))[1]
+
+
+def four_bar_point_h(geometry, four_bar: FourBar, gamma):
+    """H in the arm frame, and the bucket pin K in the arm frame, at bucket angles gamma.
+
+    Returns
+    -------
+    h : tuple of arrays (x, z), shape (...)
+    k : tuple of arrays (x, z), shape (...)
+    dk : tuple of arrays, dK/dgamma, shape (...)
+    Only valid where :func:`four_bar_closes`; elsewhere H is the nearest
+    point (the links stretched or folded), never NaN.
+    """
+    kx, kz, rkx, rkz = _k_in_arm(geometry, four_bar, gamma)
+    jx, jz = four_bar.J
+    dx, dz = kx - jx, kz - jz
+    dist = np.hypot(dx, dz)
+    a, b = four_bar.length_JH, four_bar.length_HK
+    along = (a * a - b * b + dist * dist) / (2.0 * dist)
+    across = four_bar.sign * np.sqrt(np.maximum(a * a - along * along, 0.0))
+    ux, uz = dx / dist, dz / dist
+    hx, hz = jx + along * ux - across * uz, jz + along * uz + across * ux
+    return (hx, hz), (kx, kz), (-rkz, rkx)
+
+
+def _bucket(geometry, actuators: Actuators, gamma):
+    """Length and dl/dgamma of the bucket cylinder G -> H."""
+    (hx, hz), (kx, kz), (dkx, dkz) = four_bar_point_h(geometry, actuators.four_bar, gamma)
+    jx, jz = actuators.four_bar.J
+    n1x, n1z, n2x, n2z = hx - jx, hz - jz, hx - kx, hz - kz
+    rate = (n2x * dkx + n2z * dkz) / (n1x * n2z - n1z * n2x)  # dH = rate * perp(n1)
+    gx, gz = actuators.cylinders["bucket"].base_pin
+    cx, cz = hx - gx, hz - gz
+    length = np.hypot(cx, cz)
+    return length, rate * (cx * -n1z + cz * n1x) / length
+
+
+def lengths_of_joint(geometry, actuators: Actuators, name: str, angles) -> np.ndarray:
+    """Length (...) of cylinder ``name`` at its own joint's angles (...), m (no closure check)."""
+    return _length_and_arm(geometry, actuators, name, np.asarray(angles, dtype=float))[0]
+
+
+def _length_and_arm(geometry, actuators, name, angle):
+    if name == "bucket":
+        return _bucket(geometry, actuators, angle)
+    return _triangle(angle, *triangle_pins(geometry, actuators, name))
+
+
+# --------------------------------------------------------------------------
+# Public, batched (..., nq) -> (..., 3)
+
+
+def _joint_angles(geometry, q):
+    q = np.asarray(q, dtype=float)
+    return [q[..., i] for i in geometry.joint_index]
+
+
+def check_closes(geometry, actuators: Actuators, q, joint_names):
+    """ActuatorPoseError naming the samples where the four-bar cannot close (q (..., nq))."""
+    gamma = _joint_angles(geometry, q)[2]
+    closes = four_bar_closes(geometry, actuators.four_bar, gamma)
+    if np.all(closes):
+        return
+    bad = np.argwhere(~np.atleast_1d(closes))
+    gamma = np.atleast_1d(gamma)
+    shown = "; ".join(f"sample {tuple(int(k) for k in i) if len(i) > 1 else int(i[0])}: "
+                      f"{joint_names[geometry.joint_index[2]]} = {float(gamma[tuple(i)]):.6g} rad"
+                      for i in bad[:5])
+    more = f" and {len(bad) - 5} more" if len(bad) > 5 else ""
+    raise ActuatorPoseError("bucket", f"the bucket four-bar cannot close ({shown}{more})",
+                            "bucket angles at which J-H and H-K reach between J and K")
+
+
+def lengths_and_moment_arms(geometry, actuators: Actuators, q, joint_names=("swing", "boom", "arm", "bucket")):
+    """Cylinder lengths l (m) and moment arms dl_c/dq_c (m), each (..., 3).
+
+    Raises ActuatorPoseError where the four-bar cannot close.
+    """
+    check_closes(geometry, actuators, q, joint_names)
+    pairs = [_length_and_arm(geometry, actuators, name, angle)
+             for name, angle in zip(CYLINDER_NAMES, _joint_angles(geometry, q))]
+    return np.stack([p[0] for p in pairs], axis=-1), np.stack([p[1] for p in pairs], axis=-1)
+
+
+# --------------------------------------------------------------------------
+# Inverse: joint angles from cylinder lengths
+
+
+def _side(ax, az, bx, bz) -> np.ndarray:
+    return np.sign(ax * bz - az * bx)
+
+
+def _wrap_near(angle, reference):
+    return reference + (angle - reference + np.pi) % (2.0 * np.pi) - np.pi
+
+
+@lru_cache(maxsize=64)
+def _branches(geometry: LinkageGeometry, actuators: Actuators, references: tuple):
+    """Which solution of each inverse the layout is in, read at the reference angles."""
+    out = {}
+    for name, ref in zip(("boom", "arm"), references):
+        pivot, fixed, moving = triangle_pins(geometry, actuators, name)
+        rx, rz = rotate(ref, moving)
+        out[name] = float(_side(fixed[0] - pivot[0], fixed[1] - pivot[1], rx, rz)) or 1.0
+    (hx, hz), (kx, kz), _ = four_bar_point_h(geometry, actuators.four_bar, np.float64(references[2]))
+    gx, gz = actuators.cylinders["bucket"].base_pin
+    jx, jz = actuators.four_bar.J
+    lx, lz = geometry.bucket_pivot
+    out["h"] = float(_side(jx - gx, jz - gz, hx - gx, hz - gz)) or 1.0
+    out["k"] = float(_side(hx - lx, hz - lz, kx - lx, kz - lz)) or 1.0
+    return out
+
+
+def _circle_meet(px, pz, ra, qx, qz, rb, sign):
+    """The meeting point of circle(P, ra) and circle(Q, rb) on side ``sign`` of P -> Q; and whether they meet."""
+    dx, dz = qx - px, qz - pz
+    dist = np.hypot(dx, dz)
+    along = (ra * ra - rb * rb + dist * dist) / (2.0 * dist)
+    h2 = ra * ra - along * along
+    meets = h2 >= -CLOSE_TOLERANCE * ra * ra
+    across = sign * np.sqrt(np.maximum(h2, 0.0))
+    ux, uz = dx / dist, dz / dist
+    return px + along * ux - across * uz, pz + along * uz + across * ux, meets
+
+
+def _triangle_angle(length, pivot, fixed, moving, sign, reference):
+    """theta with |pivot + R(theta) moving - fixed| = length, on the reference branch."""
+    px, pz = fixed[0] - pivot[0], fixed[1] - pivot[1]
+    rp, rm = np.hypot(px, pz), np.hypot(*moving)
+    cos_gap = (rm * rm + rp * rp - length * length) / (2.0 * rm * rp)
+    meets = np.abs(cos_gap) <= 1.0 + 1e-12
+    gap = np.arccos(np.clip(cos_gap, -1.0, 1.0))
+    theta = np.arctan2(pz, px) + sign * gap - np.arctan2(moving[1], moving[0])
+    return _wrap_near(theta, reference), meets
+
+
+def joint_angles_from_lengths(geometry, actuators: Actuators, lengths, references):
+    """Joint angles (..., 3) of boom, arm, bucket from cylinder lengths (..., 3), rad.
+
+    The solution is the branch the linkage is in at ``references`` (the
+    middle of the joint ranges), wrapped to within pi of them.  Raises
+    ActuatorPoseError naming the cylinder and the length where no pose has
+    that length.
+    """
+    lengths = np.asarray(lengths, dtype=float)
+    branch = _branches(geometry, actuators, tuple(float(r) for r in references))
+    out, reachable = [], []
+    for i, name in enumerate(("boom", "arm")):
+        theta, meets = _triangle_angle(lengths[..., i], *triangle_pins(geometry, actuators, name),
+                                       branch[name], references[i])
+        out.append(theta)
+        reachable.append(meets)
+    fb = actuators.four_bar
+    gx, gz = actuators.cylinders["bucket"].base_pin
+    hx, hz, meets_h = _circle_meet(gx, gz, lengths[..., 2], fb.J[0], fb.J[1], fb.length_JH, branch["h"])
+    lx, lz = geometry.bucket_pivot
+    kx, kz, meets_k = _circle_meet(lx, lz, np.hypot(*fb.K), hx, hz, fb.length_HK, branch["k"])
+    gamma = np.arctan2(kz - lz, kx - lx) - np.arctan2(fb.K[1], fb.K[0])
+    out.append(_wrap_near(gamma, references[2]))
+    reachable.append(meets_h & meets_k)
+    for name, ok, i in zip(CYLINDER_NAMES, reachable, range(3)):
+        if not np.all(ok):
+            bad = np.argwhere(~np.atleast_1d(ok))[0]
+            value = float(np.atleast_1d(lengths[..., i])[tuple(bad)])
+            raise ActuatorPoseError(name, f"no pose of the linkage has a {name} cylinder length of {value:.6g} m "
+                                          f"(sample {tuple(int(k) for k in bad)})",
+                                    "a length the linkage can reach")
+    return np.stack(out, axis=-1)

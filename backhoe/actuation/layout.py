@@ -1,0 +1,305 @@
+"""Declarations of the hydraulic cylinders and the bucket four-bar: parsing, validation, file form.
+
+A parameter set may carry an ``"actuators"`` section (DESIGN.md,
+"Actuation conventions").  Everything is planar, in the boom plane: a pin is
+a point ``(x, z)`` in the frame of the link it belongs to (origin at the
+link's proximal joint, x towards the next joint, z up in the boom plane; for
+the swing link, x forward and z up), in m.
+
+* ``cylinders.boom``: ``base_pin`` on the swing link, ``rod_pin`` on the boom;
+* ``cylinders.arm``: ``base_pin`` on the boom, ``rod_pin`` on the arm;
+* ``cylinders.bucket``: ``base_pin`` on the arm; its rod end is the point H of
+  the four-bar, so it has no ``rod_pin``.
+* ``four_bar``: ``J`` on the arm (the side link's pivot), ``K`` on the bucket
+  (the H-link's pin), the lengths ``length_JH`` and ``length_HK`` (m), and
+  ``assembly``: ``"left"`` when H lies to the left of the line from J to K
+  (counter-clockwise side in the x-z plane seen from -y), else ``"right"``.
+
+Per cylinder: ``bore`` D and ``rod_diameter`` d (m), ``retracted_length`` and
+``extended_length`` (pin to pin, m), ``working_pressure`` (relief, Pa) and,
+optionally, ``back_pressure`` (Pa, default 0).  A machine without hydraulic
+cylinders (an electric one with ball screws) gives ``bore``,
+``rod_diameter`` and ``working_pressure`` as ``null``: it then reports forces,
+and pressures only where a bore is given.
+
+Every other field is required and unknown fields are errors, like the rest of
+the parameter file.  :func:`check_against_links` checks a layout against the
+links it moves (coinciding pins, a four-bar that cannot close, strokes that
+contradict the joint limits); it needs the link lengths and limits and is
+called by the parameter-set parser.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Mapping, Optional
+
+import numpy as np
+
+from backhoe.exceptions import MISSING, ParameterError
+
+CYLINDER_NAMES = ("boom", "arm", "bucket")
+JOINT_OF_CYLINDER = {"boom": "boom", "arm": "arm", "bucket": "bucket"}
+ASSEMBLIES = ("left", "right")
+_CYLINDER_KEYS = ("base_pin", "rod_pin", "bore", "rod_diameter", "retracted_length",
+                  "extended_length", "working_pressure")
+_OPTIONAL_CYLINDER_KEYS = ("back_pressure",)
+_FOUR_BAR_KEYS = ("J", "K", "length_JH", "length_HK", "assembly")
+_TOP_KEYS = ("cylinders", "four_bar")
+MIN_PIN_DISTANCE = 1e-6  # m: pins closer than this coincide
+_RANGE_SAMPLES = 2001  # joint angles sampled when checking a layout against a joint range
+STROKE_TOLERANCE = 1e-4  # m: 0.1 mm, a stroke end given to the mm and a limit to 0.1 mrad still agree
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    """One hydraulic cylinder (SI units: m, Pa).
+
+    ``rod_pin`` is None for the bucket cylinder (its rod end is the
+    four-bar's H).  ``bore``, ``rod_diameter`` and ``working_pressure`` are
+    None on a machine that declares no bores.
+    """
+
+    name: str
+    base_pin: tuple
+    rod_pin: Optional[tuple]
+    bore: Optional[float]
+    rod_diameter: Optional[float]
+    retracted_length: float
+    extended_length: float
+    working_pressure: Optional[float]
+    back_pressure: float = 0.0
+
+    @property
+    def has_bore(self) -> bool:
+        return self.bore is not None
+
+    @property
+    def area_head(self) -> Optional[float]:
+        """Piston area on the head side, pi D²/4, m² (None without a bore)."""
+        return None if self.bore is None else math.pi * self.bore ** 2 / 4.0
+
+    @property
+    def area_rod(self) -> Optional[float]:
+        """Annulus area on the rod side, pi (D² - d²)/4, m² (None without a bore)."""
+        if self.bore is None:
+            return None
+        return math.pi * (self.bore ** 2 - self.rod_diameter ** 2) / 4.0
+
+
+@dataclass(frozen=True)
+class FourBar:
+    """The bucket linkage: J (arm frame), K (bucket frame), link lengths (m), assembly."""
+
+    J: tuple
+    K: tuple
+    length_JH: float
+    length_HK: float
+    assembly: str
+
+    @property
+    def sign(self) -> float:
+        """+1 for H left of J->K, -1 for right."""
+        return 1.0 if self.assembly == "left" else -1.0
+
+
+@dataclass(frozen=True)
+class Actuators:
+    """The three cylinders (boom, arm, bucket) and the bucket four-bar."""
+
+    cylinders: Mapping[str, Cylinder]
+    four_bar: FourBar
+
+    def cylinder(self, name: str) -> Cylinder:
+        return self.cylinders[name]
+
+    @property
+    def ordered(self) -> tuple:
+        """The cylinders in the order boom, arm, bucket."""
+        return tuple(self.cylinders[n] for n in CYLINDER_NAMES)
+
+
+# --------------------------------------------------------------------------
+# Parsing
+
+
+def _mapping(value, field: str, required, optional=()) -> Mapping:
+    known = tuple(required) + tuple(optional)
+    if not isinstance(value, Mapping):
+        raise ParameterError(field, value, f"an object with fields {', '.join(known)}")
+    missing = [k for k in required if k not in value]
+    if missing:
+        raise ParameterError(f"{field}.{missing[0]}", MISSING, "a value (every field is required)")
+    unknown = sorted(set(value) - set(known))
+    if unknown:
+        raise ParameterError(f"{field}.{unknown[0]}", value[unknown[0]],
+                             f"no such field (known fields: {', '.join(known)})")
+    return value
+
+
+def _number(value, field: str, positive: bool = False, nullable: bool = False):
+    if value is None and nullable:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(field, value, "a number" + (" or null" if nullable else ""))
+    value = float(value)
+    if not math.isfinite(value):
+        raise ParameterError(field, value, "a finite number")
+    if positive and value <= 0.0:
+        raise ParameterError(field, value, "a number > 0" + (" or null" if nullable else ""))
+    return value
+
+
+def _point(value, field: str) -> tuple:
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        raise ParameterError(field, value, "a point [x, z] in m (a list of 2 numbers)")
+    return tuple(_number(v, f"{field}[{i}]") for i, v in enumerate(value))
+
+
+def _parse_cylinder(value, field: str, name: str) -> Cylinder:
+    required = tuple(k for k in _CYLINDER_KEYS if not (name == "bucket" and k == "rod_pin"))
+    _mapping(value, field, required, _OPTIONAL_CYLINDER_KEYS)
+    bore = _number(value["bore"], f"{field}.bore", positive=True, nullable=True)
+    rod = _number(value["rod_diameter"], f"{field}.rod_diameter", positive=True, nullable=True)
+    pressure = _number(value["working_pressure"], f"{field}.working_pressure", positive=True, nullable=True)
+    if (bore is None) != (rod is None) or (bore is None) != (pressure is None):
+        given = {"bore": bore, "rod_diameter": rod, "working_pressure": pressure}
+        first = next(k for k, v in given.items() if (v is None) != (bore is None))
+        raise ParameterError(f"{field}.{first}", given[first],
+                             "bore, rod_diameter and working_pressure all numbers, or all null (no bores)")
+    if bore is not None and rod >= bore:
+        raise ParameterError(f"{field}.rod_diameter", rod, f"a number < bore ({bore} m)")
+    retracted = _number(value["retracted_length"], f"{field}.retracted_length", positive=True)
+    extended = _number(value["extended_length"], f"{field}.extended_length", positive=True)
+    if extended <= retracted:
+        raise ParameterError(f"{field}.extended_length", extended, f"a number > retracted_length ({retracted} m)")
+    back = _number(value.get("back_pressure", 0.0), f"{field}.back_pressure")
+    if back < 0.0 or (pressure is not None and back >= pressure):
+        limit = f" and < working_pressure ({pressure} Pa)" if pressure is not None else ""
+        raise ParameterError(f"{field}.back_pressure", back, f"a number >= 0{limit}")
+    rod_pin = None if name == "bucket" else _point(value["rod_pin"], f"{field}.rod_pin")
+    return Cylinder(name, _point(value["base_pin"], f"{field}.base_pin"), rod_pin, bore, rod,
+                    retracted, extended, pressure, back)
+
+
+def _parse_four_bar(value, field: str) -> FourBar:
+    _mapping(value, field, _FOUR_BAR_KEYS)
+    if value["assembly"] not in ASSEMBLIES:
+        raise ParameterError(f"{field}.assembly", value["assembly"], "one of 'left', 'right'")
+    return FourBar(_point(value["J"], f"{field}.J"), _point(value["K"], f"{field}.K"),
+                   _number(value["length_JH"], f"{field}.length_JH", positive=True),
+                   _number(value["length_HK"], f"{field}.length_HK", positive=True),
+                   value["assembly"])
+
+
+def from_dict(value, field: str = "actuators") -> Optional[Actuators]:
+    """Validate the file form of an actuators section (None stays None).
+
+    Raises
+    ------
+    ParameterError
+        Naming the first offending field, its value and what was expected.
+    """
+    if value is None:
+        return None
+    _mapping(value, field, _TOP_KEYS)
+    cylinders = _mapping(value["cylinders"], f"{field}.cylinders", CYLINDER_NAMES)
+    return Actuators({n: _parse_cylinder(cylinders[n], f"{field}.cylinders.{n}", n) for n in CYLINDER_NAMES},
+                     _parse_four_bar(value["four_bar"], f"{field}.four_bar"))
+
+
+def to_dict(actuators: Optional[Actuators]):
+    """The file form (inverse of :func:`from_dict`); None for no actuators."""
+    if actuators is None:
+        return None
+    def cylinder(c: Cylinder) -> dict:
+        out = {"base_pin": list(c.base_pin)}
+        if c.rod_pin is not None:
+            out["rod_pin"] = list(c.rod_pin)
+        out.update(bore=c.bore, rod_diameter=c.rod_diameter, retracted_length=c.retracted_length,
+                   extended_length=c.extended_length, working_pressure=c.working_pressure,
+                   back_pressure=c.back_pressure)
+        return out
+    fb = actuators.four_bar
+    return {"cylinders": {n: cylinder(actuators.cylinders[n]) for n in CYLINDER_NAMES},
+            "four_bar": {"J": list(fb.J), "K": list(fb.K), "length_JH": fb.length_JH,
+                         "length_HK": fb.length_HK, "assembly": fb.assembly}}
+
+
+# --------------------------------------------------------------------------
+# Validation against the links
+
+
+def _distinct(p, q, field: str, what: str):
+    if math.dist(p, q) < MIN_PIN_DISTANCE:
+        raise ParameterError(field, list(p), f"a pin apart from {what} at {list(q)} (they coincide)")
+
+
+def check_against_links(actuators: Actuators, geometry, limits: Mapping, field: str = "actuators"):
+    """Check a layout against the links: pins, four-bar closure, strokes over the joint limits.
+
+    Parameters
+    ----------
+    actuators : Actuators
+    geometry : LinkageGeometry
+        Joint positions of the links (see :mod:`backhoe.actuation.kinematics`).
+    limits : mapping joint name -> (lower, upper), rad
+
+    Raises
+    ------
+    ParameterError
+        For pins that coincide, a four-bar that cannot close somewhere in the
+        bucket's joint range, or a stroke that does not cover the length the
+        cylinder needs over its joint's range.
+    """
+    from backhoe.actuation import kinematics  # kinematics imports this module
+
+    cyl, fb = actuators.cylinders, actuators.four_bar
+    _distinct(cyl["boom"].base_pin, geometry.boom_pivot, f"{field}.cylinders.boom.base_pin", "the boom joint")
+    _distinct(cyl["boom"].rod_pin, (0.0, 0.0), f"{field}.cylinders.boom.rod_pin", "the boom joint")
+    _distinct(cyl["arm"].base_pin, geometry.arm_pivot, f"{field}.cylinders.arm.base_pin", "the arm joint")
+    _distinct(cyl["arm"].rod_pin, (0.0, 0.0), f"{field}.cylinders.arm.rod_pin", "the arm joint")
+    _distinct(fb.J, geometry.bucket_pivot, f"{field}.four_bar.J", "the bucket joint")
+    _distinct(fb.K, (0.0, 0.0), f"{field}.four_bar.K", "the bucket joint")
+    _distinct(cyl["bucket"].base_pin, fb.J, f"{field}.cylinders.bucket.base_pin", "the four-bar's J")
+    for name in CYLINDER_NAMES:
+        lower, upper = limits[JOINT_OF_CYLINDER[name]]
+        angles = np.linspace(lower, upper, _RANGE_SAMPLES)
+        if name == "bucket":
+            closes = kinematics.four_bar_closes(geometry, fb, angles)
+            if not np.any(closes):
+                raise ParameterError(f"{field}.four_bar", to_dict(actuators)["four_bar"],
+                                     f"a linkage that closes somewhere in the bucket range "
+                                     f"{lower:.4g}..{upper:.4g} rad (it closes nowhere)")
+            if not np.all(closes):
+                bad = angles[~closes]
+                raise ParameterError(f"{field}.four_bar", to_dict(actuators)["four_bar"],
+                                     f"a linkage that closes over the bucket range {lower:.4g}..{upper:.4g} rad "
+                                     f"(it cannot close at bucket angles {bad.min():.4g}..{bad.max():.4g} rad)")
+        lengths = kinematics.lengths_of_joint(geometry, actuators, name, angles)
+        low, high = float(lengths.min()), float(lengths.max())
+        c = cyl[name]
+        if low < c.retracted_length - STROKE_TOLERANCE or high > c.extended_length + STROKE_TOLERANCE:
+            raise ParameterError(
+                f"{field}.cylinders.{name}", [c.retracted_length, c.extended_length],
+                f"a stroke covering {low:.6g}..{high:.6g} m, the lengths over the {JOINT_OF_CYLINDER[name]} "
+                f"joint limits {lower:.4g}..{upper:.4g} rad (retracted_length..extended_length contradicts them)")
+
+
+def attach(params, actuators: Actuators, field: str = "actuators"):
+    """The parameter set with its actuators, after checking them against its links.
+
+    ``params`` is a :class:`~backhoe.model.params.ParameterSet`; the link
+    lengths, the boom foot and the joint limits come from it.
+    """
+    from dataclasses import replace
+
+    from backhoe.actuation.kinematics import LinkageGeometry
+
+    links = params.links
+    geometry = LinkageGeometry(tuple(params.boom_foot), (links["boom"].length, 0.0),
+                               (links["arm"].length, 0.0), (links["bucket"].length, 0.0))
+    limits = {n: (links[n].limits.lower, links[n].limits.upper) for n in CYLINDER_NAMES}
+    check_against_links(actuators, geometry, limits, field)
+    return replace(params, actuators=actuators)

@@ -1,0 +1,29 @@
+"""Cylinder forces by virtual work: ``F_c l'_c = tau_j q'_j``, so ``F_c = tau_j / (dl_c/dq_j)``.
+
+The first formulation (DESIGN.md, "Actuation conventions").  Each cylinder
+moves one joint only (the bucket's through the massless four-bar), so the
+joint torques of boom, arm and bucket from any inverse-dynamics method, with
+the moment arms of :mod:`backhoe.actuation.kinematics`, give the forces.  The
+swing torque is not carried by a cylinder.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from backhoe.exceptions import ActuatorPoseError
+
+MIN_MOMENT_ARM = 1e-9  # m: below this a cylinder is at a dead point and cannot hold a torque
+
+
+def forces_from_torques(tau, moment_arms, joint_index) -> np.ndarray:
+    """Cylinder forces (..., 3), N, from joint torques (..., nq), N·m, and moment arms (..., 3), m."""
+    tau = np.asarray(tau, dtype=float)[..., list(joint_index)]
+    small = np.abs(moment_arms) < MIN_MOMENT_ARM
+    if np.any(small):
+        where = np.argwhere(small)[0]
+        raise ActuatorPoseError(("boom", "arm", "bucket")[int(where[-1])],
+                                f"moment arm {float(moment_arms[tuple(where)]):.3g} m at sample "
+                                f"{tuple(int(k) for k in where[:-1])} (a dead point)",
+                                f"a moment arm of at least {MIN_MOMENT_ARM} m")
+    return tau / moment_arms
