@@ -5,10 +5,15 @@
 >>> tau = backhoe.inverse_dynamics(bh, q, v, a, method="newton_euler", tip_force=F)
 """
 
+from backhoe.actuation.api import (ActuatorState, CylinderState, actuator_state, cylinder_forces,
+                                   cylinder_lengths, cylinder_moment_arms, cylinder_velocities,
+                                   joint_angles_from_lengths, joint_torque_limits, stroke_findings)
+from backhoe.actuation.tool_forces import ToolForces, tool_forces
 from backhoe.api import gravity, inverse_dynamics, mass_matrix, velocity_term
 from backhoe.dynamics import METHODS, available_methods
 from backhoe.exceptions import (BackhoeError, ParameterError, ParameterFileError, StateError,
                          UnknownNameError, UnphysicalModelError, URDFError)
+from backhoe.exceptions import ActuatorPoseError, NoActuatorsError
 from backhoe.model.load import Model, load_model
 from backhoe.model.params import ParameterSet
 from backhoe.soil import paper_load_vector, soil_force
@@ -18,5 +23,8 @@ __all__ = [
     "velocity_term", "soil_force", "paper_load_vector", "METHODS", "available_methods",
     "BackhoeError", "ParameterError", "ParameterFileError", "URDFError", "StateError",
     "UnknownNameError", "UnphysicalModelError",
+    "cylinder_lengths", "cylinder_velocities", "cylinder_moment_arms", "cylinder_forces",
+    "joint_angles_from_lengths", "joint_torque_limits", "stroke_findings", "actuator_state",
+    "ActuatorState", "CylinderState", "tool_forces", "ToolForces", "NoActuatorsError", "ActuatorPoseError",
 ]
 __version__ = "0.1.0"

@@ -122,6 +122,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_methods(p, "comma-separated methods (default: every available one)")
     _add_format(p)
 
+    _add_actuation_commands(sub)
+
     p = sub.add_parser("urdf", help="write the URDF of a model")
     _add_model(p)
     p.add_argument("-o", "--output", metavar="FILE", help="output file (default: stdout)")
@@ -273,7 +275,39 @@ def _cmd_params(args):
     return 0
 
 
-_REPORT_COMMANDS = {"compare": _cmd_compare, "check": _cmd_check, "audit": _cmd_audit, "cycle": _cmd_cycle}
+def _add_actuation_commands(sub):
+    p = sub.add_parser("actuators", help="cylinder lengths, forces (two ways), pressures, flows, power, pin loads")
+    _add_model(p), _add_state(p), _add_load(p)
+    p.add_argument("--method", default="newton_euler", metavar="M",
+                   help="inverse-dynamics method for the virtual-work forces (default newton_euler)")
+    _add_format(p)
+    p = sub.add_parser("toolforces", help="ISO 6015 tool forces over the arm and bucket ranges")
+    _add_model(p)
+    p.add_argument("--samples", type=_positive_int, default=181, metavar="N",
+                   help="angles per joint range (default 181)")
+    p.add_argument("--plot", metavar="FILE.png", help="write a PNG of the envelope (needs matplotlib)")
+    _add_format(p)
+
+
+def _cmd_actuators(args):
+    from backhoe.reports.actuators import actuators_report
+    from backhoe.soil import soil_force_at
+    model = load_model_from_args(args)
+    q, v, a, label = state_from_args(args, model)
+    load = load_from_args(args)
+    force = None if load is None else soil_force_at(model.chain, q, load)
+    methods_from_args(args.method, ())  # an unknown name lists the available ones
+    return model, actuators_report(model, q, v, a, force, label, method=args.method)
+
+
+def _cmd_toolforces(args):
+    from backhoe.reports.actuators import toolforces_report
+    model = load_model_from_args(args)
+    return model, toolforces_report(model, args.samples, plot=args.plot)
+
+
+_REPORT_COMMANDS = {"compare": _cmd_compare, "check": _cmd_check, "audit": _cmd_audit, "cycle": _cmd_cycle,
+                    "actuators": _cmd_actuators, "toolforces": _cmd_toolforces}
 _FILE_COMMANDS = {"urdf": _cmd_urdf, "params": _cmd_params}
 
 

@@ -107,9 +107,10 @@ class NotBuiltError(BackhoeError, ImportError):
 class NoActuatorsError(BackhoeError, ValueError):
     """Actuator quantities asked of a model that declares no cylinders."""
 
-    def __init__(self, model_name: str):
-        self.model_name = model_name
-        super().__init__(f"model {model_name!r} declares no actuators (cylinders); use a preset with "
+    def __init__(self, model_name: str, source: str = ""):
+        self.model_name, self.source = model_name, source
+        where = f" ({source})" if source else ""
+        super().__init__(f"model {model_name!r}{where} declares no actuators (cylinders); use a preset with "
                          "cylinders (exactmpc, patel2014) or a parameter file with an \"actuators\" section")
 
 

@@ -22,7 +22,7 @@ from backhoe.model import urdf  # noqa: E402
 from backhoe.fileio import write_text_atomic  # noqa: E402
 from backhoe.model.load import shipped_urdf_name  # noqa: E402
 
-SHIPPED_PRESETS = ("patel2014",)  # the literal preset is unphysical: not shipped
+SHIPPED_PRESETS = ("patel2014", "exactmpc")  # the literal preset is unphysical: not shipped
 TARGETS = (ROOT / "urdf", ROOT / "backhoe" / "data")
 
 

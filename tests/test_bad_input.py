@@ -512,7 +512,7 @@ CLI_CASES = [  # (argv, fragments)
     (["cycle", "--samples", "ten"], ["argument --samples: got 'ten', expected a whole number > 0"]),
     (["cycle", "--samples", "5", "--csv", "/nonexistent/dir/c.csv"], ["/nonexistent/dir", "does not exist"]),
     (["cycle", "--samples", "5", "--plot", "/nonexistent/dir/c.png"], ["/nonexistent/dir", "does not exist"]),
-    (["params", "--preset", "koivo1996"], ["unknown preset 'koivo1996'; available: patel2014, patel2014-literal"]),
+    (["params", "--preset", "koivo1996"], ["unknown preset 'koivo1996'; available: exactmpc, patel2014, patel2014-literal"]),
     (["compare", "--preset", "patel2014", "--params", "p.json"], ["argument --params: not allowed with argument --preset"]),
 ]
 

@@ -95,7 +95,7 @@ BAD_INPUT = [  # argv, fragment of the one line on stderr
     (["compare", "--q", "0,nan,0,0"], "--q: got 'nan', expected finite numbers"),
     (["compare", "--v", "0,0,0,0"], "--v and --a need --q"),
     (["compare", "--methods", "magic"], "unknown method 'magic'; available:"),
-    (["compare", "--preset", "nope"], "unknown preset 'nope'; available: patel2014, patel2014-literal"),
+    (["compare", "--preset", "nope"], "unknown preset 'nope'; available: exactmpc, patel2014, patel2014-literal"),
     (["compare", "--params", "/nonexistent/p.json"], "parameter file /nonexistent/p.json: No such file"),
     (["compare", "--urdf", "/nonexistent/r.urdf"], "URDF /nonexistent/r.urdf: no such file"),
     (["compare", "--soil-force", "abc"], "argument --soil-force: got 'abc', expected a number"),

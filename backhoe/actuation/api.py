@@ -32,7 +32,7 @@ def linkage(model):
     """(LinkageGeometry, Actuators) of a model; NoActuatorsError when it declares none."""
     actuators = getattr(model, "actuators", None)
     if actuators is None:
-        raise NoActuatorsError(model.name)
+        raise NoActuatorsError(model.name, model.chain.source)
     return _geometry(model.chain), actuators
 
 
@@ -215,5 +215,30 @@ def actuator_state(model, q, v, a, tip_force=None, method: str = "newton_euler")
                                         None if p is None else p[0], None if p is None else p[1],
                                         hydraulics.flow(c, rates[..., k]),
                                         hydraulics.power(forces[..., k], rates[..., k]))
+    findings = stroke_findings(model, q) + pressure_findings(model, forces)
     return ActuatorState(method, cylinders, forces, balance.forces, balance.pins,
-                         _max_rel_diff(forces, balance.forces), stroke_findings(model, q))
+                         _max_rel_diff(forces, balance.forces), findings)
+
+
+def pressure_findings(model, forces, limit: int = 10) -> list:
+    """One line per sample and cylinder whose force needs more than the working pressure can give."""
+    _, actuators = linkage(model)
+    forces = np.asarray(forces, dtype=float)
+    out, count = [], 0
+    for k, name in enumerate(CYLINDER_NAMES):
+        c = actuators.cylinders[name]
+        pull, push = hydraulics.force_range(c)
+        beyond = (forces[..., k] > push) | (forces[..., k] < pull)
+        for where in np.argwhere(np.atleast_1d(beyond)):
+            count += 1
+            if len(out) < limit:
+                index = tuple(int(i) for i in where)
+                value = float(np.atleast_1d(forces[..., k])[index])
+                side, area = ("head", c.area_head) if value > 0 else ("rod", c.area_rod)
+                sample = f"sample {index[0] if len(index) == 1 else index}: " if forces.ndim > 1 else ""
+                out.append(f"{sample}{name} cylinder force {value:.6g} N is beyond what "
+                           f"{c.working_pressure / 1e5:g} bar can give ({pull:.6g}..{push:.6g} N; it needs about "
+                           f"{abs(value) / area / 1e5:.4g} bar on the {side} side)")
+    if count > limit:
+        out.append(f"... and {count - limit} more samples beyond the working pressure")
+    return out

@@ -25,7 +25,10 @@ Actuators (the paper gives no linkage; every value below is our choice, see
 
 * Working (relief) pressure 20 MPa (200 bar), no back pressure: the class
   of a 1-1.5 t mini excavator (typically 20-24 MPa).  Bores / rods: boom
-  60/35 mm, arm 55/35 mm, bucket 50/30 mm, that class's sizes.
+  75/40 mm, arm 55/35 mm, bucket 50/30 mm.  Arm and bucket are that
+  class's sizes; the boom is one size up, because at the breakout of the
+  paper's cycle (Table I's state and load) it pulls 57.4 kN, 182 bar on a
+  75/40 rod side (308 bar on a 60/35 one).
 * Pins (x, z) in m, in the link frames (origin at the link's joint, x to the
   next joint): boom cylinder from (0.855, -0.44) on the swing link (ahead of
   and below the boom foot) to (0.255, 0.12) on the boom; arm cylinder from
@@ -83,7 +86,7 @@ _SWING = {"mass": 45.0, "com": [0.12, 0.0, 0.15],
 
 PATEL2014_ACTUATORS = {  # our choice for the paper's machine, see the module docstring
     "cylinders": {
-        "boom": {"base_pin": [0.855, -0.44], "rod_pin": [0.255, 0.12], "bore": 0.060, "rod_diameter": 0.035,
+        "boom": {"base_pin": [0.855, -0.44], "rod_pin": [0.255, 0.12], "bore": 0.075, "rod_diameter": 0.040,
                  "retracted_length": 0.785, "extended_length": 1.345, "working_pressure": 20.0e6,
                  "back_pressure": 0.0},
         "arm": {"base_pin": [0.35, 0.45], "rod_pin": [-0.30, 0.075], "bore": 0.055, "rod_diameter": 0.035,

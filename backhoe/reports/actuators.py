@@ -1,0 +1,122 @@
+"""Reports of ``backhoe actuators`` (one state) and ``backhoe toolforces`` (the ISO 6015 envelope).
+
+JSON is SI (m, m/s, N, Pa, m³/s, W); tables show kN, bar, L/min and kW,
+labelled.  CSV is long: one row per (item, quantity) with its SI unit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from backhoe.actuation import api as actuation
+from backhoe.actuation.force_balance import PIN_DOC, PIN_NAMES
+from backhoe.actuation.layout import CYLINDER_NAMES
+from backhoe.reports.report import Report, table
+
+CYLINDER_FIELDS = (("length", "m"), ("velocity", "m/s"), ("moment_arm", "m"), ("force", "N"),
+                   ("pressure_head", "Pa"), ("pressure_rod", "Pa"), ("flow", "m^3/s"), ("power", "W"))
+BAR = 1e5  # Pa
+LITRE_PER_MINUTE = 1e-3 / 60.0  # m³/s
+
+
+def _number(x):
+    return None if x is None else float(x)
+
+
+def _fmt(x, scale: float = 1.0, digits: str = "{:.4g}") -> str:
+    return "-" if x is None else digits.format(float(x) / scale + 0.0)  # + 0.0: no "-0"
+
+
+def _deg(angle: float) -> str:
+    return f"{np.degrees(angle) + 0.0:.1f}"
+
+
+def actuators_report(model, q, v, a, tip_force, label: str, method: str = "newton_euler") -> Report:
+    """Cylinders, pin loads and the agreement of the two force formulations at one state."""
+    state = actuation.actuator_state(model, q, v, a, tip_force, method=method)
+    cylinders = {name: {f: _number(getattr(state.cylinders[name], f)) for f, _ in CYLINDER_FIELDS}
+                 for name in CYLINDER_NAMES}
+    balance = {name: float(state.forces_balance[k]) for k, name in enumerate(CYLINDER_NAMES)}
+    pins = {name: [float(x) for x in state.pins[name]] for name in PIN_NAMES}
+    data = {"model": model.name, "state": label, "joints": list(model.joint_names),
+            "q": list(map(float, q)), "v": list(map(float, v)), "a": list(map(float, a)),
+            "tip_force": None if tip_force is None else [float(x) for x in tip_force],
+            "method": method, "cylinders": cylinders, "force_balance": balance, "pins": pins,
+            "pin_meaning": dict(PIN_DOC), "max_rel_diff": state.max_rel_diff, "findings": state.findings}
+    rows = [["item", "quantity", "unit", "value"]]
+    for name in CYLINDER_NAMES:
+        rows += [[name, f, unit, cylinders[name][f]] for f, unit in CYLINDER_FIELDS]
+        rows.append([name, "force_balance", "N", balance[name]])
+    for name in PIN_NAMES:
+        rows += [[name, f"force_{axis}", "N", pins[name][i]] for i, axis in enumerate("xyz")]
+    rows.append(["comparison", "max_rel_diff", "1", state.max_rel_diff])
+    return Report(data, _actuators_table(model, label, method, tip_force, state, cylinders, balance, pins), rows)
+
+
+def _actuators_table(model, label, method, tip_force, state, cylinders, balance, pins) -> str:
+    load = "none" if tip_force is None else f"{np.round(tip_force, 1).tolist()} N at the teeth"
+    text = f"model {model.name}, state {label}, soil load {load}\n\n"
+    header = ["cylinder", "length [m]", "rate [m/s]", "dl/dq [m]", f"force [kN] ({method})",
+              "force [kN] (force balance)", "p_head [bar]", "p_rod [bar]", "flow [L/min]", "power [kW]"]
+    text += table(header, [[n, _fmt(c["length"]), _fmt(c["velocity"]), _fmt(c["moment_arm"]),
+                            _fmt(c["force"], 1e3), _fmt(balance[n], 1e3), _fmt(c["pressure_head"], BAR),
+                            _fmt(c["pressure_rod"], BAR), _fmt(c["flow"], LITRE_PER_MINUTE),
+                            _fmt(c["power"], 1e3)] for n, c in cylinders.items()])
+    text += "\npin loads (force balance, in the boom plane, world frame) [N]\n"
+    text += table(["pin", "Fx", "Fy", "Fz", "|F|"],
+                  [[n, *(f"{x:.1f}" for x in f), f"{np.linalg.norm(f):.1f}"] for n, f in pins.items()])
+    text += (f"\ncylinder forces, virtual work ({method}) vs force balance: max rel diff "
+             f"{state.max_rel_diff:.3e}\n")
+    text += "".join(f"note: {line}\n" for line in state.findings)
+    return text
+
+
+def toolforces_report(model, samples: int, plot=None) -> Report:
+    """The ISO 6015 tool forces over the arm and bucket ranges; writes the PNG to ``plot`` if given."""
+    import sys
+
+    from backhoe.actuation.tool_forces import tool_forces
+    from backhoe.fileio import check_writable, write_bytes_atomic
+    from backhoe.soil import PAPER_LOAD
+    if plot is not None:
+        from backhoe.reports.plot import require_matplotlib
+        require_matplotlib()
+        check_writable(plot)
+    result = tool_forces(model, samples)
+    paper = model.name.startswith("patel2014")
+    data = {"model": model.name, "samples": samples,
+            "working_pressure": {"bucket": result.bucket_working_pressure, "arm": result.arm_working_pressure},
+            "bucket_cylinder": {"max_N": result.bucket_max, "at_bucket_angle_rad": result.bucket_max_angle},
+            "arm_cylinder": {"max_N": result.arm_max, "at_arm_angle_rad": result.arm_max_angles[0],
+                             "at_bucket_angle_rad": result.arm_max_angles[1],
+                             "max_at_largest_tip_radius_N": result.arm_max_full_radius,
+                             "largest_tip_radius_pose_rad": list(result.arm_max_full_radius_angles)},
+            "arm_angles": result.arm_angles, "bucket_angles": result.bucket_angles,
+            "bucket_force_N": result.bucket_force}
+    text = (f"model {model.name}: ISO 6015 tool forces at the teeth, each cylinder alone at its working "
+            f"pressure ({result.bucket_working_pressure / BAR:g} bar bucket, {result.arm_working_pressure / BAR:g} bar "
+            f"arm), over the joint limits ({samples} angles per joint)\n\n")
+    text += table(["tool force", "max [kN]", "at arm [deg]", "at bucket [deg]"],
+                  [["bucket cylinder (breakout)", f"{result.bucket_max / 1e3:.3f}", "any",
+                    _deg(result.bucket_max_angle)],
+                   ["arm cylinder", f"{result.arm_max / 1e3:.3f}", _deg(result.arm_max_angles[0]), _deg(result.arm_max_angles[1])],
+                   ["arm cylinder, largest tip radius", f"{result.arm_max_full_radius / 1e3:.3f}",
+                    _deg(result.arm_max_full_radius_angles[0]), _deg(result.arm_max_full_radius_angles[1])]])
+    if paper:
+        ratio = result.bucket_max / PAPER_LOAD.resistive_force
+        data["paper_breakout_force_N"] = PAPER_LOAD.resistive_force
+        data["bucket_max_over_paper"] = ratio
+        text += (f"\nthe paper's breakout force is {PAPER_LOAD.resistive_force:g} N (the soil force of Table I, from "
+                 f"the authors' digging-force calculation); the cylinder layout we chose for its machine gives a "
+                 f"bucket-cylinder tool force of at most {result.bucket_max:.0f} N, {ratio:.2f} times that\n")
+    if plot is not None:
+        from backhoe.reports.plot_toolforces import toolforces_figure_png
+        write_bytes_atomic(plot, toolforces_figure_png(result, model.name,
+                                                       PAPER_LOAD.resistive_force if paper else None))
+        data["files"] = {"plot": str(plot)}
+        print(f"wrote {plot}", file=sys.stderr)
+    rows = [["arm_angle_rad", "bucket_angle_rad", "bucket_cylinder_tool_force_N", "arm_cylinder_tool_force_N"]]
+    for i, beta in enumerate(result.arm_angles):
+        rows += [[float(beta), float(gamma), float(result.bucket_force[j]), float(result.arm_force[i, j])]
+                 for j, gamma in enumerate(result.bucket_angles)]
+    return Report(data, text, rows)
