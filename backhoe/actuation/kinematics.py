@@ -27,8 +27,6 @@ Batched: angles of any shape ``(...)``; results ``(...)`` per cylinder or
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
-
 import numpy as np
 
 from backhoe.actuation.layout import CYLINDER_NAMES, Actuators, FourBar
@@ -174,8 +172,12 @@ def check_closes(geometry, actuators: Actuators, q, joint_names):
         return
     bad = np.argwhere(~np.atleast_1d(closes))
     gamma = np.atleast_1d(gamma)
-    shown = "; ".join(f"sample {tuple(int(k) for k in i) if len(i) > 1 else int(i[0])}: "
-                      f"{joint_names[geometry.joint_index[2]]} = {float(gamma[tuple(i)]):.6g} rad"
+
+    def sample(i):
+        if np.ndim(q) == 1:
+            return ""
+        return f"sample {tuple(int(k) for k in i) if len(i) > 1 else int(i[0])}: "
+    shown = "; ".join(f"{sample(i)}{joint_names[geometry.joint_index[2]]} = {float(gamma[tuple(i)]):.6g} rad"
                       for i in bad[:5])
     more = f" and {len(bad) - 5} more" if len(bad) > 5 else ""
     raise ActuatorPoseError("bucket", f"the bucket four-bar cannot close ({shown}{more})",
@@ -205,7 +207,6 @@ def _wrap_near(angle, reference):
     return reference + (angle - reference + np.pi) % (2.0 * np.pi) - np.pi
 
 
-@lru_cache(maxsize=64)
 def _branches(geometry: LinkageGeometry, actuators: Actuators, references: tuple):
     """Which solution of each inverse the layout is in, read at the reference angles."""
     out = {}

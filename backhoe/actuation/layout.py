@@ -163,10 +163,11 @@ def _parse_cylinder(value, field: str, name: str) -> Cylinder:
     bore = _number(value["bore"], f"{field}.bore", positive=True, nullable=True)
     rod = _number(value["rod_diameter"], f"{field}.rod_diameter", positive=True, nullable=True)
     pressure = _number(value["working_pressure"], f"{field}.working_pressure", positive=True, nullable=True)
-    if (bore is None) != (rod is None) or (bore is None) != (pressure is None):
-        given = {"bore": bore, "rod_diameter": rod, "working_pressure": pressure}
-        first = next(k for k, v in given.items() if (v is None) != (bore is None))
-        raise ParameterError(f"{field}.{first}", given[first],
+    given = {"bore": bore, "rod_diameter": rod, "working_pressure": pressure}
+    nulls = [k for k, v in given.items() if v is None]
+    if len(nulls) in (1, 2):  # name the odd one out
+        odd = nulls[0] if len(nulls) == 1 else next(k for k in given if k not in nulls)
+        raise ParameterError(f"{field}.{odd}", given[odd],
                              "bore, rod_diameter and working_pressure all numbers, or all null (no bores)")
     if bore is not None and rod >= bore:
         raise ParameterError(f"{field}.rod_diameter", rod, f"a number < bore ({bore} m)")
