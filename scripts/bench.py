@@ -23,6 +23,11 @@ states:
   kinematics, the force moved into the joint frame as ``fext`` (a fresh list
   per state, ``actInv`` of the world force at the world tip point), ``rnea``.
 
+With patel2014 among the robots it also times ``cylinder_forces`` with the
+soil load, by virtual work on N-E torques (the default) and by the force
+balance, against N-E inverse dynamics alone on the same states in the same
+run (the actuation rows).
+
 Each figure is the best of ``--repeat`` runs; the bare loop is timed before
 and after the methods of each (robot, N) and its best time kept, so that a
 busy moment does not flatter the ratios.  Robots of 2, 6 and 7 joints from
@@ -127,6 +132,42 @@ def bench_robot(name: str, sizes, repeat: int) -> list:
     return rows
 
 
+ACTUATION = (("cylinder forces, virtual work on N-E", {"method": "newton_euler"}),
+              ("cylinder forces, force balance", {"method": "force_balance"}))
+
+
+def bench_actuation(sizes, repeat: int) -> list:
+    """Cylinder forces of patel2014 with the soil load against N-E inverse dynamics alone, same states, same run."""
+    model = load("patel2014")
+    rows = []
+    for n in sizes:
+        q, v, a, forces = random_states(model, n, seed=1)
+        reps = max(repeat, 200) if n == 1 else max(repeat, 20) if n <= 1000 else repeat
+        t_ne = best_time(lambda: backhoe.inverse_dynamics(model, q, v, a, method="newton_euler", tip_force=forces),
+                         reps)
+        for label, kwargs in ACTUATION:
+            t = best_time(lambda: backhoe.cylinder_forces(model, q, v, a, tip_force=forces, **kwargs), reps)
+            t_ne = min(t_ne, best_time(lambda: backhoe.inverse_dynamics(model, q, v, a, method="newton_euler",
+                                                                      tip_force=forces), reps))
+            rows.append({"robot": "patel2014", "N": n, "what": label, "us": 1e6 * t / n, "ne_us": 1e6 * t_ne / n})
+            print(f"  actuation N={n} {label}: {1e6 * t / n:.3f} us/state", file=sys.stderr)
+    for row in rows:  # the best N-E time of the whole (robot, N) run
+        row["ne_us"] = min(r["ne_us"] for r in rows if r["N"] == row["N"])
+        row["vs_ne"] = row["us"] / row["ne_us"]
+    return rows
+
+
+def actuation_markdown(rows) -> str:
+    lines = ["| robot | N | computation | µs/state | ratio to N-E inverse dynamics with the load |",
+             "|---|---:|---|---:|---:|"]
+    for n in dict.fromkeys(r["N"] for r in rows):
+        lines.append(f"| patel2014 | {n:,} | N-E inverse dynamics with the load | "
+                     f"{next(r['ne_us'] for r in rows if r['N'] == n):.3g} | 1 |")
+        lines += [f"| patel2014 | {n:,} | {r['what']} | {r['us']:.3g} | {r['vs_ne']:.3g} |"
+                  for r in rows if r["N"] == n]
+    return "\n".join(lines) + "\n"
+
+
 def machine() -> dict:
     cpu = platform.processor() or platform.machine()
     try:
@@ -207,17 +248,26 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     command = "python scripts/bench.py " + " ".join(sys.argv[1:] if argv is None else argv)
     rows = [row for name in args.robots for row in bench_robot(name, args.sizes, args.repeat)]
+    actuation = bench_actuation(args.sizes, args.repeat) if "patel2014" in args.robots else []
     if args.json:
         print(json.dumps({"machine": machine(), "methods": list(dynamics.available_methods()),
                           "command": command.strip(), "baselines": {"bare": BARE_LOOP, "user": USER_LOOP},
-                          "results": rows}, indent=2))
+                          "results": rows, "actuation": actuation}, indent=2))
     elif args.markdown:
         print(markdown(rows, command.strip()), end="")
+        if actuation:
+            print("\n" + actuation_markdown(actuation), end="")
     else:
         print(f"machine: {machine()}")
         print(table(rows), end="")
         print()
         print(growth_table(rows), end="")
+        if actuation:
+            from backhoe.reports.report import table as render
+            print()
+            print(render(["actuation, patel2014", "N", "µs/state", "N-E µs/state", "ratio to N-E"],
+                         [[r["what"], str(r["N"]), r["us"], r["ne_us"], r["vs_ne"]] for r in actuation], "{:.3g}"),
+                  end="")
     return 0
 
 

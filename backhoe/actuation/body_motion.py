@@ -36,35 +36,58 @@ class BodyMotion:
     moment: list
 
 
-def _rodrigues(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Rotations (N, 3, 3) about a unit axis by angles (N,)."""
-    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
-    return np.eye(3) + s * k + (1.0 - c) * (k @ k)
+def _cross(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Row-wise x x y of (N, 3) arrays (numpy.cross, without its per-call overhead)."""
+    return np.stack([x[:, 1] * y[:, 2] - x[:, 2] * y[:, 1],
+                     x[:, 2] * y[:, 0] - x[:, 0] * y[:, 2],
+                     x[:, 0] * y[:, 1] - x[:, 1] * y[:, 0]], axis=-1)
+
+
+def _times(rot: np.ndarray, matrix: np.ndarray) -> np.ndarray:
+    """rot @ matrix for rotations (N, 3, 3) and one (3, 3) matrix, as one matrix product."""
+    return (rot.reshape(-1, 3) @ matrix).reshape(rot.shape)
+
+
+def _apply(rot: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """rot_n @ vector_n, (N, 3, 3) and (N, 3) -> (N, 3)."""
+    return np.einsum("nij,nj->ni", rot, vectors)
+
+
+def _skew(axis: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
 
 
 def body_motion(chain, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> BodyMotion:
-    """Kinematics and inertial wrenches of the chain's bodies at states q, v, a of shape (N, nq)."""
+    """Kinematics and inertial wrenches of the chain's bodies at states q, v, a of shape (N, nq).
+
+    The joint rotation is Rodrigues' ``1 + sin(q) k + (1 - cos(q)) k²``
+    (k the skew matrix of the axis), so ``R_{i-1} R0_i Rot`` is three
+    products with constant matrices plus a weighted sum.
+    """
     n = q.shape[0]
     rot, pos = np.broadcast_to(np.eye(3), (n, 3, 3)), np.zeros((n, 3))
     omega, alpha, acc = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
     out = BodyMotion([], [], [], [], [])
     for i, (joint, body) in enumerate(zip(chain.joints, chain.bodies)):
-        offset = rot @ joint.origin[:3, 3]
-        acc = acc + np.cross(alpha, offset) + np.cross(omega, np.cross(omega, offset))
+        offset = rot.reshape(-1, 3) @ joint.origin[:3, 3]
+        offset = offset.reshape(n, 3)
+        acc = acc + _cross(alpha, offset) + _cross(omega, _cross(omega, offset))
         pos = pos + offset
-        rot = rot @ joint.origin[:3, :3] @ _rodrigues(joint.axis, q[:, i])
-        z = rot @ joint.axis
-        alpha = alpha + z * a[:, i:i + 1] + np.cross(omega, z * v[:, i:i + 1])
+        k = _skew(joint.axis)
+        fixed = _times(rot, joint.origin[:3, :3])
+        s, c = np.sin(q[:, i])[:, None, None], np.cos(q[:, i])[:, None, None]
+        rot = fixed + s * _times(fixed, k) + (1.0 - c) * _times(fixed, k @ k)
+        z = (fixed.reshape(-1, 3) @ joint.axis).reshape(n, 3)  # the axis is fixed by its own rotation
+        alpha = alpha + z * a[:, i:i + 1] + _cross(omega, z * v[:, i:i + 1])
         omega = omega + z * v[:, i:i + 1]
-        c = rot @ body.com
-        acc_com = acc + np.cross(alpha, c) + np.cross(omega, np.cross(omega, c))
-        inertia = rot @ body.inertia @ np.swapaxes(rot, -1, -2)
-        spin = np.einsum("nij,nj->ni", inertia, omega)
-        moment = np.einsum("nij,nj->ni", inertia, alpha) + np.cross(omega, spin)
+        com = (rot.reshape(-1, 3) @ body.com).reshape(n, 3)
+        acc_com = acc + _cross(alpha, com) + _cross(omega, _cross(omega, com))
+        rot_t = np.swapaxes(rot, -1, -2)
+        spin = _apply(rot, _apply(rot_t, omega) @ body.inertia.T)      # I_world w
+        moment = _apply(rot, _apply(rot_t, alpha) @ body.inertia.T) + _cross(omega, spin)
         out.rotation.append(rot)
         out.origin.append(pos)
-        out.com.append(pos + c)
+        out.com.append(pos + com)
         out.force.append(body.mass * acc_com)
         out.moment.append(moment)
     return out

@@ -75,26 +75,24 @@ def _unit(p, q):
     return dx / norm, dz / norm
 
 
-def _at(pivot, theta, point):
-    rx, rz = kinematics.rotate(theta, point)
+def _at(pivot, cs, point):
+    rx, rz = kinematics.turn(cs, point)
     return pivot[0] + rx, pivot[1] + rz
 
 
 def pin_positions(geometry, actuators, alpha, beta, gamma) -> dict:
-    """Every pin (and the COM-free points the balance needs) in the swing frame's (x, z), arrays (N,)."""
+    """Every pin, the teeth ("tip") and the joints in the swing frame's (x, z), arrays (N,)."""
     cyl, fb = actuators.cylinders, actuators.four_bar
-    t_arm, t_bucket = alpha + beta, alpha + beta + gamma
+    boom, arm = kinematics.cos_sin(alpha), kinematics.cos_sin(alpha + beta)
+    bucket = kinematics.cos_sin(alpha + beta + gamma)
     b = (np.broadcast_to(geometry.boom_pivot[0], alpha.shape), np.broadcast_to(geometry.boom_pivot[1], alpha.shape))
-    a = _at(b, alpha, geometry.arm_pivot)
-    lp = _at(a, t_arm, geometry.bucket_pivot)
+    a = _at(b, boom, geometry.arm_pivot)
+    lp = _at(a, arm, geometry.bucket_pivot)
     (hx, hz), _, _ = kinematics.four_bar_point_h(geometry, fb, gamma)
-    out = {"B": b, "A": a, "L": lp, "C": cyl["boom"].base_pin, "D": _at(b, alpha, cyl["boom"].rod_pin),
-           "E": _at(b, alpha, cyl["arm"].base_pin), "F": _at(a, t_arm, cyl["arm"].rod_pin),
-           "G": _at(a, t_arm, cyl["bucket"].base_pin), "J": _at(a, t_arm, fb.J),
-           "K": _at(lp, t_bucket, fb.K), "tip": _at(lp, t_bucket, geometry.teeth)}
-    hx_r, hz_r = kinematics.rotate(t_arm, (hx, hz))
-    out["H"] = (a[0] + hx_r, a[1] + hz_r)
-    return out
+    return {"B": b, "A": a, "L": lp, "C": cyl["boom"].base_pin, "D": _at(b, boom, cyl["boom"].rod_pin),
+            "E": _at(b, boom, cyl["arm"].base_pin), "F": _at(a, arm, cyl["arm"].rod_pin),
+            "G": _at(a, arm, cyl["bucket"].base_pin), "J": _at(a, arm, fb.J), "H": _at(a, arm, (hx, hz)),
+            "K": _at(lp, bucket, fb.K), "tip": _at(lp, bucket, geometry.teeth)}
 
 
 def _planar(rotation_t, vector):

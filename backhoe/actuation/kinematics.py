@@ -33,6 +33,7 @@ from backhoe.actuation.layout import CYLINDER_NAMES, Actuators, FourBar
 from backhoe.exceptions import ActuatorPoseError
 
 CLOSE_TOLERANCE = 1e-12  # relative: a four-bar at exactly its dead point still closes
+_CHUNK = 4096  # states per piece in the batched functions
 
 
 @dataclass(frozen=True)
@@ -61,9 +62,26 @@ def geometry_of_chain(chain) -> LinkageGeometry:
                            xz(chain.tip_origin))
 
 
+def cos_sin(theta):
+    """(cos theta, sin theta) from t = tan(theta/2): one SIMD tan instead of two slower sin/cos calls.
+
+    cos = (1 - t²)/(1 + t²), sin = 2t/(1 + t²); within a few 1e-16 of
+    ``np.cos``, ``np.sin`` (at theta = pi, t ~ 1.6e16 and the result is
+    (-1, 1.2e-16), not NaN).
+    """
+    t = np.tan(0.5 * np.asarray(theta, dtype=float))
+    u = 2.0 / (1.0 + t * t)
+    return u - 1.0, t * u
+
+
 def rotate(theta, p):
     """R(theta) p for angles (...) and a point (x, z): returns x, z arrays (...)."""
-    c, s = np.cos(theta), np.sin(theta)
+    return turn(cos_sin(theta), p)
+
+
+def turn(cs, p):
+    """R p for a rotation given as (cos, sin) arrays."""
+    c, s = cs
     return c * p[0] - s * p[1], s * p[0] + c * p[1]
 
 
@@ -71,12 +89,12 @@ def rotate(theta, p):
 # Triangles (boom, arm)
 
 
-def _triangle(theta, pivot, fixed, moving):
-    """Length and dl/dtheta of |pivot + R(theta) moving - fixed|."""
-    rx, rz = rotate(theta, moving)
-    dx, dz = pivot[0] + rx - fixed[0], pivot[1] + rz - fixed[1]
-    length = np.hypot(dx, dz)
-    return length, (dx * -rz + dz * rx) / length
+def _triangle(cs, pivot, fixed, moving):
+    """Length and dl/dtheta of |pivot + R(theta) moving - fixed|, R given as (cos, sin)."""
+    rx, rz = turn(cs, moving)
+    dx, dz = rx + (pivot[0] - fixed[0]), rz + (pivot[1] - fixed[1])
+    length = np.sqrt(dx * dx + dz * dz)
+    return length, (dz * rx - dx * rz) / length
 
 
 def triangle_pins(geometry: LinkageGeometry, actuators: Actuators, name: str):
@@ -90,23 +108,24 @@ def triangle_pins(geometry: LinkageGeometry, actuators: Actuators, name: str):
 # The bucket four-bar
 
 
-def _k_in_arm(geometry, four_bar: FourBar, gamma):
-    kx, kz = rotate(gamma, four_bar.K)
+def _k_in_arm(geometry, four_bar: FourBar, cs):
+    kx, kz = turn(cs, four_bar.K)
     return geometry.bucket_pivot[0] + kx, geometry.bucket_pivot[1] + kz, kx, kz
 
 
-def _closure(geometry, four_bar: FourBar, gamma):
-    """Distance J-K (...) and whether the links reach: |a - b| <= |JK| <= a + b."""
-    kx, kz, _, _ = _k_in_arm(geometry, four_bar, gamma)
-    dist = np.hypot(kx - four_bar.J[0], kz - four_bar.J[1])
+def _closure(geometry, four_bar: FourBar, cs):
+    """Squared distance J-K (...) and whether the links reach: |a - b| <= |JK| <= a + b."""
+    kx, kz, _, _ = _k_in_arm(geometry, four_bar, cs)
+    dx, dz = kx - four_bar.J[0], kz - four_bar.J[1]
+    dist2 = dx * dx + dz * dz
     a, b = four_bar.length_JH, four_bar.length_HK
     slack = CLOSE_TOLERANCE * (a + b)
-    return dist, (dist <= a + b + slack) & (dist >= abs(a - b) - slack)
+    return dist2, (dist2 <= (a + b + slack) ** 2) & (dist2 >= max(abs(a - b) - slack, 0.0) ** 2)
 
 
 def four_bar_closes(geometry, four_bar: FourBar, gamma) -> np.ndarray:
     """Boolean (...): can the four-bar close at bucket angles gamma?"""
-    return _closure(geometry, four_bar, np.asarray(gamma, dtype=float))[1]
+    return _closure(geometry, four_bar, cos_sin(gamma))[1]
 
 
 def four_bar_point_h(geometry, four_bar: FourBar, gamma):
@@ -120,39 +139,49 @@ def four_bar_point_h(geometry, four_bar: FourBar, gamma):
     Only valid where :func:`four_bar_closes`; elsewhere H is the nearest
     point (the links stretched or folded), never NaN.
     """
-    kx, kz, rkx, rkz = _k_in_arm(geometry, four_bar, gamma)
+    return _point_h(geometry, four_bar, cos_sin(gamma))
+
+
+def _point_h(geometry, four_bar: FourBar, cs):
+    kx, kz, rkx, rkz = _k_in_arm(geometry, four_bar, cs)
     jx, jz = four_bar.J
     dx, dz = kx - jx, kz - jz
-    dist = np.hypot(dx, dz)
+    dist2 = dx * dx + dz * dz
     a, b = four_bar.length_JH, four_bar.length_HK
-    along = (a * a - b * b + dist * dist) / (2.0 * dist)
+    inverse = 1.0 / np.sqrt(dist2)
+    along = (a * a - b * b + dist2) * (0.5 * inverse)
     across = four_bar.sign * np.sqrt(np.maximum(a * a - along * along, 0.0))
-    ux, uz = dx / dist, dz / dist
+    ux, uz = dx * inverse, dz * inverse
     hx, hz = jx + along * ux - across * uz, jz + along * uz + across * ux
     return (hx, hz), (kx, kz), (-rkz, rkx)
 
 
-def _bucket(geometry, actuators: Actuators, gamma):
-    """Length and dl/dgamma of the bucket cylinder G -> H."""
-    (hx, hz), (kx, kz), (dkx, dkz) = four_bar_point_h(geometry, actuators.four_bar, gamma)
+def _bucket(geometry, actuators: Actuators, cs):
+    """Length and dl/dgamma of the bucket cylinder G -> H, R(gamma) given as (cos, sin)."""
+    (hx, hz), (kx, kz), (dkx, dkz) = _point_h(geometry, actuators.four_bar, cs)
     jx, jz = actuators.four_bar.J
     n1x, n1z, n2x, n2z = hx - jx, hz - jz, hx - kx, hz - kz
     rate = (n2x * dkx + n2z * dkz) / (n1x * n2z - n1z * n2x)  # dH = rate * perp(n1)
     gx, gz = actuators.cylinders["bucket"].base_pin
     cx, cz = hx - gx, hz - gz
-    length = np.hypot(cx, cz)
-    return length, rate * (cx * -n1z + cz * n1x) / length
+    length = np.sqrt(cx * cx + cz * cz)
+    return length, rate * (cz * n1x - cx * n1z) / length
 
 
 def lengths_of_joint(geometry, actuators: Actuators, name: str, angles) -> np.ndarray:
     """Length (...) of cylinder ``name`` at its own joint's angles (...), m (no closure check)."""
-    return _length_and_arm(geometry, actuators, name, np.asarray(angles, dtype=float))[0]
+    return length_and_arm(geometry, actuators, name, angles)[0]
 
 
-def _length_and_arm(geometry, actuators, name, angle):
+def length_and_arm(geometry, actuators: Actuators, name: str, angles):
+    """Length (...) m and moment arm dl/dq (...) m of one cylinder at its own joint's angles (...)."""
+    return _length_and_arm(geometry, actuators, name, cos_sin(angles))
+
+
+def _length_and_arm(geometry, actuators, name, cs):
     if name == "bucket":
-        return _bucket(geometry, actuators, angle)
-    return _triangle(angle, *triangle_pins(geometry, actuators, name))
+        return _bucket(geometry, actuators, cs)
+    return _triangle(cs, *triangle_pins(geometry, actuators, name))
 
 
 # --------------------------------------------------------------------------
@@ -161,13 +190,17 @@ def _length_and_arm(geometry, actuators, name, angle):
 
 def _joint_angles(geometry, q):
     q = np.asarray(q, dtype=float)
-    return [q[..., i] for i in geometry.joint_index]
+    return [np.ascontiguousarray(q[..., i]) for i in geometry.joint_index]
 
 
-def check_closes(geometry, actuators: Actuators, q, joint_names):
-    """ActuatorPoseError naming the samples where the four-bar cannot close (q (..., nq))."""
+def check_closes(geometry, actuators: Actuators, q, joint_names, closes=None):
+    """ActuatorPoseError naming the samples where the four-bar cannot close (q (..., nq)).
+
+    ``closes`` (...) is the closure mask when the caller has it already.
+    """
     gamma = _joint_angles(geometry, q)[2]
-    closes = four_bar_closes(geometry, actuators.four_bar, gamma)
+    if closes is None:
+        closes = four_bar_closes(geometry, actuators.four_bar, gamma)
     if np.all(closes):
         return
     bad = np.argwhere(~np.atleast_1d(closes))
@@ -189,10 +222,24 @@ def lengths_and_moment_arms(geometry, actuators: Actuators, q, joint_names=("swi
 
     Raises ActuatorPoseError where the four-bar cannot close.
     """
-    check_closes(geometry, actuators, q, joint_names)
-    pairs = [_length_and_arm(geometry, actuators, name, angle)
-             for name, angle in zip(CYLINDER_NAMES, _joint_angles(geometry, q))]
-    return np.stack([p[0] for p in pairs], axis=-1), np.stack([p[1] for p in pairs], axis=-1)
+    q = np.asarray(q, dtype=float)
+    angles = np.stack([q[..., i] for i in geometry.joint_index], axis=-1).reshape(-1, 3)
+    lengths, arms = np.empty_like(angles), np.empty_like(angles)
+    closes = np.empty(angles.shape[0], dtype=bool)
+    with np.errstate(divide="ignore", invalid="ignore"):  # where the four-bar cannot close: raised below
+        for start in range(0, angles.shape[0], _CHUNK):  # cache-sized pieces: the temporaries stay in cache
+            part = slice(start, start + _CHUNK)
+            turns = [cos_sin(angles[part, k]) for k in range(3)]
+            closes[part] = _closure(geometry, actuators.four_bar, turns[2])[1]
+            for k, name in enumerate(CYLINDER_NAMES):
+                lengths[part, k], arms[part, k] = _length_and_arm(geometry, actuators, name, turns[k])
+    check_closes(geometry, actuators, q, joint_names, closes.reshape(q.shape[:-1]))
+    if not np.isfinite(arms.sum()):  # H, J and K in line: the linkage locks, dH/dgamma is infinite
+        bad = int(np.flatnonzero(~np.isfinite(arms).all(axis=-1))[0])
+        raise ActuatorPoseError("bucket", f"the four-bar is at its dead point (J, H, K in line) at flat sample "
+                                          f"{bad}, bucket = {float(angles[bad, 2]):.6g} rad",
+                                "a bucket angle away from the four-bar's dead point")
+    return lengths.reshape(q.shape[:-1] + (3,)), arms.reshape(q.shape[:-1] + (3,))
 
 
 # --------------------------------------------------------------------------
@@ -214,7 +261,7 @@ def _branches(geometry: LinkageGeometry, actuators: Actuators, references: tuple
         pivot, fixed, moving = triangle_pins(geometry, actuators, name)
         rx, rz = rotate(ref, moving)
         out[name] = float(_side(fixed[0] - pivot[0], fixed[1] - pivot[1], rx, rz)) or 1.0
-    (hx, hz), (kx, kz), _ = four_bar_point_h(geometry, actuators.four_bar, np.float64(references[2]))
+    (hx, hz), (kx, kz), _ = four_bar_point_h(geometry, actuators.four_bar, references[2])
     gx, gz = actuators.cylinders["bucket"].base_pin
     jx, jz = actuators.four_bar.J
     lx, lz = geometry.bucket_pivot

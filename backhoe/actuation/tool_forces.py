@@ -73,8 +73,8 @@ def tool_forces_of(geometry, actuators, arm_range, bucket_range, samples: int = 
     if not np.all(closes):
         raise BackhoeError(f"the bucket four-bar cannot close at bucket angles "
                            f"{gamma[~closes].min():.4g}..{gamma[~closes].max():.4g} rad of the range")
-    _, bucket_arm = kinematics._length_and_arm(geometry, actuators, "bucket", gamma)
-    _, arm_arm = kinematics._length_and_arm(geometry, actuators, "arm", beta)
+    _, bucket_arm = kinematics.length_and_arm(geometry, actuators, "bucket", gamma)
+    _, arm_arm = kinematics.length_and_arm(geometry, actuators, "arm", beta)
     teeth_x, teeth_z = kinematics.rotate(gamma, geometry.teeth)
     radius_bucket = np.hypot(*geometry.teeth)
     radius_arm = np.hypot(geometry.bucket_pivot[0] + teeth_x, geometry.bucket_pivot[1] + teeth_z)
