@@ -24,11 +24,11 @@ def _number(x):
 
 
 def _fmt(x, scale: float = 1.0, digits: str = "{:.4g}") -> str:
-    return "-" if x is None else digits.format(float(x) / scale + 0.0)  # + 0.0: no "-0"
+    return "-" if x is None else digits.format(float(x) / scale + 0.0)
 
 
 def _deg(angle: float) -> str:
-    return f"{np.degrees(angle) + 0.0:.1f}"
+    return f"{round(float(np.degrees(angle)), 1) + 0.0:.1f}"  # + 0.0: no "-0.0"
 
 
 def actuators_report(model, q, v, a, tip_force, label: str, method: str = "newton_euler") -> Report:
