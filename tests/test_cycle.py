@@ -184,7 +184,9 @@ def test_cli_table(capsys):
 
 def documented_columns(joints, methods):
     return (["t"] + [f"q_{j}" for j in joints] + [f"v_{j}" for j in joints] + [f"a_{j}" for j in joints]
-            + ["Fx", "Fy", "Fz"] + [f"tau_{m}_{j}" for m in methods for j in joints])
+            + ["Fx", "Fy", "Fz"] + [f"tau_{m}_{j}" for m in methods for j in joints]
+            + ["F_boom", "F_arm", "F_bucket"]  # the model's cylinders (the preset declares bores)
+            + [f"p_{side}_{c}" for c in ("boom", "arm", "bucket") for side in ("head", "rod")])
 
 
 def test_cli_csv_file_parses_with_documented_columns(capsys, tmp_path, model):

@@ -337,7 +337,9 @@ def cycle_report(model, methods, samples: int, plot=None, csv_path=None, progres
     result = evaluate_cycle(model, methods, samples, progress=progress)
     joints, methods = list(result.joint_names), list(result.methods)
     peaks = peak_torques(result)
-    rows = csv_rows(result)
+    from backhoe.reports import cycle_actuators
+    cylinders = cycle_actuators.cycle_actuators(model, result)  # None without actuators
+    rows = cycle_actuators.extend_rows(csv_rows(result), cylinders)
     limits = [None if j.limits is None else (j.limits.lower, j.limits.upper) for j in model.chain.joints]
     violations = result.cycle.trajectory.limit_violations(limits)
     profile = result.soil
@@ -351,7 +353,7 @@ def cycle_report(model, methods, samples: int, plot=None, csv_path=None, progres
         files["csv"] = str(csv_path)
     if plot is not None:
         from backhoe.reports.plot import cycle_figure_png
-        write_bytes_atomic(plot, cycle_figure_png(result, model.chain))
+        write_bytes_atomic(plot, cycle_figure_png(result, model.chain, actuators=cylinders))
         files["plot"] = str(plot)
     for path in files.values():
         print(f"wrote {path}", file=sys.stderr)
@@ -375,6 +377,7 @@ def cycle_report(model, methods, samples: int, plot=None, csv_path=None, progres
                      "published_tau": {"lagrange_euler": [None] + list(result.published_tau.values())}},
         "pairs": result.pairs, "max_abs_diff": result.max_abs_diff, "max_rel_diff": result.max_rel_diff,
         "csv_columns": rows[0], "files": files,
+        "cylinders": cycle_actuators.summary(cylinders, result.time),
     }
 
     text = (f"model {model.name} ({model.chain.source}): {result.cycle_title}\n"
@@ -403,6 +406,7 @@ def cycle_report(model, methods, samples: int, plot=None, csv_path=None, progres
                  f"{result.max_rel_diff:.3e} ({worst_pair}), max abs diff {result.max_abs_diff:.3e} N·m\n")
     else:
         text += "\none method: no disagreement to measure\n"
+    text += cycle_actuators.table_text(cylinders, result.time)
     return Report(data, text, rows)
 
 

@@ -94,7 +94,7 @@ def _style(index: int) -> dict:
     return _STYLES[index % len(_STYLES)]
 
 
-def cycle_figure_png(result, chain, poses: int = 6) -> bytes:
+def cycle_figure_png(result, chain, poses: int = 6, actuators=None) -> bytes:
     """A PNG of a cycle: torque vs time per joint (all methods overlaid), soil
     force, joint angles, and the arm at ``poses`` instants with the soil force arrow.
 
@@ -113,9 +113,10 @@ def cycle_figure_png(result, chain, poses: int = 6) -> bytes:
               if max(float(np.max(np.abs(result.tau[m][:, j]))) for m in methods) > 1e-9 * max(peak, 1.0)]
     idle = [j for j in range(len(joints)) if j not in moving]
 
-    fig = Figure(figsize=FIGURE_SIZE_IN, dpi=DPI)
+    extra = 0 if actuators is None else 2  # cylinder force and pressure panels
+    fig = Figure(figsize=(FIGURE_SIZE_IN[0], FIGURE_SIZE_IN[1] * (1 + 0.3 * extra)), dpi=DPI)
     FigureCanvasAgg(fig)
-    rows = len(moving) + 1
+    rows = len(moving) + 1 + extra
     grid = fig.add_gridspec(rows, 2, width_ratios=(1.25, 1.0), hspace=0.12, wspace=0.16,
                             left=0.065, right=0.985, top=0.895, bottom=0.07)
     fig.suptitle(f"{result.cycle_title}: model {result.model_name}", fontsize=13, fontweight="bold")
@@ -132,6 +133,9 @@ def cycle_figure_png(result, chain, poses: int = 6) -> bytes:
                     color="#b30000", ls="none", label="published L-E torque, Table I state")
         ax.set_ylabel(f"{joints[j]} torque\n[kN·m]")
         ax.axhline(0.0, color="#999999", lw=0.6)
+    if actuators is not None:
+        from backhoe.reports.cycle_actuators import draw_cylinder_panels
+        axes += draw_cylinder_panels(fig, grid, len(moving), axes[0] if axes else None, time, actuators)
     force_ax = fig.add_subplot(grid[rows - 1, 0], sharex=axes[0] if axes else None)
     axes.append(force_ax)
     force_ax.plot(time, np.linalg.norm(result.force, axis=-1) / 1e3, color="#8c510a", lw=1.8,

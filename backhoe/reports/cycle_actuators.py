@@ -1,0 +1,131 @@
+"""The cylinders along the digging cycle (``backhoe cycle`` on a model with actuators).
+
+Cylinder forces by virtual work on the first method's torques of the cycle,
+the pressure on the loaded side against the working pressure, the matching
+CSV columns and the panels of the cycle plot.  Nothing here recomputes the
+cycle: it reads a :class:`backhoe.motion.cycle.CycleResult`.
+
+CSV columns, appended after the torques (SI):
+
+* ``F_<cylinder>``: cylinder force, N (> 0 pushes);
+* ``p_head_<cylinder>``, ``p_rod_<cylinder>``: head and rod pressures, Pa,
+  only for cylinders declared with a bore.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from backhoe.actuation import hydraulics
+from backhoe.actuation.api import linkage, pressure_findings, stroke_findings
+from backhoe.actuation.kinematics import lengths_and_moment_arms
+from backhoe.actuation.layout import CYLINDER_NAMES
+from backhoe.actuation.virtual_work import forces_from_torques
+
+
+@dataclass
+class CycleActuators:
+    """Forces (T, 3) N; per cylinder (head, rod) pressures (T,) Pa or None, working pressure Pa or None."""
+
+    method: str
+    forces: np.ndarray
+    pressures: dict
+    working_pressure: dict
+    findings: list
+
+    @property
+    def loaded_pressure_ratio(self) -> dict:
+        """Per cylinder with a bore: the larger of p_head, p_rod over the working pressure, (T,)."""
+        return {n: np.maximum(*self.pressures[n]) / self.working_pressure[n]
+                for n in CYLINDER_NAMES if self.pressures[n] is not None}
+
+
+def cycle_actuators(model, result) -> Optional[CycleActuators]:
+    """The cylinders along a cycle result; None when the model declares no actuators."""
+    if getattr(model, "actuators", None) is None:
+        return None
+    geometry, actuators = linkage(model)
+    method = result.methods[0]
+    arms = lengths_and_moment_arms(geometry, actuators, result.q, model.joint_names)[1]
+    forces = forces_from_torques(result.tau[method], arms, geometry.joint_index)
+    pressures = {n: hydraulics.pressures(actuators.cylinders[n], forces[:, k]) for k, n in enumerate(CYLINDER_NAMES)}
+    working = {n: actuators.cylinders[n].working_pressure for n in CYLINDER_NAMES}
+    findings = stroke_findings(model, result.q) + pressure_findings(model, forces)
+    return CycleActuators(method, forces, pressures, working, findings)
+
+
+def csv_columns(act: CycleActuators) -> tuple:
+    """(header, values (T, k)) of the actuator columns."""
+    header = [f"F_{n}" for n in CYLINDER_NAMES]
+    values = [act.forces]
+    for n in CYLINDER_NAMES:
+        if act.pressures[n] is not None:
+            header += [f"p_head_{n}", f"p_rod_{n}"]
+            values.append(np.column_stack(act.pressures[n]))
+    return header, np.column_stack(values)
+
+
+def extend_rows(rows: list, act: Optional[CycleActuators]) -> list:
+    """The cycle's CSV rows with the actuator columns appended (unchanged without actuators)."""
+    if act is None:
+        return rows
+    header, values = csv_columns(act)
+    return [rows[0] + header] + [row + [float(x) for x in extra] for row, extra in zip(rows[1:], values)]
+
+
+def summary(act: Optional[CycleActuators], time) -> Optional[dict]:
+    """JSON: per cylinder the peak force (signed) and peak loaded pressure over the working pressure, with times."""
+    if act is None:
+        return None
+    ratio = act.loaded_pressure_ratio
+    out = {"method": act.method, "findings": act.findings, "cylinders": {}}
+    for k, n in enumerate(CYLINDER_NAMES):
+        i = int(np.argmax(np.abs(act.forces[:, k])))
+        entry = {"peak_force_N": float(act.forces[i, k]), "peak_force_time_s": float(time[i]),
+                 "working_pressure_Pa": act.working_pressure[n]}
+        if n in ratio:
+            j = int(np.argmax(ratio[n]))
+            entry.update(peak_pressure_over_working=float(ratio[n][j]), peak_pressure_time_s=float(time[j]))
+        out["cylinders"][n] = entry
+    return out
+
+
+def table_text(act: Optional[CycleActuators], time) -> str:
+    """Lines for the cycle's table: peak forces and pressures."""
+    if act is None:
+        return ""
+    data = summary(act, time)["cylinders"]
+    lines = [f"\ncylinders (virtual work on {act.method}): peak force, peak loaded-side pressure / working pressure"]
+    for n, e in data.items():
+        pressure = (f"{e['peak_pressure_over_working']:.2f} of {e['working_pressure_Pa'] / 1e5:g} bar at "
+                    f"{e['peak_pressure_time_s']:.2f} s" if "peak_pressure_over_working" in e else "no bore declared")
+        lines.append(f"  {n}: {e['peak_force_N'] / 1e3:.2f} kN at {e['peak_force_time_s']:.2f} s; {pressure}")
+    lines += [f"note: {line}" for line in act.findings]
+    return "\n".join(lines) + "\n"
+
+
+def draw_cylinder_panels(fig, grid, first_row: int, share, time, act: CycleActuators) -> list:
+    """Two left-column panels of the cycle plot: cylinder forces, and pressure over working pressure."""
+    colors = {"boom": "#1f78b4", "arm": "#33a02c", "bucket": "#e31a1c"}
+    force_ax = fig.add_subplot(grid[first_row, 0], sharex=share)
+    for k, n in enumerate(CYLINDER_NAMES):
+        force_ax.plot(time, act.forces[:, k] / 1e3, color=colors[n], lw=1.6, label=f"{n} cylinder")
+    force_ax.axhline(0.0, color="#999999", lw=0.6)
+    force_ax.set_ylabel("cylinder force\n[kN] (> 0 pushes)")
+    force_ax.legend(loc="lower left", fontsize=8, ncol=3, framealpha=0.9)
+    ratio_ax = fig.add_subplot(grid[first_row + 1, 0], sharex=share)
+    ratios = act.loaded_pressure_ratio
+    for n, value in ratios.items():
+        ratio_ax.plot(time, value, color=colors[n], lw=1.6, label=f"{n}")
+    ratio_ax.axhline(1.0, color="#b30000", lw=1.0, ls="--", label="working pressure")
+    ratio_ax.set_ylabel("loaded-side pressure /\nworking pressure")
+    ratio_ax.set_ylim(0.0, max(1.1, 1.05 * max((float(np.max(v)) for v in ratios.values()), default=1.0)))
+    if ratios:
+        ratio_ax.legend(loc="upper left", fontsize=8, ncol=4, framealpha=0.9)
+    else:
+        ratio_ax.text(0.5, 0.5, "no bores declared: forces only", transform=ratio_ax.transAxes, ha="center",
+                      va="center", fontsize=9, color="#555555")
+    return [force_ax, ratio_ax]

@@ -1,0 +1,52 @@
+"""``backhoe cycle`` on models with actuators: the cylinder columns, the JSON summary, the plot."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+
+import backhoe
+from backhoe.cli import main
+
+
+def _run(argv, capsys):
+    code = main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_cycle_csv_cylinder_columns_are_the_cylinder_forces(tmp_path, capsys):
+    path = tmp_path / "cycle.csv"
+    code, out, err = _run(["cycle", "--samples", "40", "--methods", "newton_euler", "--csv", str(path),
+                           "--format", "json"], capsys)
+    assert code == 0, err
+    with open(path, newline="") as stream:
+        rows = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(stream)]
+    bh = backhoe.load_model("patel2014")
+    q = np.array([[r[f"q_{j}"] for j in bh.joint_names] for r in rows])
+    v = np.array([[r[f"v_{j}"] for j in bh.joint_names] for r in rows])
+    a = np.array([[r[f"a_{j}"] for j in bh.joint_names] for r in rows])
+    force = np.array([[r["Fx"], r["Fy"], r["Fz"]] for r in rows])
+    expected = backhoe.cylinder_forces(bh, q, v, a, tip_force=force, method="force_balance")
+    got = np.array([[r["F_boom"], r["F_arm"], r["F_bucket"]] for r in rows])
+    np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-9 * np.max(np.abs(expected)))
+    area_rod = np.pi * (0.075 ** 2 - 0.040 ** 2) / 4
+    pulling = got[:, 0] < 0
+    np.testing.assert_allclose([r["p_rod_boom"] for r in rows if r["F_boom"] < 0], -got[pulling, 0] / area_rod)
+    summary = json.loads(out)["cylinders"]
+    assert summary["method"] == "newton_euler" and summary["findings"] == []
+    assert summary["cylinders"]["boom"]["peak_pressure_over_working"] < 1.0
+
+
+def test_cycle_of_a_boreless_machine_has_forces_only(tmp_path, capsys):
+    path, png = tmp_path / "cycle.csv", tmp_path / "cycle.png"
+    code, out, err = _run(["cycle", "--preset", "exactmpc", "--samples", "30", "--methods", "newton_euler",
+                           "--csv", str(path), "--plot", str(png)], capsys)
+    assert code == 0, err
+    header = path.read_text(encoding="utf-8").splitlines()[0].split(",")
+    assert header[-3:] == ["F_boom", "F_arm", "F_bucket"] and not any(h.startswith("p_") for h in header)
+    assert "no bore declared" in out
+    assert "boom cylinder out of stroke" in out  # the paper's cycle lowers the boom below exactmpc's limit
+    assert png.read_bytes()[:4] == b"\x89PNG"
