@@ -17,7 +17,7 @@ from backhoe import api
 from backhoe.actuation import hydraulics, kinematics
 from backhoe.actuation.force_balance import force_balance
 from backhoe.actuation.layout import CYLINDER_NAMES, STROKE_TOLERANCE
-from backhoe.actuation.virtual_work import forces_from_torques
+from backhoe.actuation.virtual_work import check_dead_points, forces_from_torques
 from backhoe.exceptions import NoActuatorsError, StateError, UnknownNameError
 
 FORCE_BALANCE = "force_balance"
@@ -90,8 +90,8 @@ def cylinder_forces(model, q, v, a, tip_force=None, method: str = "newton_euler"
     batch, (q, v, a) = _states(model, q=q, v=v, a=a)
     force = _tip_force(tip_force, batch)
     geometry, actuators = linkage(model)
-    if method == FORCE_BALANCE:
-        kinematics.check_closes(geometry, actuators, q, model.joint_names)
+    if method == FORCE_BALANCE:  # the geometry check only: poses where the linkage closes and can hold
+        check_dead_points(_lengths_and_arms(model, q)[1])
         return force_balance(model.chain, geometry, actuators, q, v, a, force).forces
     from backhoe import dynamics
     if method not in dynamics.METHODS:

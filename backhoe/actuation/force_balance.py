@@ -164,23 +164,24 @@ def _dynamics(chain, q, v, a, tip_force):
     return {"bodies": bodies, "soil": soil, "rotation": motion.rotation[0]}
 
 
-def _solve(m, rhs, gamma):
+def _solve(m, rhs, first: int):
+    """Solve the stacked systems; ``first`` is the index of the chunk's first state (for the message)."""
     try:
         return np.linalg.solve(m, rhs[..., None])[..., 0]
     except np.linalg.LinAlgError:
-        singular = np.abs(np.linalg.det(m)) < 1e-300
-        where = np.flatnonzero(singular)[:5]
-        raise ActuatorPoseError("linkage", "the force balance has no unique solution (a cylinder or link at a "
-                                f"dead point) at chunk samples {where.tolist()}",
+        cond = np.linalg.cond(m)
+        where = (first + np.flatnonzero(~np.isfinite(cond) | (cond > 1e15))[:5]).tolist()
+        raise ActuatorPoseError("linkage", f"the force balance has no unique solution at (flat) samples {where}: "
+                                "a cylinder or link at a dead point",
                                 "poses where every cylinder has a non-zero moment arm") from None
 
 
-def _chunk(chain, geometry, actuators, q, v, a, tip_force):
+def _chunk(chain, geometry, actuators, q, v, a, tip_force, first: int = 0):
     idx = geometry.joint_index
     p = pin_positions(geometry, actuators, q[:, idx[0]], q[:, idx[1]], q[:, idx[2]])
     dyn = _dynamics(chain, q, v, a, tip_force)
     m, rhs, units = _assemble(p, dyn)
-    x = _solve(m, rhs, q[:, idx[2]])
+    x = _solve(m, rhs, first)
     u1, u2, u3, ujh, uhk = units
     planar = {"boom_joint_B": (x[:, 0], x[:, 1]), "arm_joint_A": (x[:, 3], x[:, 4]),
               "bucket_joint_L": (x[:, 6], x[:, 7]),
@@ -211,7 +212,7 @@ def force_balance(chain, geometry, actuators, q, v, a, tip_force=None) -> Balanc
     for start in range(0, n, _CHUNK):
         part = slice(start, start + _CHUNK)
         f, p = _chunk(chain, geometry, actuators, *(x[part] for x in flat),
-                      None if force is None else force[part])
+                      None if force is None else force[part], start)
         forces[part] = f
         for name in PIN_NAMES:
             pins[name][part] = p[name]

@@ -18,12 +18,17 @@ MIN_MOMENT_ARM = 1e-9  # m: below this a cylinder is at a dead point and cannot 
 
 def forces_from_torques(tau, moment_arms, joint_index) -> np.ndarray:
     """Cylinder forces (..., 3), N, from joint torques (..., nq), N·m, and moment arms (..., 3), m."""
-    tau = np.asarray(tau, dtype=float)[..., list(joint_index)]
+    check_dead_points(moment_arms)
+    return np.asarray(tau, dtype=float)[..., list(joint_index)] / moment_arms
+
+
+def check_dead_points(moment_arms) -> None:
+    """ActuatorPoseError where a cylinder's moment arm (..., 3) vanishes: no finite force holds its joint there."""
     small = np.abs(moment_arms) < MIN_MOMENT_ARM
     if np.any(small):
-        where = np.argwhere(small)[0]
-        raise ActuatorPoseError(("boom", "arm", "bucket")[int(where[-1])],
-                                f"moment arm {float(moment_arms[tuple(where)]):.3g} m at sample "
-                                f"{tuple(int(k) for k in where[:-1])} (a dead point)",
+        where = tuple(int(k) for k in np.argwhere(small)[0])
+        batch = where[:-1]
+        sample = "" if not batch else f" at sample {batch[0] if len(batch) == 1 else batch}"
+        raise ActuatorPoseError(("boom", "arm", "bucket")[where[-1]],
+                                f"moment arm {float(np.asarray(moment_arms)[where]):.3g} m{sample} (a dead point)",
                                 f"a moment arm of at least {MIN_MOMENT_ARM} m")
-    return tau / moment_arms

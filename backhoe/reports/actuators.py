@@ -99,7 +99,8 @@ def toolforces_report(model, samples: int, plot=None) -> Report:
     text += table(["tool force", "max [kN]", "at arm [deg]", "at bucket [deg]"],
                   [["bucket cylinder (breakout)", f"{result.bucket_max / 1e3:.3f}", "any",
                     _deg(result.bucket_max_angle)],
-                   ["arm cylinder", f"{result.arm_max / 1e3:.3f}", _deg(result.arm_max_angles[0]), _deg(result.arm_max_angles[1])],
+                   ["arm cylinder", f"{result.arm_max / 1e3:.3f}", _deg(result.arm_max_angles[0]),
+                    _deg(result.arm_max_angles[1])],
                    ["arm cylinder, largest tip radius", f"{result.arm_max_full_radius / 1e3:.3f}",
                     _deg(result.arm_max_full_radius_angles[0]), _deg(result.arm_max_full_radius_angles[1])]])
     if paper:
