@@ -152,13 +152,15 @@ def test_a_length_no_pose_has_is_named():
 
 def test_a_dead_point_is_an_error_not_an_infinity():
     bh = backhoe.load_model("patel2014")
-    geometry_free = params.to_dict(params.preset("patel2014"))
-    del geometry_free["actuators"]
     # the boom cylinder C -> D is at a dead point when D, B and C line up: find that angle and ask there
     c, d = np.array([0.855 - 0.2, -0.44 - 0.4]), np.array([0.255, 0.12])
     dead = np.arctan2(c[1], c[0]) - np.arctan2(d[1], d[0]) + np.pi
-    with pytest.raises(ActuatorPoseError, match=r"boom cylinder: moment arm .* \(a dead point\)"):
-        backhoe.cylinder_forces(bh, [0.0, dead, -1.5, -0.5], np.zeros(4), np.zeros(4))
+    for method in ("newton_euler", "force_balance"):
+        with pytest.raises(ActuatorPoseError, match=r"boom cylinder: moment arm .* m \(a dead point\)"):
+            backhoe.cylinder_forces(bh, [0.0, dead, -1.5, -0.5], np.zeros(4), np.zeros(4), method=method)
+    q = np.array([[0.0, 0.3, -1.5, -0.5], [0.0, dead, -1.5, -0.5]])
+    with pytest.raises(ActuatorPoseError, match=r"moment arm .* m at sample 1 \(a dead point\)"):
+        backhoe.cylinder_forces(bh, q, q * 0, q * 0, method="force_balance")
 
 
 @pytest.mark.parametrize("call", [
