@@ -142,7 +142,7 @@ def four_bar_point_h(geometry, four_bar: FourBar, gamma):
     return _point_h(geometry, four_bar, cos_sin(gamma))
 
 
-def _point_h(geometry, four_bar: FourBar, cs):
+def _point_h(geometry, four_bar: FourBar, cs, with_closure: bool = False):
     kx, kz, rkx, rkz = _k_in_arm(geometry, four_bar, cs)
     jx, jz = four_bar.J
     dx, dz = kx - jx, kz - jz
@@ -150,21 +150,26 @@ def _point_h(geometry, four_bar: FourBar, cs):
     a, b = four_bar.length_JH, four_bar.length_HK
     inverse = 1.0 / np.sqrt(dist2)
     along = (a * a - b * b + dist2) * (0.5 * inverse)
-    across = four_bar.sign * np.sqrt(np.maximum(a * a - along * along, 0.0))
+    reach = a * a - along * along  # >= 0 exactly where the links meet: |a - b| <= |JK| <= a + b
+    across = four_bar.sign * np.sqrt(np.maximum(reach, 0.0))
     ux, uz = dx * inverse, dz * inverse
     hx, hz = jx + along * ux - across * uz, jz + along * uz + across * ux
+    if with_closure:
+        return (hx, hz), (kx, kz), (-rkz, rkx), reach >= -2.0 * CLOSE_TOLERANCE * a * a
     return (hx, hz), (kx, kz), (-rkz, rkx)
 
 
-def _bucket(geometry, actuators: Actuators, cs):
-    """Length and dl/dgamma of the bucket cylinder G -> H, R(gamma) given as (cos, sin)."""
-    (hx, hz), (kx, kz), (dkx, dkz) = _point_h(geometry, actuators.four_bar, cs)
+def _bucket(geometry, actuators: Actuators, cs, with_closure: bool = False):
+    """Length and dl/dgamma of the bucket cylinder G -> H, R(gamma) given as (cos, sin) (and the closure mask)."""
+    (hx, hz), (kx, kz), (dkx, dkz), closes = _point_h(geometry, actuators.four_bar, cs, with_closure=True)
     jx, jz = actuators.four_bar.J
     n1x, n1z, n2x, n2z = hx - jx, hz - jz, hx - kx, hz - kz
     rate = (n2x * dkx + n2z * dkz) / (n1x * n2z - n1z * n2x)  # dH = rate * perp(n1)
     gx, gz = actuators.cylinders["bucket"].base_pin
     cx, cz = hx - gx, hz - gz
     length = np.sqrt(cx * cx + cz * cz)
+    if with_closure:
+        return length, rate * (cz * n1x - cx * n1z) / length, closes
     return length, rate * (cz * n1x - cx * n1z) / length
 
 
@@ -229,10 +234,11 @@ def lengths_and_moment_arms(geometry, actuators: Actuators, q, joint_names=("swi
     with np.errstate(divide="ignore", invalid="ignore"):  # where the four-bar cannot close: raised below
         for start in range(0, angles.shape[0], _CHUNK):  # cache-sized pieces: the temporaries stay in cache
             part = slice(start, start + _CHUNK)
-            turns = [cos_sin(angles[part, k]) for k in range(3)]
-            closes[part] = _closure(geometry, actuators.four_bar, turns[2])[1]
-            for k, name in enumerate(CYLINDER_NAMES):
-                lengths[part, k], arms[part, k] = _length_and_arm(geometry, actuators, name, turns[k])
+            for k, name in enumerate(CYLINDER_NAMES[:2]):
+                lengths[part, k], arms[part, k] = _triangle(cos_sin(angles[part, k]),
+                                                            *triangle_pins(geometry, actuators, name))
+            lengths[part, 2], arms[part, 2], closes[part] = _bucket(geometry, actuators, cos_sin(angles[part, 2]),
+                                                                    with_closure=True)
     check_closes(geometry, actuators, q, joint_names, closes.reshape(q.shape[:-1]))
     if not np.isfinite(arms.sum()):  # H, J and K in line: the linkage locks, dH/dgamma is infinite
         bad = int(np.flatnonzero(~np.isfinite(arms).all(axis=-1))[0])
