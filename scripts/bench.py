@@ -137,23 +137,28 @@ ACTUATION = (("cylinder forces, virtual work on N-E", {"method": "newton_euler"}
 
 
 def bench_actuation(sizes, repeat: int) -> list:
-    """Cylinder forces of patel2014 with the soil load against N-E inverse dynamics alone, same states, same run."""
+    """Cylinder forces of patel2014 with the soil load against N-E inverse dynamics alone, same states, same run.
+
+    The three are timed in turns, one call each per round, best of the rounds: a busy moment of the
+    machine then hits all three alike instead of one of them.
+    """
     model = load("patel2014")
     rows = []
     for n in sizes:
         q, v, a, forces = random_states(model, n, seed=1)
-        reps = max(repeat, 200) if n == 1 else max(repeat, 20) if n <= 1000 else repeat
-        t_ne = best_time(lambda: backhoe.inverse_dynamics(model, q, v, a, method="newton_euler", tip_force=forces),
-                         reps)
+        rounds = max(repeat, 200) if n == 1 else max(repeat, 20) if n <= 1000 else 3 * repeat
+        calls = {"N-E": lambda: backhoe.inverse_dynamics(model, q, v, a, method="newton_euler", tip_force=forces)}
         for label, kwargs in ACTUATION:
-            t = best_time(lambda: backhoe.cylinder_forces(model, q, v, a, tip_force=forces, **kwargs), reps)
-            t_ne = min(t_ne, best_time(lambda: backhoe.inverse_dynamics(model, q, v, a, method="newton_euler",
-                                                                      tip_force=forces), reps))
-            rows.append({"robot": "patel2014", "N": n, "what": label, "us": 1e6 * t / n, "ne_us": 1e6 * t_ne / n})
-            print(f"  actuation N={n} {label}: {1e6 * t / n:.3f} us/state", file=sys.stderr)
-    for row in rows:  # the best N-E time of the whole (robot, N) run
-        row["ne_us"] = min(r["ne_us"] for r in rows if r["N"] == row["N"])
-        row["vs_ne"] = row["us"] / row["ne_us"]
+            calls[label] = (lambda kw: lambda: backhoe.cylinder_forces(model, q, v, a, tip_force=forces, **kw))(kwargs)
+        best = {label: float("inf") for label in calls}
+        for _ in range(rounds):
+            for label, call in calls.items():
+                best[label] = min(best[label], best_time(call, 1))
+        for label, _ in ACTUATION:
+            rows.append({"robot": "patel2014", "N": n, "what": label, "us": 1e6 * best[label] / n,
+                         "ne_us": 1e6 * best["N-E"] / n, "vs_ne": best[label] / best["N-E"]})
+            print(f"  actuation N={n} {label}: {1e6 * best[label] / n:.3f} us/state "
+                  f"({best[label] / best['N-E']:.2f} x N-E)", file=sys.stderr)
     return rows
 
 
