@@ -313,3 +313,68 @@ def test_four_bar_closure_rule_matches_the_triangle_inequality():
     kx = 1.05 + np.cos(gamma) * -0.014 - np.sin(gamma) * 0.164
     kz = np.sin(gamma) * -0.014 + np.cos(gamma) * 0.164
     assert np.array_equal(closes, np.hypot(kx - 0.88, kz) <= 0.48)
+
+
+# --------------------------------------------------------------------------
+# Other machines: perturbed layouts and links, and the pin loads against Pinocchio
+
+
+def _other_machine(seed: int):
+    """patel2014 with its links, boom foot and every pin moved by up to a few cm, strokes opened wide."""
+    from backhoe.model import params
+    rng = np.random.default_rng(seed)
+    data = params.to_dict(params.preset("patel2014"))
+    data["boom_foot"] = [x + rng.uniform(-0.05, 0.05) for x in data["boom_foot"]]
+    for name in ("boom", "arm", "bucket"):
+        data["links"][name]["length"] *= rng.uniform(0.95, 1.05)
+    act = data["actuators"]
+    for cylinder in act["cylinders"].values():
+        for key in ("base_pin", "rod_pin"):
+            if key in cylinder:
+                cylinder[key] = [x + rng.uniform(-0.02, 0.02) for x in cylinder[key]]
+        cylinder.update(retracted_length=0.05, extended_length=5.0)
+    act["four_bar"]["J"] = [act["four_bar"]["J"][0] + data["links"]["arm"]["length"] - 0.72296,
+                            act["four_bar"]["J"][1]]
+    return backhoe.load_model(params=params.from_dict(data))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_other_machines_agree_both_ways_and_with_finite_differences(seed):
+    bh = _other_machine(seed)
+    q, v, a, force = random_states(bh, 200, seed=seed)
+    by_work = backhoe.cylinder_forces(bh, q, v, a, force, method="newton_euler")
+    by_balance = backhoe.cylinder_forces(bh, q, v, a, force, method="force_balance")
+    assert _rel(by_work, by_balance) <= 1e-9
+    h, arms = 1e-6, backhoe.cylinder_moment_arms(bh, q)
+    for k in range(3):
+        step = np.zeros(4)
+        step[k + 1] = h
+        central = (backhoe.cylinder_lengths(bh, q + step)[:, k] - backhoe.cylinder_lengths(bh, q - step)[:, k]) / (2 * h)
+        np.testing.assert_allclose(arms[:, k], central, rtol=1e-7, atol=1e-9)
+    np.testing.assert_allclose(backhoe.joint_angles_from_lengths(bh, backhoe.cylinder_lengths(bh, q)), q[:, 1:],
+                               atol=1e-9)
+
+
+def test_pin_loads_at_the_boom_balance_pinocchios_subtree_momentum():
+    """The boom foot B and the boom cylinder's rod pin D carry everything above them: in the boom plane,
+    R_B + F_D = M a_com - M g - F_soil of the subtree boom + arm + bucket, with M and a_com from
+    Pinocchio's centerOfMass (subtree masses and COM accelerations), which shares nothing with the balance
+    (the boom's own equations decide R_B alone, so the agreement of the cylinder forces does not test them)."""
+    import pinocchio as pin
+    bh = backhoe.load_model("patel2014")
+    q, v, a, force = random_states(bh, 30, seed=17)
+    state = backhoe.actuator_state(bh, q, v, a, force)
+    model = pin.buildModelFromXML(bh.urdf_xml)
+    data = model.createData()
+    boom = model.getJointId("boom")
+    for k in range(len(q)):
+        pin.centerOfMass(model, data, q[k], v[k], a[k], True)
+        mass = data.mass[boom]
+        acom = data.oMi[boom].rotation @ data.acom[boom]  # a subtree's acom is in its joint's frame
+        net = mass * acom - mass * np.array([0.0, 0.0, -9.81]) - force[k]
+        swing = pin.exp3(np.array([0.0, 0.0, q[k, 0]]))  # world <- swing frame
+        planar = swing.T @ net
+        carried = swing.T @ (state.pins["boom_joint_B"][k] + state.pins["boom_cylinder_rod_D"][k])
+        scale = np.max(np.abs(planar))
+        assert abs(carried[0] - planar[0]) <= 1e-9 * scale and abs(carried[2] - planar[2]) <= 1e-9 * scale
+        assert abs(carried[1]) <= 1e-12 * scale  # the out-of-plane part is left to the pins' bending (stated approximation)
