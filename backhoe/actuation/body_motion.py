@@ -48,9 +48,9 @@ def _times(rot: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     return (rot.reshape(-1, 3) @ matrix).reshape(rot.shape)
 
 
-def _apply(rot: np.ndarray, vectors: np.ndarray) -> np.ndarray:
-    """rot_n @ vector_n, (N, 3, 3) and (N, 3) -> (N, 3)."""
-    return np.einsum("nij,nj->ni", rot, vectors)
+def apply_rotation(rot: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """rot_n @ vector_n, (N, 3, 3) and (N, 3) -> (N, 3) (three column products: cheaper than einsum)."""
+    return rot[:, :, 0] * vectors[:, 0:1] + rot[:, :, 1] * vectors[:, 1:2] + rot[:, :, 2] * vectors[:, 2:3]
 
 
 def _skew(axis: np.ndarray) -> np.ndarray:
@@ -83,8 +83,8 @@ def body_motion(chain, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> BodyMotio
         com = (rot.reshape(-1, 3) @ body.com).reshape(n, 3)
         acc_com = acc + _cross(alpha, com) + _cross(omega, _cross(omega, com))
         rot_t = np.swapaxes(rot, -1, -2)
-        spin = _apply(rot, _apply(rot_t, omega) @ body.inertia.T)      # I_world w
-        moment = _apply(rot, _apply(rot_t, alpha) @ body.inertia.T) + _cross(omega, spin)
+        spin = apply_rotation(rot, apply_rotation(rot_t, omega) @ body.inertia.T)      # I_world w
+        moment = apply_rotation(rot, apply_rotation(rot_t, alpha) @ body.inertia.T) + _cross(omega, spin)
         out.rotation.append(rot)
         out.origin.append(pos)
         out.com.append(pos + com)

@@ -95,12 +95,6 @@ def pin_positions(geometry, actuators, alpha, beta, gamma) -> dict:
             "K": _at(lp, bucket, fb.K), "tip": _at(lp, bucket, geometry.teeth)}
 
 
-def _planar(rotation_t, vector):
-    """World vectors (N, 3) -> swing-frame (x, z) pair and y."""
-    local = np.einsum("nij,nj->ni", rotation_t, vector)
-    return (local[:, 0], local[:, 2]), local[:, 1]
-
-
 def _assemble(p, dyn):
     """The stacked systems A (N, 11, 11) and right-hand sides b (N, 11)."""
     n = p["B"][0].shape[0]
@@ -149,19 +143,21 @@ def _assemble(p, dyn):
 
 
 def _dynamics(chain, q, v, a, tip_force):
-    """Per body (boom, arm, bucket): (m a - m g) planar, COM planar, inertial moment about y; soil planar."""
+    """Per body (boom, arm, bucket): (m a - m g) planar, COM planar, inertial moment about y; soil planar.
+
+    "Planar" is the swing frame's (x, z); every world vector of a state is
+    turned into that frame by one stacked product with its rotation.
+    """
     motion = body_motion(chain, q, v, a)
-    rt = np.swapaxes(motion.rotation[0], -1, -2)  # world -> swing frame
     base = motion.origin[0]
-    bodies = []
+    world = []
     for i in (1, 2, 3):
-        mass = chain.bodies[i].mass
-        net, _ = _planar(rt, motion.force[i] - mass * chain.gravity)
-        com, _ = _planar(rt, motion.com[i] - base)
-        _, moment_y = _planar(rt, motion.moment[i])
-        bodies.append((net, com, moment_y))
-    soil = (np.zeros(q.shape[0]), np.zeros(q.shape[0])) if tip_force is None else _planar(rt, tip_force)[0]
-    return {"bodies": bodies, "soil": soil, "rotation": motion.rotation[0]}
+        world += [motion.force[i] - chain.bodies[i].mass * chain.gravity, motion.com[i] - base, motion.moment[i]]
+    world.append(np.zeros_like(base) if tip_force is None else tip_force)
+    local = np.matmul(np.stack(world, axis=1), motion.rotation[0])  # rows v^T R = (R^T v)^T
+    bodies = [((local[:, j, 0], local[:, j, 2]), (local[:, j + 1, 0], local[:, j + 1, 2]), local[:, j + 2, 1])
+              for j in (0, 3, 6)]
+    return {"bodies": bodies, "soil": (local[:, 9, 0], local[:, 9, 2]), "rotation": motion.rotation[0]}
 
 
 def _solve(m, rhs, first: int):
@@ -193,13 +189,11 @@ def _chunk(chain, geometry, actuators, q, v, a, tip_force, first: int = 0):
               "linkage_H": (x[:, 8] * u3[0], x[:, 8] * u3[1]),
               "side_link_J": (-x[:, 9] * ujh[0], -x[:, 9] * ujh[1]),
               "h_link_K": (-x[:, 10] * uhk[0], -x[:, 10] * uhk[1])}
-    rot = dyn["rotation"]
-    pins = {}
-    for name in PIN_NAMES:
-        fx, fz = planar[name]
-        local = np.stack([fx, np.zeros_like(fx), fz], axis=-1)
-        pins[name] = np.einsum("nij,nj->ni", rot, local)
-    return x[:, [2, 5, 8]], pins
+    local = np.zeros((x.shape[0], len(PIN_NAMES), 3))
+    for k, name in enumerate(PIN_NAMES):
+        local[:, k, 0], local[:, k, 2] = planar[name]
+    world = np.matmul(local, np.swapaxes(dyn["rotation"], -1, -2))  # rows (R f)^T = f^T R^T
+    return x[:, [2, 5, 8]], {name: world[:, k] for k, name in enumerate(PIN_NAMES)}
 
 
 def force_balance(chain, geometry, actuators, q, v, a, tip_force=None) -> BalanceResult:
