@@ -50,3 +50,24 @@ def test_cycle_of_a_boreless_machine_has_forces_only(tmp_path, capsys):
     assert "no bore declared" in out
     assert "boom cylinder out of stroke" in out  # the paper's cycle lowers the boom below exactmpc's limit
     assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_a_cycle_pose_the_linkage_cannot_take_is_a_note_not_a_crash():
+    """Along a cycle the torques stand even where the four-bar cannot close; the cylinders say why they are missing."""
+    from types import SimpleNamespace
+
+    from backhoe.model import params
+    from backhoe.reports import cycle_actuators
+    data = params.to_dict(params.preset("exactmpc"))
+    data["actuators"]["four_bar"]["length_HK"] = 0.22  # cannot close at bucket angles 1.38..1.60 rad
+    data["actuators"]["cylinders"]["bucket"].update(retracted_length=0.80, extended_length=1.30)
+    bh = backhoe.load_model(params=params.from_dict(data))
+    q = np.zeros((3, 4))
+    q[:, 3] = [0.0, 1.5, 0.2]
+    result = SimpleNamespace(methods=("newton_euler",), q=q, tau={"newton_euler": np.ones((3, 4))})
+    act = cycle_actuators.cycle_actuators(bh, result)
+    assert isinstance(act, str) and "sample 1: bucket = 1.5 rad" in act
+    assert cycle_actuators.extend_rows([["t"], [0.0]], act) == [["t"], [0.0]]
+    assert cycle_actuators.summary(act, np.zeros(3)) == {"error": act}
+    assert "cylinders not evaluated along the cycle" in cycle_actuators.table_text(act, np.zeros(3))
+    assert cycle_actuators.plottable(act) is None

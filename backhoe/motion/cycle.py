@@ -353,7 +353,7 @@ def cycle_report(model, methods, samples: int, plot=None, csv_path=None, progres
         files["csv"] = str(csv_path)
     if plot is not None:
         from backhoe.reports.plot import cycle_figure_png
-        write_bytes_atomic(plot, cycle_figure_png(result, model.chain, actuators=cylinders))
+        write_bytes_atomic(plot, cycle_figure_png(result, model.chain, actuators=cycle_actuators.plottable(cylinders)))
         files["plot"] = str(plot)
     for path in files.values():
         print(f"wrote {path}", file=sys.stderr)

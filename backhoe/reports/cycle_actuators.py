@@ -24,6 +24,7 @@ from backhoe.actuation.api import linkage, pressure_findings, stroke_findings
 from backhoe.actuation.kinematics import lengths_and_moment_arms
 from backhoe.actuation.layout import CYLINDER_NAMES
 from backhoe.actuation.virtual_work import forces_from_torques
+from backhoe.exceptions import ActuatorPoseError
 
 
 @dataclass
@@ -43,14 +44,18 @@ class CycleActuators:
                 for n in CYLINDER_NAMES if self.pressures[n] is not None}
 
 
-def cycle_actuators(model, result) -> Optional[CycleActuators]:
-    """The cylinders along a cycle result; None when the model declares no actuators."""
+def cycle_actuators(model, result):
+    """The cylinders along a cycle result: CycleActuators; None when the model declares no actuators;
+    the error's text (str) when the linkage cannot take some pose of the cycle (the torques still stand)."""
     if getattr(model, "actuators", None) is None:
         return None
     geometry, actuators = linkage(model)
     method = result.methods[0]
-    arms = lengths_and_moment_arms(geometry, actuators, result.q, model.joint_names)[1]
-    forces = forces_from_torques(result.tau[method], arms, geometry.joint_index)
+    try:
+        arms = lengths_and_moment_arms(geometry, actuators, result.q, model.joint_names)[1]
+        forces = forces_from_torques(result.tau[method], arms, geometry.joint_index)
+    except ActuatorPoseError as exc:
+        return str(exc)
     pressures = {n: hydraulics.pressures(actuators.cylinders[n], forces[:, k]) for k, n in enumerate(CYLINDER_NAMES)}
     working = {n: actuators.cylinders[n].working_pressure for n in CYLINDER_NAMES}
     findings = stroke_findings(model, result.q) + pressure_findings(model, forces)
@@ -68,18 +73,18 @@ def csv_columns(act: CycleActuators) -> tuple:
     return header, np.column_stack(values)
 
 
-def extend_rows(rows: list, act: Optional[CycleActuators]) -> list:
-    """The cycle's CSV rows with the actuator columns appended (unchanged without actuators)."""
-    if act is None:
+def extend_rows(rows: list, act) -> list:
+    """The cycle's CSV rows with the actuator columns appended (unchanged without them)."""
+    if not isinstance(act, CycleActuators):
         return rows
     header, values = csv_columns(act)
     return [rows[0] + header] + [row + [float(x) for x in extra] for row, extra in zip(rows[1:], values)]
 
 
-def summary(act: Optional[CycleActuators], time) -> Optional[dict]:
+def summary(act, time) -> Optional[dict]:
     """JSON: per cylinder the peak force (signed) and peak loaded pressure over the working pressure, with times."""
-    if act is None:
-        return None
+    if not isinstance(act, CycleActuators):
+        return None if act is None else {"error": act}
     ratio = act.loaded_pressure_ratio
     out = {"method": act.method, "findings": act.findings, "cylinders": {}}
     for k, n in enumerate(CYLINDER_NAMES):
@@ -93,10 +98,10 @@ def summary(act: Optional[CycleActuators], time) -> Optional[dict]:
     return out
 
 
-def table_text(act: Optional[CycleActuators], time) -> str:
+def table_text(act, time) -> str:
     """Lines for the cycle's table: peak forces and pressures."""
-    if act is None:
-        return ""
+    if not isinstance(act, CycleActuators):
+        return "" if act is None else f"\nnote: cylinders not evaluated along the cycle: {act}\n"
     data = summary(act, time)["cylinders"]
     lines = [f"\ncylinders (virtual work on {act.method}): peak force, peak loaded-side pressure / working pressure"]
     for n, e in data.items():
@@ -105,6 +110,11 @@ def table_text(act: Optional[CycleActuators], time) -> str:
         lines.append(f"  {n}: {e['peak_force_N'] / 1e3:.2f} kN at {e['peak_force_time_s']:.2f} s; {pressure}")
     lines += [f"note: {line}" for line in act.findings]
     return "\n".join(lines) + "\n"
+
+
+def plottable(act) -> Optional[CycleActuators]:
+    """What the cycle plot draws: the cylinders, or nothing."""
+    return act if isinstance(act, CycleActuators) else None
 
 
 def draw_cylinder_panels(fig, grid, first_row: int, share, time, act: CycleActuators) -> list:
