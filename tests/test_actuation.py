@@ -12,7 +12,7 @@ import backhoe
 from backhoe.actuation import kinematics
 from backhoe.actuation.api import linkage
 from backhoe.actuation.tool_forces import tool_forces_of
-from backhoe.reports.compare import random_states
+from backhoe.sampling import random_states
 
 PRESETS = ("patel2014", "patel2014-literal", "exactmpc")
 

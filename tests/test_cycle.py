@@ -14,6 +14,7 @@ import pytest
 import backhoe
 from backhoe.motion import cycle as cy
 from backhoe.cli import main
+from backhoe.progress import Progress
 from backhoe.reports.compare import compare_report, default_methods
 from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
 from backhoe.soil import PAPER_LOAD
@@ -29,7 +30,7 @@ def model():
 
 @pytest.fixture(scope="module")
 def result(model):
-    return cy.evaluate_cycle(model, default_methods(model), SAMPLES, progress=cy.Progress(enabled=False))
+    return cy.evaluate_cycle(model, default_methods(model), SAMPLES, progress=Progress(enabled=False))
 
 
 def run(capsys, *argv):
@@ -130,9 +131,9 @@ class _Terminal(io.StringIO):
 
 def test_progress_only_on_a_terminal(model):
     quiet, loud = io.StringIO(), _Terminal()
-    cy.Progress(quiet)("working")
+    Progress(quiet)("working")
     assert quiet.getvalue() == ""
-    progress = cy.Progress(loud)
+    progress = Progress(loud)
     cy.evaluate_cycle(model, ["newton_euler"], 1200, progress=progress)
     assert "cycle: newton_euler (1/1)" in loud.getvalue()
     assert loud.getvalue().endswith("\r\x1b[K")  # the status line is cleared at the end
@@ -212,11 +213,13 @@ def test_cli_csv_file_parses_with_documented_columns(capsys, tmp_path, model):
     assert np.all(force[t < 3.0] == 0.0)
     data = json.loads(out)
     assert data["files"]["csv"] == str(path)
-    for method in methods:  # peaks in the JSON are the CSV's
-        for joint in joints:
-            column = np.array([r[f"tau_{method}_{joint}"] for r in rows])
-            peak = data["peak_torque"][method][joint]["tau_Nm"]
-            assert peak == column[np.argmax(np.abs(column))]
+    for method in methods:  # peaks in the JSON are the largest of the CSV's and the breakout's
+        for i, joint in enumerate(joints):
+            column = np.array([r[f"tau_{method}_{joint}"] for r in rows]
+                              + [data["breakout"]["tau"][method][i]])
+            peak = data["peak_torque"][method][joint]
+            assert peak["tau_Nm"] == column[np.argmax(np.abs(column))]
+            assert peak["time_s"] == np.append(t, data["breakout_time_s"])[np.argmax(np.abs(column))]
 
 
 def test_cli_csv_on_stdout_equals_the_file(capsys, tmp_path):
@@ -282,3 +285,35 @@ def test_frame_positions_of_the_stretched_arm(model):
     p = frame_positions(model.chain, np.array([0.0, math.pi / 2, 0.0, 0.0]))
     assert p[-1, 2] == pytest.approx(0.4 + 1.34658 + 0.72296 + 0.547)
     assert p[-1, 0] == pytest.approx(0.2, abs=1e-12)
+
+
+# --------------------------------------------------------------------------
+# The peak includes the breakout; the breakout's angles are shown as given
+
+
+def test_peak_torque_is_at_least_the_breakout_torque(capsys, model):
+    code, out, _ = run(capsys, "--samples", "200", "--format", "json")
+    data = json.loads(out)
+    for method in data["methods"]:
+        for i, joint in enumerate(data["joints"]):
+            peak = data["peak_torque"][method][joint]
+            assert abs(peak["tau_Nm"]) >= abs(data["breakout"]["tau"][method][i])
+    # on this cycle the boom's largest torque is the breakout's (the soil force peaks there)
+    boom = data["peak_torque"][data["methods"][0]]["boom"]
+    assert boom["time_s"] == data["breakout_time_s"]
+    assert boom["tau_Nm"] == data["breakout"]["tau"][data["methods"][0]][1]
+
+
+def test_breakout_angles_are_shown_as_table_i_gives_them(capsys):
+    code, out, _ = run(capsys, "--samples", "20", "--format", "json")
+    data = json.loads(out)
+    assert data["breakout"]["q"] == list(PAPER_Q)  # 5.1569 and 6.2832, not wrapped
+    np.testing.assert_allclose(np.array(data["breakout"]["cycle_q"])[2:] + 2 * np.pi, PAPER_Q[2:], atol=1e-12)
+    code, out, _ = run(capsys, "--samples", "20")
+    rows = {line.split()[0]: line.split() for line in out.splitlines() if line.split()[:1] in (["arm"], ["bucket"])}
+    assert rows["arm"][1] == "5.1569" and rows["bucket"][1] == "6.2832"
+
+
+def test_evaluate_cycle_prints_nothing_by_default(model, capsys):
+    cy.evaluate_cycle(model, ["newton_euler"], 600)
+    assert capsys.readouterr().err == ""
