@@ -6,6 +6,7 @@ import csv
 import json
 
 import numpy as np
+import pytest
 
 import backhoe
 from backhoe.cli import main
@@ -38,6 +39,12 @@ def test_cycle_csv_cylinder_columns_are_the_cylinder_forces(tmp_path, capsys):
     summary = json.loads(out)["cylinders"]
     assert summary["method"] == "newton_euler" and summary["findings"] == []
     assert summary["cylinders"]["boom"]["peak_pressure_over_working"] < 1.0
+    # the peak force includes the breakout instant (Table I's state and load), between two samples here
+    from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
+    from backhoe.soil import PAPER_LOAD, soil_force_at
+    at_breakout = backhoe.cylinder_forces(bh, PAPER_Q, PAPER_V, PAPER_A, soil_force_at(bh.chain, PAPER_Q, PAPER_LOAD))
+    assert summary["cylinders"]["boom"]["peak_force_N"] == pytest.approx(at_breakout[0], rel=1e-12)
+    assert summary["cylinders"]["boom"]["peak_force_time_s"] == 7.54
 
 
 def test_cycle_of_a_boreless_machine_has_forces_only(tmp_path, capsys):

@@ -36,6 +36,8 @@ class CycleActuators:
     pressures: dict
     working_pressure: dict
     findings: list
+    breakout_forces: Optional[np.ndarray] = None  # (3,) N at the breakout instant, between two samples
+    breakout_time: float = 0.0
 
     @property
     def loaded_pressure_ratio(self) -> dict:
@@ -54,12 +56,17 @@ def cycle_actuators(model, result):
     try:
         arms = lengths_and_moment_arms(geometry, actuators, result.q, model.joint_names)[1]
         forces = forces_from_torques(result.tau[method], arms, geometry.joint_index)
+        breakout = getattr(result, "breakout", None)
+        at_breakout = None if breakout is None else forces_from_torques(
+            breakout["tau"][method], lengths_and_moment_arms(geometry, actuators, breakout["q"])[1],
+            geometry.joint_index)
     except ActuatorPoseError as exc:
         return str(exc)
     pressures = {n: hydraulics.pressures(actuators.cylinders[n], forces[:, k]) for k, n in enumerate(CYLINDER_NAMES)}
     working = {n: actuators.cylinders[n].working_pressure for n in CYLINDER_NAMES}
     findings = stroke_findings(model, result.q) + pressure_findings(model, forces)
-    return CycleActuators(method, forces, pressures, working, findings)
+    return CycleActuators(method, forces, pressures, working, findings, at_breakout,
+                          0.0 if breakout is None else float(breakout["time_s"]))
 
 
 def csv_columns(act: CycleActuators) -> tuple:
@@ -82,14 +89,18 @@ def extend_rows(rows: list, act) -> list:
 
 
 def summary(act, time) -> Optional[dict]:
-    """JSON: per cylinder the peak force (signed) and peak loaded pressure over the working pressure, with times."""
+    """JSON: per cylinder the peak force (signed; over the samples and the breakout instant) and the peak
+    loaded pressure over the working pressure (over the samples), with times."""
     if not isinstance(act, CycleActuators):
         return None if act is None else {"error": act}
     ratio = act.loaded_pressure_ratio
     out = {"method": act.method, "findings": act.findings, "cylinders": {}}
     for k, n in enumerate(CYLINDER_NAMES):
-        i = int(np.argmax(np.abs(act.forces[:, k])))
-        entry = {"peak_force_N": float(act.forces[i, k]), "peak_force_time_s": float(time[i]),
+        forces, times = act.forces[:, k], np.asarray(time, dtype=float)
+        if act.breakout_forces is not None:
+            forces, times = np.append(forces, act.breakout_forces[k]), np.append(times, act.breakout_time)
+        i = int(np.argmax(np.abs(forces)))
+        entry = {"peak_force_N": float(forces[i]), "peak_force_time_s": float(times[i]),
                  "working_pressure_Pa": act.working_pressure[n]}
         if n in ratio:
             j = int(np.argmax(ratio[n]))
