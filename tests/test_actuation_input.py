@@ -56,6 +56,9 @@ BAD = [
     ("actuators.cylinders.bucket.base_pin", [0.637, -0.009], r"bucket\.base_pin: .*apart from the four-bar's J"),
     # a four-bar that never closes, one that closes over part of the range
     ("actuators.four_bar.length_HK", 2.0, r"actuators\.four_bar: .*closes somewhere in the bucket range .*closes nowhere"),
+    # a cylinder that passes a dead point within its joint range: the boom's lines up C, B and D at 1.79 rad
+    ("links.boom.joint_limits.upper", 2.0, r"actuators\.cylinders\.boom: .*moment arm keeps its sign over the boom "
+                                           r"joint limits -1\.2\.\.2 rad \(it passes a dead point near 1\.79"),
     # strokes that contradict the joint limits
     ("actuators.cylinders.boom.extended_length", 1.2, r"actuators\.cylinders\.boom: got \[0\.785, 1\.2\], expected a stroke "
                                                       r"covering 0\.787.*1\.34.* boom joint limits -1\.2\.\.1\.6 rad"),

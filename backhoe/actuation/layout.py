@@ -251,8 +251,9 @@ def check_against_links(actuators: Actuators, geometry, limits: Mapping, field: 
     ------
     ParameterError
         For pins that coincide, a four-bar that cannot close somewhere in the
-        bucket's joint range, or a stroke that does not cover the length the
-        cylinder needs over its joint's range.
+        bucket's joint range, a cylinder that passes a dead point (its moment
+        arm changes sign) within its joint's range, or a stroke that does not
+        cover the length the cylinder needs over that range.
     """
     from backhoe.actuation import kinematics  # kinematics imports this module
 
@@ -278,7 +279,13 @@ def check_against_links(actuators: Actuators, geometry, limits: Mapping, field: 
                 raise ParameterError(f"{field}.four_bar", to_dict(actuators)["four_bar"],
                                      f"a linkage that closes over the bucket range {lower:.4g}..{upper:.4g} rad "
                                      f"(it cannot close at bucket angles {bad.min():.4g}..{bad.max():.4g} rad)")
-        lengths = kinematics.lengths_of_joint(geometry, actuators, name, angles)
+        lengths, arms = kinematics.length_and_arm(geometry, actuators, name, angles)
+        flips = np.flatnonzero(np.sign(arms[1:]) != np.sign(arms[:-1]))
+        if flips.size:
+            raise ParameterError(
+                f"{field}.cylinders.{name}", to_dict(actuators)["cylinders"][name],
+                f"a cylinder whose moment arm keeps its sign over the {JOINT_OF_CYLINDER[name]} joint limits "
+                f"{lower:.4g}..{upper:.4g} rad (it passes a dead point near {angles[flips[0]]:.4g} rad)")
         low, high = float(lengths.min()), float(lengths.max())
         c = cyl[name]
         if low < c.retracted_length - STROKE_TOLERANCE or high > c.extended_length + STROKE_TOLERANCE:
