@@ -27,4 +27,4 @@ __all__ = [
     "joint_angles_from_lengths", "joint_torque_limits", "stroke_findings", "actuator_state",
     "ActuatorState", "CylinderState", "tool_forces", "ToolForces", "NoActuatorsError", "ActuatorPoseError",
 ]
-__version__ = "0.1.0"
+__version__ = "0.1.0"  # the only place; pyproject.toml reads it (setuptools dynamic version)
