@@ -734,7 +734,7 @@ def test_compare_help_lists_the_presets_of_the_registry(capsys, monkeypatch):
     with pytest.raises(SystemExit):
         main(["compare", "--help"])
     compare_help = " ".join(capsys.readouterr().out.split())
-    assert "--preset NAME a built-in parameter set: patel2014 (default), patel2014-literal, quarry" in compare_help
+    assert "--preset NAME a built-in parameter set: patel2014 (default), patel2014-literal, exactmpc, quarry" in compare_help
     assert "`backhoe params --help`" in compare_help
     with pytest.raises(SystemExit):
         main(["params", "--help"])
