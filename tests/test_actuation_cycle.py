@@ -47,6 +47,7 @@ def test_cycle_csv_cylinder_columns_are_the_cylinder_forces(tmp_path, capsys):
     assert summary["cylinders"]["boom"]["peak_force_time_s"] == 7.54
 
 
+@pytest.mark.slow  # a PNG through matplotlib
 def test_cycle_of_a_boreless_machine_has_forces_only(tmp_path, capsys):
     path, png = tmp_path / "cycle.csv", tmp_path / "cycle.png"
     code, out, err = _run(["cycle", "--preset", "exactmpc", "--samples", "30", "--methods", "newton_euler",

@@ -254,6 +254,7 @@ def test_cli_names_a_pose_where_the_four_bar_cannot_close(tmp_path, capsys):
     assert "bucket cylinder: the bucket four-bar cannot close (bucket = 1.5 rad)" in err
 
 
+@pytest.mark.slow  # two PNGs through matplotlib
 def test_toolforces_json_and_plot(tmp_path, capsys):
     png = tmp_path / "tf.png"
     code, out, err = _run(["toolforces", "--samples", "31", "--plot", str(png), "--format", "json"], capsys)
