@@ -11,7 +11,8 @@ from backhoe.exceptions import (BackhoeError, ParameterError, ParameterFileError
                          UnknownNameError, UnphysicalModelError, URDFError)
 from backhoe.model.load import Model, load_model
 from backhoe.model.params import ParameterSet
-from backhoe.soil import paper_load_vector, soil_force
+from backhoe.paper.eq14 import paper_load_vector
+from backhoe.soil import soil_force
 
 __all__ = [
     "load_model", "Model", "ParameterSet", "inverse_dynamics", "mass_matrix", "gravity",

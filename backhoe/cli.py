@@ -14,6 +14,7 @@ import math
 import sys
 
 from backhoe.exceptions import BackhoeError
+from backhoe.model.presets import DEFAULT_PRESET
 
 FORMATS = ("table", "json", "csv")
 
@@ -60,7 +61,7 @@ def _positive_float(text: str) -> float:
 
 
 def _add_model(parser):
-    group = parser.add_argument_group("model (default: --preset patel2014)")
+    group = parser.add_argument_group(f"model (default: --preset {DEFAULT_PRESET})")
     exclusive = group.add_mutually_exclusive_group()
     exclusive.add_argument("--preset", help="a built-in parameter set (see `backhoe params --help`)")
     exclusive.add_argument("--params", metavar="FILE", help="a JSON parameter file")
@@ -94,8 +95,17 @@ def _add_methods(parser, help_text: str):
     parser.add_argument("--methods", metavar="M1,M2", help=help_text)
 
 
+def _version_text() -> str:
+    """The version, and which path method ``paper`` runs on (its compiled loop is optional)."""
+    from backhoe import __version__
+    from backhoe.dynamics import paper
+    path = "compiled loop" if paper.PATH == "compiled" else "numpy path (compiled loop not built)"
+    return f"backhoe {__version__}; method paper: {path}"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="backhoe", description="Excavator inverse dynamics, three independent ways, cross-checked.")
+    parser.add_argument("--version", action="version", version=_version_text())
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
 
     p = sub.add_parser("compare", help="torques of every method at one state, side by side")
@@ -128,7 +138,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--allow-unphysical", action="store_true", help="write even if an inertia is physically impossible")
 
     p = sub.add_parser("params", help="write a parameter file to start from")
-    p.add_argument("--preset", default="patel2014", help="the preset to copy (default patel2014)")
+    p.add_argument("--preset", default=DEFAULT_PRESET, help=f"the preset to copy (default {DEFAULT_PRESET})")
     p.add_argument("-o", "--output", metavar="FILE", help="output file (default: stdout)")
     p.add_argument("--force", action="store_true", help="overwrite FILE if it exists")
     return parser
@@ -146,7 +156,7 @@ def load_model_from_args(args):
         return load_model(urdf=args.urdf, tip_frame=args.tip_frame)
     if args.params:
         return load_model(params=args.params)
-    return load_model(args.preset or "patel2014")
+    return load_model(args.preset or DEFAULT_PRESET)
 
 
 def _vector(text: str, name: str, nq: int):

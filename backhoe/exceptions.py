@@ -92,13 +92,3 @@ class UnphysicalModelError(BackhoeError, ValueError):
         super().__init__(
             f"refusing to write a URDF from a physically inconsistent model "
             f"({lines}); pass --allow-unphysical (allow_unphysical=True) to write it anyway")
-
-
-class NotBuiltError(BackhoeError, ImportError):
-    """The compiled loop of method ``paper`` is missing: a source tree was imported, not the installed package."""
-
-    def __init__(self, folder):
-        self.folder = folder
-        super().__init__(f"backhoe was imported from the source tree {folder}, where the compiled loop of "
-                         "method 'paper' (_paper_kernel.c) is not built; run from another folder to use the "
-                         "installed package, or build it here with `pip install -e .`")

@@ -8,8 +8,8 @@ the boom plane.  With ``e_f`` the swing frame's forward axis and ``e_u`` up::
     F = Ft t + Fn n                               (world frame, on the bucket)
 
 and the actuators supply ``tau = M a + h + g - J_teethᵀ F``.  The paper's
-eq. (14) is another formula; :func:`paper_load_vector` evaluates it as
-printed so that the audit can measure it against ``-Jᵀ F``.
+eq. (14) is another formula; :func:`backhoe.paper.eq14.paper_load_vector`
+evaluates it as printed so that the audit can measure it against ``-Jᵀ F``.
 """
 
 from __future__ import annotations
@@ -18,6 +18,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from backhoe.geometry import body_frames
 
 KOIVO_ETA = 0.1  # rad
 
@@ -63,13 +65,6 @@ def resolved_force(forward_axis, resistive_force, digging_angle, eta) -> np.ndar
     return fr * np.cos(eta) * tangent + fr * np.sin(eta) * normal
 
 
-def _rotation(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Rodrigues rotation about a unit axis, angles (...,) -> (..., 3, 3)."""
-    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    angle = np.asarray(angle)[..., None, None]
-    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
-
-
 def forward_axis(chain, q) -> np.ndarray:
     """e_f: the first body's x axis, made horizontal, shape (..., 3).
 
@@ -77,9 +72,7 @@ def forward_axis(chain, q) -> np.ndarray:
     (cos q_swing, sin q_swing, 0).  For another chain it is the same
     construction, world x when the first body's x axis is vertical.
     """
-    q = np.asarray(q, dtype=float)
-    joint = chain.joints[0]
-    rot = joint.origin[:3, :3] @ _rotation(joint.axis, q[..., 0])
+    (rot, _), = body_frames(chain, q, bodies=1)
     x_axis = rot[..., :, 0] * np.array([1.0, 1.0, 0.0])
     norm = np.linalg.norm(x_axis, axis=-1, keepdims=True)
     safe = np.where(norm > 1e-9, norm, 1.0)
@@ -89,24 +82,3 @@ def forward_axis(chain, q) -> np.ndarray:
 def soil_force_at(chain, q, load: SoilLoad) -> np.ndarray:
     """The soil force for states q of a chain, shape (..., 3), N."""
     return soil_force(forward_axis(chain, q), load)
-
-
-def paper_load_vector(theta, lengths, load: SoilLoad) -> np.ndarray:
-    """Eq. (14) of the paper, exactly as printed, shape (..., 3), N·m.
-
-    ``theta`` are the paper's joint angles (theta2, theta3, theta4),
-    shape (..., 3), rad; ``lengths`` (a2, a3, a4), m::
-
-        F2 = a2 [Ft sin(theta2 - rho) - Fn cos(theta2 - rho)]
-        F3 = a3 [Ft sin(theta23 - rho) - Fn cos(theta23 - rho)]
-        F4 = a4 [-Ft sin(lambda) + Fn cos(lambda)],  lambda = theta234 - 3 pi - rho
-    """
-    theta = np.asarray(theta, dtype=float)
-    a2, a3, a4 = lengths
-    ft, fn, rho = load.tangential, load.normal, load.digging_angle
-    t2 = theta[..., 0] - rho
-    t23 = theta[..., 0] + theta[..., 1] - rho
-    lam = theta.sum(axis=-1) - 3.0 * math.pi - rho
-    return np.stack([a2 * (ft * np.sin(t2) - fn * np.cos(t2)),
-                     a3 * (ft * np.sin(t23) - fn * np.cos(t23)),
-                     a4 * (-ft * np.sin(lam) + fn * np.cos(lam))], axis=-1)

@@ -29,10 +29,12 @@ from backhoe import cli
 from backhoe.model.chain import translation
 from backhoe.reports.compare import random_states as backhoe_states
 from backhoe.dynamics import paper
+from backhoe.paper import eq14, printed
+from backhoe.paper.parameters import paper_parameters
 from backhoe.model.presets import TABLE_I
 from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
 from backhoe.soil import PAPER_LOAD, SoilLoad, soil_force_at
-from conftest import load_named, rel_diff
+from conftest import imported_modules, load_named, rel_diff
 
 RTOL = 1e-10   # against Pinocchio; measured ~1e-15
 FD_RTOL = 1e-7  # against central finite differences of Pinocchio's M (step 1e-5)
@@ -125,7 +127,7 @@ def test_each_departure_from_the_backhoe_shape_is_refused(what):
 
 
 def test_literal_preset_gives_table_i_exactly():
-    pp = paper.paper_parameters(backhoe.load_model("patel2014-literal").chain)
+    pp = paper_parameters(backhoe.load_model("patel2014-literal").chain)
     for k, name in enumerate(LINKS):
         row = TABLE_I[name]
         assert pp.length[k] == pytest.approx(row["length"], rel=1e-14)
@@ -137,7 +139,7 @@ def test_literal_preset_gives_table_i_exactly():
 
 
 def test_physical_preset_moves_com_to_the_distal_frame_and_izz_to_its_origin():
-    pp = paper.paper_parameters(backhoe.load_model("patel2014").chain)
+    pp = paper_parameters(backhoe.load_model("patel2014").chain)
     for k, name in enumerate(LINKS):
         row = TABLE_I[name]
         x_bar = row["com"][0] - row["length"]  # COM from the proximal joint -> from frame {i}
@@ -187,9 +189,9 @@ def test_any_tip_force_acts_through_its_boom_plane_part():
 
 def test_tip_jacobian_is_pinocchios_in_the_boom_plane():
     bh = backhoe.load_model("patel2014")
-    pp = paper.paper_parameters(bh.chain)
+    pp = paper_parameters(bh.chain)
     q, _, _, _ = states(bh, 10, seed=8)
-    jac = paper.tip_jacobian(pp, q[:, 1:])
+    jac = printed.tip_jacobian(pp, q[:, 1:])
     for k in range(10):
         ref = pin_quantities(bh, q[k], np.zeros(4), np.zeros(4))["J"]
         forward = np.array([math.cos(q[k, 0]), math.sin(q[k, 0]), 0.0])
@@ -246,34 +248,34 @@ def christoffel_h(bh, q, v, step=1e-5):
 @pytest.mark.parametrize("name", PRESETS)
 def test_printed_h_matrix_is_the_christoffel_one_entry_by_entry(name):
     bh = backhoe.load_model(name)
-    pp = paper.paper_parameters(bh.chain)
+    pp = paper_parameters(bh.chain)
     q, v, _, _ = states(bh, 5, seed=9)
     for k in range(5):
         expected = christoffel_h(bh, q[k], v[k])
-        got = paper.h_matrix_3(pp, q[k, 1:], v[k, 1:])
+        got = printed.h_matrix_3(pp, q[k, 1:], v[k, 1:])
         assert rel_diff(got, expected) < FD_RTOL
 
 
 def test_printed_velocity_vector_multiplies_the_last_column_by_theta2_dot():
     bh = backhoe.load_model("patel2014")
-    pp = paper.paper_parameters(bh.chain)
+    pp = paper_parameters(bh.chain)
     q, v, _, _ = states(bh, 5, seed=10)
     for k in range(5):
         h_matrix = christoffel_h(bh, q[k], v[k])
         printed_vector = np.array([v[k, 1], v[k, 2], v[k, 1]])
-        got = paper.velocity_term_3(pp, q[k, 1:], v[k, 1:], printed_velocity_vector=True)
+        got = printed.velocity_term_3(pp, q[k, 1:], v[k, 1:], printed_velocity_vector=True)
         assert rel_diff(got, h_matrix @ printed_vector) < FD_RTOL
-        assert rel_diff(paper.velocity_term_3(pp, q[k, 1:], v[k, 1:]), h_matrix @ v[k, 1:]) < FD_RTOL
+        assert rel_diff(printed.velocity_term_3(pp, q[k, 1:], v[k, 1:]), h_matrix @ v[k, 1:]) < FD_RTOL
 
 
 @pytest.mark.parametrize("name", PRESETS)
 def test_printed_gravity_is_minus_dv_dq(name):
     bh = backhoe.load_model(name)
-    pp = paper.paper_parameters(bh.chain)
+    pp = paper_parameters(bh.chain)
     q, _, _, _ = states(bh, 10, seed=12)
-    printed = paper.printed_gravity_3(pp, q[:, 1:])
+    as_printed = printed.printed_gravity_3(pp, q[:, 1:])
     for k in range(10):
-        assert rel_diff(printed[k], -pin_quantities(bh, q[k], np.zeros(4), np.zeros(4))["g"][1:]) < RTOL
+        assert rel_diff(as_printed[k], -pin_quantities(bh, q[k], np.zeros(4), np.zeros(4))["g"][1:]) < RTOL
 
 
 def eq14_by_hand(theta, lengths, load):
@@ -293,8 +295,8 @@ def test_eq14_variant_is_the_dynamics_plus_the_printed_load_vector(name):
     load = SoilLoad(6000.0, math.radians(60.0), 0.15)
     q, v, a, _ = states(bh, 6, seed=13)
     lengths = [TABLE_I[n]["length"] for n in LINKS]
-    got = paper.inverse_dynamics_eq14(bh.chain, q, v, a, load)
-    got_printed_g = paper.inverse_dynamics_eq14(bh.chain, q, v, a, load, printed_gravity=True)
+    got = eq14.inverse_dynamics_eq14(bh.chain, q, v, a, load)
+    got_printed_g = eq14.inverse_dynamics_eq14(bh.chain, q, v, a, load, printed_gravity=True)
     for k in range(6):
         ref = pin_quantities(bh, q[k], v[k], a[k])
         load_vector = eq14_by_hand(q[k, 1:], lengths, load)
@@ -305,7 +307,7 @@ def test_eq14_variant_is_the_dynamics_plus_the_printed_load_vector(name):
 
 def test_printed_terms_at_the_paper_state_add_up():
     bh = backhoe.load_model("patel2014")
-    terms = paper.printed_terms(bh.chain, PAPER_Q, PAPER_V, PAPER_A, PAPER_LOAD)
+    terms = eq14.printed_terms(bh.chain, PAPER_Q, PAPER_V, PAPER_A, PAPER_LOAD)
     ref = pin_quantities(bh, np.array(PAPER_Q), np.array(PAPER_V), np.array(PAPER_A),
                          soil_force_at(bh.chain, np.array(PAPER_Q), PAPER_LOAD))
     total = terms["M_a"] + terms["H_v"] + terms["G"] + terms["load_jtf"]
@@ -359,19 +361,25 @@ def test_batch_shapes_follow_the_input():
         single = backhoe.inverse_dynamics(bh, q[k], v[k], a[k], method="paper", tip_force=forces[k])
         assert single.shape == (4,)
         np.testing.assert_allclose(tau.reshape(-1, 4)[k], single, rtol=1e-14, atol=1e-10)
-    assert paper.inverse_dynamics_eq14(bh.chain, qb, vb, ab, PAPER_LOAD).shape == shape + (4,)
+    assert eq14.inverse_dynamics_eq14(bh.chain, qb, vb, ab, PAPER_LOAD).shape == shape + (4,)
 
 
-def test_reads_only_the_neutral_chain():
-    import ast
-    import inspect
+PAPER_PATH_MODULES = ["backhoe.dynamics.paper", "backhoe.paper.coefficients", "backhoe.paper.printed",
+                      "backhoe.paper.closed_form", "backhoe.paper.parameters", "backhoe.geometry"]
+
+
+@pytest.mark.parametrize("name", PAPER_PATH_MODULES)
+def test_reads_only_the_neutral_chain(name):
+    """No module of method paper imports another method (or anything beyond numpy and these)."""
+    import importlib
+    allowed = {"__future__", "functools", "dataclasses", "numpy", "backhoe.dynamics", "backhoe.model.params",
+               "backhoe.paper"} | set(PAPER_PATH_MODULES)
+    assert imported_modules(importlib.import_module(name)) <= allowed
+
+
+def test_the_compiled_loop_holds_no_formula_and_includes_only_python():
     import re
-    tree = ast.parse(inspect.getsource(paper))
-    imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
-    imported |= {a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and not n.module
-                 for a in n.names}
-    imported |= {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
-    assert imported <= {"__future__", "dataclasses", "functools", "pathlib", "numpy", "backhoe.exceptions",
-                        "backhoe.soil", "backhoe.dynamics"}, imported
     kernel = Path(paper.__file__).with_name("_paper_kernel.c").read_text()
     assert re.findall(r"#include\s*(\S+)", kernel) == ["<Python.h>"]
+    # coefficients come in as arrays: no parameter of the paper is named in the loop
+    assert not re.search(r"\b(a2|a3|a4|m2|m3|m4|x_bar|izz)\b", kernel)

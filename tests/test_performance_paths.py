@@ -1,4 +1,4 @@
-"""The fast paths of issue 7 against the plain ones (equivalence only; nothing here is timed).
+"""The fast paths against the plain ones (equivalence only; nothing here is timed).
 
 * Lagrange-Euler: the regrouped sums (composite pseudo-inertias Ŵ_k, body
   accelerations A_p, the six numbers a trace with Δ reads) against eqs.
@@ -14,10 +14,12 @@
   joint rotation only, against the loop a user writes (frame kinematics,
   ``actInv`` of the world force at the world tip point, a fresh list).
 * The printed closed form: the backend (coefficients read off the printed
-  functions, applied by the compiled loop of ``_paper_kernel.c``) against the
-  printed functions evaluated directly, at random and at special angles, over
-  chunk boundaries and empty batches; the loop's argument checks; a printed
-  expression that is not affine in its trig terms is refused.
+  functions, applied by the compiled loop of ``_paper_kernel.c`` where it is
+  built and by the numpy path always) against the printed functions
+  evaluated directly, at random and at special angles, over chunk
+  boundaries and empty batches; the two paths against each other; the
+  loop's argument checks; a printed expression that is not affine in its
+  trig terms is refused.
 """
 
 from __future__ import annotations
@@ -29,6 +31,8 @@ import pytest
 from backhoe.dynamics import lagrange_euler as le
 from backhoe.dynamics import newton_euler as ne
 from backhoe.dynamics import paper, pinocchio_
+from backhoe.paper import closed_form, coefficients, printed
+from backhoe.paper.parameters import paper_parameters
 from backhoe.reports.compare import random_states as backhoe_states
 
 from conftest import MODEL_NAMES, load_named, random_forces, random_states, rel_diff
@@ -194,20 +198,39 @@ def test_pinocchio_configs_equal_config_row_by_row():
 
 
 # --------------------------------------------------------------------------
-# The printed closed form
+# The printed closed form: both paths (compiled loop when built, numpy always)
+
+PAPER_PATHS = ["numpy"] + (["compiled"] if paper.PATH == "compiled" else [])
+
+
+@pytest.fixture(params=PAPER_PATHS)
+def paper_path(request, monkeypatch):
+    """Method paper on one of its paths: "numpy" with the compiled loop taken away."""
+    if request.param == "numpy":
+        monkeypatch.setattr(paper, "_paper_kernel", None)
+    return request.param
+
+
+def printed_tau(chain, q, v, a, forces):
+    """M a + H θ̇ + G - Jᵀ F of joints 2-4 from the printed functions (np.cos, np.sin), shape (N, 3)."""
+    pp = paper_parameters(chain)
+    theta = q[:, 1:]
+    load = printed.load_torque_3(pp, theta, printed.boom_plane_force(q, forces))
+    return (np.einsum("nij,nj->ni", printed.mass_matrix_3(pp, theta), a[:, 1:])
+            + printed.velocity_term_3(pp, theta, v[:, 1:]) + printed.gravity_3(pp, theta) + load)
 
 
 @pytest.mark.parametrize("name", ["patel2014", "patel2014-literal"])
-def test_paper_backend_equals_the_printed_functions(name):
+def test_paper_backend_equals_the_printed_functions(name, paper_path):
     chain = load_named(name).chain
     q, v, a, forces = backhoe_states(load_named(name), 40, seed=33, swing_at_rest=True)
     q[:, 0] = np.random.default_rng(34).uniform(-2.0, 2.0, 40)  # a turned boom plane
-    pp = paper.paper_parameters(chain)
+    pp = paper_parameters(chain)
     theta = q[:, 1:]
-    M = paper.mass_matrix_3(pp, theta)
-    h = paper.velocity_term_3(pp, theta, v[:, 1:])
-    g = paper.gravity_3(pp, theta)
-    load = paper.load_torque_3(pp, theta, paper.boom_plane_force(chain, q, forces))
+    M = printed.mass_matrix_3(pp, theta)
+    h = printed.velocity_term_3(pp, theta, v[:, 1:])
+    g = printed.gravity_3(pp, theta)
+    load = printed.load_torque_3(pp, theta, printed.boom_plane_force(q, forces))
     tau = np.einsum("nij,nj->ni", M, a[:, 1:]) + h + g + load
     assert rel_diff(paper.inverse_dynamics(chain, q, v, a, forces)[:, 1:], tau) < 1e-13
     assert rel_diff(paper.inverse_dynamics(chain, q, v, a)[:, 1:], tau - load) < 1e-13
@@ -217,30 +240,47 @@ def test_paper_backend_equals_the_printed_functions(name):
     for result in (paper.inverse_dynamics(chain, q, v, a, forces), paper.gravity(chain, q)):
         np.testing.assert_array_equal(result[:, 0], 0.0)
     np.testing.assert_array_equal(paper.mass_matrix(chain, q)[:, 0], 0.0)
+    np.testing.assert_array_equal(paper.mass_matrix(chain, q)[:, :, 0], 0.0)
+
+
+def test_the_numpy_path_called_directly_equals_the_printed_functions():
+    model = load_named("patel2014")
+    q, v, a, forces = backhoe_states(model, 30, seed=39, swing_at_rest=True)
+    q[:, 0] = np.random.default_rng(40).uniform(-2.0, 2.0, 30)
+    tables = coefficients.coefficients(model.chain)
+    tau = coefficients.tau_numpy(tables, q, v, a, forces)
+    assert rel_diff(tau[:, 1:], printed_tau(model.chain, q, v, a, forces)) < 1e-13
+    np.testing.assert_array_equal(tau[:, 0], 0.0)
+    no_gravity = coefficients.tau_numpy(tables, q, v, None, None, gravity=False)
+    pp = paper_parameters(model.chain)
+    assert rel_diff(no_gravity[:, 1:], printed.velocity_term_3(pp, q[:, 1:], v[:, 1:])) < 1e-13
+    mass = coefficients.mass_matrix_numpy(tables, q)
+    assert rel_diff(mass[:, 1:, 1:], printed.mass_matrix_3(pp, q[:, 1:])) < 1e-13
+
+
+@pytest.mark.skipif(paper.PATH != "compiled", reason="the compiled loop is not built here")
+def test_the_two_paths_agree_to_rounding():
+    model = load_named("patel2014")
+    q, v, a, forces = backhoe_states(model, 5000, seed=41, swing_at_rest=True)
+    tables = coefficients.coefficients(model.chain)
+    numpy_tau = coefficients.tau_numpy(tables, q, v, a, forces)
+    assert rel_diff(paper.inverse_dynamics(model.chain, q, v, a, forces), numpy_tau) < 1e-13
+    assert rel_diff(paper.mass_matrix(model.chain, q), coefficients.mass_matrix_numpy(tables, q)) < 1e-13
 
 
 @pytest.mark.parametrize("chunk", [1, 3])
-def test_paper_chunk_size_does_not_change_results(monkeypatch, chunk):
+def test_paper_chunk_size_does_not_change_results(monkeypatch, chunk, paper_path):
     model = load_named("patel2014")
     q, v, a, forces = backhoe_states(model, 11, seed=35, swing_at_rest=True)
     whole = (paper.inverse_dynamics(model.chain, q, v, a, forces), paper.mass_matrix(model.chain, q))
-    monkeypatch.setattr(paper, "CHUNK", chunk)
+    monkeypatch.setattr(coefficients, "CHUNK", chunk)
     chunked = (paper.inverse_dynamics(model.chain, q, v, a, forces), paper.mass_matrix(model.chain, q))
     for x, y in zip(chunked, whole):
         assert rel_diff(x, y) < 1e-14
 
 
-def printed_tau(chain, q, v, a, forces):
-    """M a + H θ̇ + G - Jᵀ F of joints 2-4 from the printed functions (np.cos, np.sin), shape (N, 3)."""
-    pp = paper.paper_parameters(chain)
-    theta = q[:, 1:]
-    load = paper.load_torque_3(pp, theta, paper.boom_plane_force(chain, q, forces))
-    return (np.einsum("nij,nj->ni", paper.mass_matrix_3(pp, theta), a[:, 1:])
-            + paper.velocity_term_3(pp, theta, v[:, 1:]) + paper.gravity_3(pp, theta) + load)
-
-
-def test_paper_backend_at_special_angles():
-    """The loop's cos and sin from tan(q/2) at 0, ±π/2, ±π (tan(π/2) is 1.6e16), multiples of 2π, 1e-300."""
+def test_paper_backend_at_special_angles(paper_path):
+    """cos and sin at 0, ±π/2, ±π (the loop's tan(π/2) is 1.6e16), multiples of 2π, 1e-300."""
     model = load_named("patel2014")
     rng = np.random.default_rng(36)
     q = rng.choice(SPECIAL_ANGLES, size=(200, 4))
@@ -250,12 +290,12 @@ def test_paper_backend_at_special_angles():
     assert rel_diff(tau[:, 1:], printed_tau(model.chain, q, v, a, forces)) < 1e-13
 
 
-def test_paper_backend_on_empty_and_odd_batches(monkeypatch):
+def test_paper_backend_on_empty_and_odd_batches(monkeypatch, paper_path):
     model = load_named("patel2014")
     q, v, a, forces = backhoe_states(model, 10, seed=38, swing_at_rest=True)
     assert paper.inverse_dynamics(model.chain, q[:0], v[:0], a[:0], forces[:0]).shape == (0, 4)
     assert paper.mass_matrix(model.chain, q[:0]).shape == (0, 4, 4)
-    monkeypatch.setattr(paper, "CHUNK", 4)     # chunks of 4, 4, 2 states, inputs not C-contiguous
+    monkeypatch.setattr(coefficients, "CHUNK", 4)     # chunks of 4, 4, 2 states, inputs not C-contiguous
     q_f, v_f, a_f = (np.asfortranarray(x) for x in (q, v, a))
     forces_strided = np.hstack([forces, forces])[:, :3]
     assert not forces_strided.flags.c_contiguous
@@ -263,41 +303,43 @@ def test_paper_backend_on_empty_and_odd_batches(monkeypatch):
     assert rel_diff(tau[:, 1:], printed_tau(model.chain, q, v, a, forces)) < 1e-13
 
 
+@pytest.mark.skipif(paper.PATH != "compiled", reason="the compiled loop is not built here")
 def test_paper_kernel_checks_its_arrays():
     from backhoe.dynamics import _paper_kernel
-    cf = paper._closed_form(load_named("patel2014").chain)
+    tables = coefficients.coefficients(load_named("patel2014").chain)
     n = 5
     states = [np.zeros((n, 4)), np.zeros((n, 4)), np.zeros((n, 4)), np.zeros((n, 3))]
-    constants = [cf.relative, cf.load, cf.velocity]
+    constants = [tables.relative, tables.load, tables.velocity]
     tau = np.full((n, 4), np.nan)
     _paper_kernel.tau(*states, *constants, tau)
     np.testing.assert_array_equal(tau[:, 0], 0.0)                          # the swing is written too
     with pytest.raises(ValueError, match="v: expected 20 contiguous float64 values, got 24 bytes"):
         _paper_kernel.tau(states[0], np.zeros(3), *states[2:], *constants, tau)
     with pytest.raises(ValueError, match="relative: expected 84 contiguous float64 values"):
-        _paper_kernel.tau(*states, cf.relative.astype(np.float32), *constants[1:], tau)
+        _paper_kernel.tau(*states, tables.relative.astype(np.float32), *constants[1:], tau)
     with pytest.raises(ValueError, match="not C-contiguous"):
-        _paper_kernel.tau(*states, cf.relative.T, *constants[1:], tau)
+        _paper_kernel.tau(*states, tables.relative.T, *constants[1:], tau)
     with pytest.raises(TypeError, match=r"tau\(\) takes 8 arguments \(4 given\)"):
         _paper_kernel.tau(*states)
     with pytest.raises((TypeError, BufferError)):                             # tau must be writable
         _paper_kernel.tau(*states, *constants, bytes(8 * 4 * n))
     m = np.full((n, 4, 4), np.nan)
-    _paper_kernel.mass_matrix(states[0], cf.relative, m)
+    _paper_kernel.mass_matrix(states[0], tables.relative, m)
     np.testing.assert_array_equal(m[:, 0], 0.0)                            # swing row and column
     np.testing.assert_array_equal(m[:, :, 0], 0.0)
     with pytest.raises(ValueError, match="half_tan: expected 20 contiguous float64 values, got 24 bytes"):
-        _paper_kernel.mass_matrix(np.zeros(3), cf.relative, m)
+        _paper_kernel.mass_matrix(np.zeros(3), tables.relative, m)
     with pytest.raises(TypeError, match=r"mass_matrix\(\) takes 3 arguments \(2 given\)"):
-        _paper_kernel.mass_matrix(states[0], cf.relative)
+        _paper_kernel.mass_matrix(states[0], tables.relative)
 
 
 def test_paper_coefficients_refuse_an_expression_that_is_not_affine(monkeypatch):
-    printed = paper._mass_matrix_of
+    entries = closed_form.mass_matrix_entries
 
-    def with_a_square(pp, t, batch):
-        return printed(pp, t, batch) + (t["3"][0] ** 2)[..., None, None]
-    monkeypatch.setattr(paper, "_mass_matrix_of", with_a_square)
+    def with_a_square(pp, trig):
+        m22, *rest = entries(pp, trig)
+        return (m22 + trig["3"][0] ** 2, *rest)
+    monkeypatch.setattr(closed_form, "mass_matrix_entries", with_a_square)
     chain = load_named("patel2014").chain
     with pytest.raises(ValueError, match="not affine"):
-        paper._ClosedForm(chain)
+        coefficients.Coefficients(chain)

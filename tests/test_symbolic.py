@@ -4,8 +4,11 @@
   right, which differ, and how).
 * The derivation itself, numerically: the derived M, H θ̇ and G against
   Pinocchio on the physical preset (so the reference is not the print).
-* The transcription of the print in :mod:`backhoe.paper.symbolic` against the one
-  in :mod:`backhoe.dynamics.paper` (two transcriptions, one paper).
+* The print is transcribed once (:mod:`backhoe.paper.closed_form`): the
+  symbolic check reads that very code (a change to it changes the verdict),
+  and its sympy and numpy evaluations agree.
+* The teeth Jacobian of the closed form is the derivative of the DH chain's
+  teeth position.
 * The canonical form on identities of its own.
 """
 
@@ -17,7 +20,8 @@ import pytest
 sp = pytest.importorskip("sympy")
 
 import backhoe  # noqa: E402
-from backhoe.dynamics import paper  # noqa: E402
+from backhoe.paper import closed_form, printed  # noqa: E402
+from backhoe.paper.parameters import paper_parameters  # noqa: E402
 from conftest import pinocchio_terms  # noqa: E402
 
 symbolic = pytest.importorskip("backhoe.paper.symbolic")
@@ -111,7 +115,7 @@ def pinocchio_reference(bh, q, v):
 
 def test_derived_expressions_match_pinocchio():
     bh = backhoe.load_model("patel2014")
-    pp = paper.paper_parameters(bh.chain)
+    pp = paper_parameters(bh.chain)
     der = symbolic.derive()
     dtheta = sp.Matrix([symbolic.symbols()[f"dtheta{i}"] for i in symbolic.LINKS])
     rng = np.random.default_rng(4)
@@ -125,21 +129,47 @@ def test_derived_expressions_match_pinocchio():
         np.testing.assert_allclose(evaluate(der["G"], subs).ravel(), grav, rtol=1e-12, atol=1e-10)
 
 
-def test_both_transcriptions_of_the_print_agree():
+def test_sympy_and_numpy_evaluate_the_one_transcription_alike():
     bh = backhoe.load_model("patel2014-literal")
-    pp = paper.paper_parameters(bh.chain)
+    pp = paper_parameters(bh.chain)
     pri = symbolic.printed()
     rng = np.random.default_rng(7)
     for _ in range(3):
         theta, theta_dot = rng.uniform(-3, 3, 3), rng.normal(size=3)
         subs = substitutions(pp, theta, theta_dot)
-        np.testing.assert_allclose(evaluate(pri["M"], subs), paper.mass_matrix_3(pp, theta), rtol=1e-12)
-        np.testing.assert_allclose(evaluate(pri["H"], subs), paper.h_matrix_3(pp, theta, theta_dot),
+        np.testing.assert_allclose(evaluate(pri["M"], subs), printed.mass_matrix_3(pp, theta), rtol=1e-12)
+        np.testing.assert_allclose(evaluate(pri["H"], subs), printed.h_matrix_3(pp, theta, theta_dot),
                                    rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(evaluate(pri["G"], subs).ravel(), paper.printed_gravity_3(pp, theta),
+        np.testing.assert_allclose(evaluate(pri["G"], subs).ravel(), printed.printed_gravity_3(pp, theta),
                                    rtol=1e-12)
+        np.testing.assert_allclose(evaluate(pri["J"], subs), printed.tip_jacobian(pp, theta), rtol=1e-12)
         printed_vector = evaluate(pri["velocity_vector"], subs).ravel()
         np.testing.assert_allclose(printed_vector, theta_dot[[0, 1, 0]])
+
+
+def test_the_symbolic_check_reads_the_code_that_runs(monkeypatch):
+    """A term slipped into closed_form's M23 (and so into method paper) shows up in the proof."""
+    entries = closed_form.mass_matrix_entries
+    a2 = symbolic.symbols()["a2"]
+
+    def with_a_slip(pp, trig):
+        m22, m23, *rest = entries(pp, trig)
+        return (m22, m23 + pp.mass[2] * pp.length[0] * pp.length[2] * trig["3"][0], *rest)
+    monkeypatch.setattr(closed_form, "mass_matrix_entries", with_a_slip)
+    derived = symbolic.derive()["M"]
+    slipped = symbolic.compare_expressions("M23", symbolic.printed()["M"][0, 1], derived[0, 1])
+    assert slipped.status == "differs"
+    assert [m for m, _, _ in slipped.differences] == [str(a2 * symbolic.symbols()["a4"] * symbolic.symbols()["m4"])]
+    monkeypatch.undo()
+    assert symbolic.compare_expressions("M23", symbolic.printed()["M"][0, 1], derived[0, 1]).status == "identical"
+
+
+def test_teeth_jacobian_is_the_derivative_of_the_dh_chain():
+    jac = symbolic.printed()["J"]
+    expected = symbolic.teeth_jacobian()
+    for r in range(2):
+        for col in range(3):
+            assert symbolic.canonical(jac[r, col] - expected[r, col]) == {}
 
 
 def test_canonical_form_knows_the_identities():

@@ -7,8 +7,10 @@
  * steps of a state.  The formulas are not written here: every entry of M, of
  * P, Q, R (which H is made of), of G and of the teeth Jacobian J is a fixed
  * combination of a few trig terms, and the coefficients of those
- * combinations are read off the printed functions in paper.py
- * (_ClosedForm) and passed in.  This file only applies them:
+ * combinations are read off the printed functions of
+ * backhoe/paper/closed_form.py (backhoe/paper/coefficients.py) and passed
+ * in.  This file only applies them, as the numpy path of coefficients.py
+ * does where this loop is not built (it is an optional extension):
  *
  *   relative terms  r = (1, cos θ3, cos θ4, cos θ34, sin θ3, sin θ4, sin θ34)
  *   absolute terms  b = (1, cos θ2, cos θ23, cos θ234, sin θ2, sin θ23, sin θ234)

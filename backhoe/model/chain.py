@@ -31,10 +31,11 @@ from xml.etree import ElementTree
 import numpy as np
 
 from backhoe.exceptions import URDFError, UnknownNameError
+from backhoe.geometry import parallel_axis
 from backhoe.model.params import LINK_NAMES, JointLimits, ParameterSet, neutral_inertials
 
 DEFAULT_TIP_FRAME = "bucket_teeth"
-BACKHOE_JOINTS = ("swing", "boom", "arm", "bucket")
+BACKHOE_JOINTS = LINK_NAMES  # each joint is named after the link it turns
 BACKHOE_BODIES = tuple(f"{n}_link" for n in LINK_NAMES)
 
 
@@ -206,7 +207,7 @@ def combine_inertials(parts):
     inertia = np.zeros((3, 3))
     for m, c, i in parts:
         r = c - com
-        inertia += i + m * (np.dot(r, r) * np.eye(3) - np.outer(r, r))
+        inertia += i + parallel_axis(m, r)
     return mass, com, inertia
 
 

@@ -10,6 +10,7 @@ from typing import Optional
 from backhoe.model import chain as _chain
 from backhoe.model import params as _params
 from backhoe.model.consistency import chain_findings, massless_warnings
+from backhoe.model.presets import DEFAULT_PRESET
 from backhoe.exceptions import BackhoeError
 from backhoe.model.urdf import to_xml
 
@@ -81,7 +82,7 @@ def load_model(preset: Optional[str] = None, *, params=None, urdf: Optional[str]
     if tip_frame is not None:
         raise BackhoeError("tip_frame goes with urdf=...; a parameter set's tip is bucket_teeth")
     if params is None:
-        params = _params.preset(preset or "patel2014")
+        params = _params.preset(preset or DEFAULT_PRESET)
         xml = _shipped_urdf(params.name)
     else:
         if not isinstance(params, _params.ParameterSet):

@@ -37,8 +37,9 @@ from typing import Mapping
 import numpy as np
 
 from backhoe.exceptions import MISSING, ParameterError, ParameterFileError, UnknownNameError
+from backhoe.geometry import parallel_axis
 
-LINK_NAMES = ("swing", "boom", "arm", "bucket")
+LINK_NAMES = ("swing", "boom", "arm", "bucket")  # also the names of the joints that turn them
 FILE_FORMAT = "backhoe-params/1"
 COM_FROM = ("proximal_joint", "distal_frame")
 INERTIA_ABOUT = ("com", "proximal_joint", "distal_frame")
@@ -101,9 +102,6 @@ class ParameterSet:
     boom_foot: tuple
     links: Mapping[str, LinkParams]
 
-    def link(self, name: str) -> LinkParams:
-        return self.links[name]
-
     def distal_offset(self, name: str) -> np.ndarray:
         """Position of the link's distal frame in its paper axes, shape (3,), m."""
         if name == "swing":
@@ -125,11 +123,6 @@ def _inertia_matrix(inertia) -> np.ndarray:
     return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
 
 
-def _shift(mass: float, r: np.ndarray) -> np.ndarray:
-    """Parallel-axis term m(|r|² 1 - r rᵀ), shape (3, 3)."""
-    return mass * (np.dot(r, r) * np.eye(3) - np.outer(r, r))
-
-
 def _origin(params: ParameterSet, name: str, where: str) -> np.ndarray:
     """A reading's reference point in the link's paper axes, from the proximal joint."""
     return params.distal_offset(name) if where == "distal_frame" else np.zeros(3)
@@ -148,7 +141,7 @@ def link_com_and_inertia(params: ParameterSet, name: str):
     inertia = _inertia_matrix(link.inertia)
     if params.reading.inertia_about != "com":
         about = _origin(params, name, params.reading.inertia_about)
-        inertia = inertia - _shift(link.mass, com - about)
+        inertia = inertia - parallel_axis(link.mass, com - about)
     return com, inertia
 
 
@@ -175,7 +168,7 @@ def to_reading(params: ParameterSet, reading: Reading) -> ParameterSet:
         link = params.links[name]
         com, inertia = link_com_and_inertia(params, name)
         if reading.inertia_about != "com":
-            inertia = inertia + _shift(link.mass, com - _origin(params, name, reading.inertia_about))
+            inertia = inertia + parallel_axis(link.mass, com - _origin(params, name, reading.inertia_about))
         com = com - _origin(params, name, reading.com_from)
         entries = (inertia[0, 0], inertia[1, 1], inertia[2, 2],
                    inertia[0, 1], inertia[0, 2], inertia[1, 2])

@@ -63,7 +63,7 @@ import numpy as np
 from backhoe import api
 from backhoe.reports.compare import is_backhoe, pairwise
 from backhoe.exceptions import BackhoeError
-from backhoe.reports.plot import frame_positions
+from backhoe.geometry import frame_positions
 from backhoe.soil import PAPER_LOAD, SoilLoad, soil_force_at
 from backhoe.motion.trajectory import Cycle, paper_cycle
 

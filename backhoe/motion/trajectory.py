@@ -105,6 +105,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from backhoe.exceptions import StateError
+from backhoe.model.params import LINK_NAMES
 
 _ORDER = 6  # quintic: six coefficients per segment
 
@@ -149,10 +150,6 @@ class JointPath:
     @property
     def end(self) -> float:
         return float(self.breaks[-1])
-
-    def shifted(self, delay: float) -> "JointPath":
-        """The same motion, ``delay`` seconds later."""
-        return JointPath(self.breaks + float(delay), self.coeffs)
 
     def evaluate(self, t):
         """(q, v, a) at times ``t`` of shape (...,), each of shape (...,)."""
@@ -471,7 +468,7 @@ class Cycle:
     breakout_a: np.ndarray
 
 
-def paper_cycle(joint_names=("swing", "boom", "arm", "bucket")) -> Cycle:
+def paper_cycle(joint_names=LINK_NAMES) -> Cycle:
     """The digging cycle of section IX, reconstructed (see the module docstring).
 
     The swing is at rest at 0; boom, arm and bucket each follow two quintic

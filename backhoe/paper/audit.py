@@ -36,8 +36,10 @@ import numpy as np
 
 from backhoe import api
 from backhoe.model.consistency import chain_findings
-from backhoe.dynamics import paper
 from backhoe.model.load import load_model
+from backhoe.paper.eq14 import printed_terms
+from backhoe.paper.parameters import paper_parameters
+from backhoe.paper.printed import tip_jacobian
 from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V, PUBLISHED_TAU
 from backhoe.reports.report import Report, table
 from backhoe.soil import PAPER_LOAD
@@ -88,8 +90,8 @@ def _fmt(x, digits: int = 1) -> str:
 def reading_terms(model) -> dict:
     """Every term of :data:`TERMS` at the paper state, shape (3,) each, N·m."""
     q, v, a = _state()
-    terms = paper.printed_terms(model.chain, q, v, a, PAPER_LOAD)
-    terms["H_v_printed_vector"] = paper.printed_terms(
+    terms = printed_terms(model.chain, q, v, a, PAPER_LOAD)
+    terms["H_v_printed_vector"] = printed_terms(
         model.chain, q, v, a, None, printed_velocity_vector=True)["H_v"]
     return {k: terms[k] for k in TERMS}
 
@@ -116,7 +118,7 @@ def versus_published(tau: np.ndarray) -> dict:
 
 def planar_consistency(model) -> list:
     """Per link: Izz about the COM in the boom plane, Izz_O - m (x̄² + ȳ²) (must be > 0)."""
-    pp = paper.paper_parameters(model.chain)
+    pp = paper_parameters(model.chain)
     out = []
     for k, name in enumerate(JOINTS):
         shift = float(pp.mass[k] * (pp.x_bar[k] ** 2 + pp.y_bar[k] ** 2))
@@ -144,7 +146,7 @@ def least_squares_force(model, base: np.ndarray, published: np.ndarray) -> dict:
     the joint motion that does not move the teeth (the null space of J).
     """
     q, _, _ = _state()
-    jac = paper.tip_jacobian(paper.paper_parameters(model.chain), q[1:])
+    jac = tip_jacobian(paper_parameters(model.chain), q[1:])
     force, *_ = np.linalg.lstsq(jac.T, base - published, rcond=None)
     residual = base - jac.T @ force - published
     return {"force": force, "magnitude": float(np.hypot(*force)),
@@ -163,7 +165,7 @@ def least_squares(model, terms: dict) -> dict:
 
 def reading_section(name: str) -> dict:
     model = load_model(name)
-    pp = paper.paper_parameters(model.chain)
+    pp = paper_parameters(model.chain)
     terms = reading_terms(model)
     tot = totals(terms)
     return {"reading": model.params.description,

@@ -3,8 +3,9 @@
 Derives M, H and G of the paper's planar 3-DOF chain (boom, arm, bucket;
 DH frames Rot(z, θ_i) Trans(x, a_i), base = frame {1} at the boom foot,
 y up) from the trace formulation of section VI, and compares them with the
-expressions printed in section VIII-F (:func:`printed`), term by term
-(:func:`check`):
+expressions printed in section VIII-F (:func:`printed`: the one
+transcription of :mod:`backhoe.paper.closed_form`, evaluated on symbols),
+term by term (:func:`check`):
 
 * ``M_ij = Σ_{p >= max(i,j)} Tr(d_pj J_p d_piᵀ)`` (eq. 11), with
   ``d_pj = 1T_{j-1} Q j-1T_p = ∂(1T_p)/∂θ_j`` (eq. 15) and the
@@ -25,7 +26,7 @@ are listed per monomial of the parameters (m_i, x̄_i, ȳ_i, Izz_i, a_i, g,
 θ̇_i) with the printed and the derived trigonometric coefficient.
 
 sympy is imported when this module is imported; import it lazily
-(``from backhoe import symbolic`` inside a function).
+(``from backhoe.paper import symbolic`` inside a function).
 """
 
 from __future__ import annotations
@@ -34,6 +35,9 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 
 import sympy as sp
+
+from backhoe.paper import closed_form
+from backhoe.paper.parameters import PaperParameters
 
 LINKS = (2, 3, 4)
 
@@ -201,57 +205,41 @@ def _rbar(p: int) -> sp.Matrix:
 # The expressions printed in section VIII-F, transcribed as printed
 
 
+def paper_parameters() -> PaperParameters:
+    """The parameters of the printed expressions as symbols (a2.., m2.., xbar2.., ybar2.., Izz2.., g)."""
+    def three(base):
+        return tuple(_s(f"{base}{i}") for i in LINKS)
+    return PaperParameters(three("a"), three("m"), three("xbar"), three("ybar"), three("Izz"), _s("g"))
+
+
+def trig() -> dict:
+    """(cos, sin) of every angle of :data:`closed_form.ANGLES` as polynomials in C_i, S_i."""
+    return {name: _cos_sin(name) for name in closed_form.ANGLES}
+
+
 def printed() -> dict:
     """M, H (3x3 Matrices) and G (3x1) as printed in section VIII-F (G with the scalar g).
 
-    Also ``velocity_vector``, the θ̇ printed there, (θ̇2, θ̇3, θ̇2).  The
-    unbalanced parenthesis of H22 (section VIII-F) is read as in eq. (39):
-    m4(a2 a3 s3 + a2 a4 s34).
+    Evaluated from :mod:`backhoe.paper.closed_form`, the transcription that
+    method ``paper`` and the audit run, with symbols for the parameters and
+    the angles.  Also ``velocity_vector``, the θ̇ printed there,
+    (θ̇2, θ̇3, θ̇2), and ``J``, the teeth Jacobian (2x3, not printed in the
+    paper).
     """
-    S = _s
-    m2, m3, m4 = S("m2"), S("m3"), S("m4")
-    x2, x3, x4 = S("xbar2"), S("xbar3"), S("xbar4")
-    y2, y3, y4 = S("ybar2"), S("ybar3"), S("ybar4")
-    a2, a3, a4 = S("a2"), S("a3"), S("a4")
-    i2, i3, i4, g = S("Izz2"), S("Izz3"), S("Izz4"), S("g")
-    d2, d3, d4 = S("dtheta2"), S("dtheta3"), S("dtheta4")
-    M22 = (i2 + i3 + i4 + m2 * ((2 * x2 * a2) + a2 ** 2)
-           + m3 * (x3 * (2 * a3 + 2 * a2 * c("3")) - y3 * (2 * a2 * s("3")) + a2 ** 2 + a3 ** 2
-                   + 2 * a2 * a3 * c("3"))
-           + m4 * (x4 * (2 * a4 + 2 * a2 * c("34") + 2 * a3 * c("4")) - y4 * (2 * a2 * s("34") + 2 * a3 * s("4"))
-                   + a2 ** 2 + a3 ** 2 + a4 ** 2 + 2 * a2 * a3 * c("3") + 2 * a3 * a4 * c("4")
-                   + 2 * a2 * a4 * c("34")))
-    M23 = (i3 + i4 + m3 * (x3 * (2 * a3 + a2 * c("3")) - y3 * (a2 * s("3")) + a3 ** 2 + a2 * a3 * c("3"))
-           + m4 * (x4 * (2 * a4 + a2 * c("34") + 2 * a3 * c("4")) - y4 * (a2 * s("34") + 2 * a3 * s("4"))
-                   + a3 ** 2 + a4 ** 2 + a2 * a3 * c("3") + 2 * a3 * a4 * c("4") + a2 * a4 * c("34")))
-    M24 = i4 + m4 * (x4 * (2 * a4 + a2 * c("34") + a3 * c("4")) - y4 * (a2 * s("34") + a3 * s("4"))
-                     + a4 ** 2 + a3 * a4 * c("4") + a2 * a4 * c("34"))
-    M33 = (i3 + i4 + m3 * (x3 * (2 * a3) + a3 ** 2)
-           + m4 * (x4 * (2 * a4 + 2 * a3 * c("4")) - y4 * (2 * a3 * s("4")) + a3 ** 2 + a4 ** 2
-                   + 2 * a3 * a4 * c("4")))
-    M34 = i4 + m4 * (x4 * (2 * a4 + a3 * c("4")) - y4 * (a3 * s("4")) + a4 ** 2 + a3 * a4 * c("4"))
-    M44 = i4 + m4 * (x4 * (2 * a4) + a4 ** 2)
-    M = sp.Matrix([[M22, M23, M24], [M23, M33, M34], [M24, M34, M44]])
-
-    # The three bracketed expressions that the printed H entries repeat.
-    P = (m3 * x3 * (a2 * s("3")) + m3 * y3 * (a2 * c("3")) + m3 * (a2 * a3 * s("3"))
-         + m4 * x4 * (a2 * s("34")) + m4 * y4 * (a2 * c("34")) + m4 * (a2 * a3 * s("3") + a2 * a4 * s("34")))
-    Qx = (m4 * x4 * (a2 * s("34") + a3 * s("4")) + m4 * y4 * (a2 * c("34") + a3 * c("4"))
-          + m4 * (a3 * a4 * s("4") + a2 * a4 * s("34")))
-    R = m4 * x4 * (a3 * s("4")) + m4 * y4 * (a3 * c("4")) + m4 * (a3 * a4 * s("4"))
-    H = sp.Matrix([
-        [0 * d2 - P * d3 - Qx * d4, -P * d2 - P * d3 - Qx * d4, -Qx * d2 - Qx * d3 - Qx * d4],
-        [P * d2 + 0 * d3 - R * d4, 0 * d2 + 0 * d3 - R * d4, -R * d2 - R * d3 - R * d4],
-        [Qx * d2 + R * d3 + 0 * d4, R * d2 + R * d3 + 0 * d4, 0 * d2 + 0 * d3 + 0 * d4]])
-
-    G2 = -(m2 * g * (c("2") * x2 - s("2") * y2 + a2 * c("2"))
-           + m3 * g * (c("23") * x3 - s("23") * y3 + a2 * c("2") + a3 * c("23"))
-           + m4 * g * (c("234") * x4 - s("234") * y4 + a2 * c("2") + a3 * c("23") + a4 * c("234")))
-    G3 = -(m3 * g * (c("23") * x3 - s("23") * y3 + a3 * c("23"))
-           + m4 * g * (c("234") * x4 - s("234") * y4 + a3 * c("23") + a4 * c("234")))
-    G4 = -(m4 * g * (c("234") * x4 - s("234") * y4 + a4 * c("234")))
-    return {"M": M, "H": H, "G": sp.Matrix([G2, G3, G4]),
+    pp, t = paper_parameters(), trig()
+    d2, d3, d4 = (_s(f"dtheta{i}") for i in LINKS)
+    p, q, r = closed_form.pqr(pp, t)
+    return {"M": sp.Matrix(closed_form.mass_matrix_rows(pp, t)),
+            "H": sp.Matrix(closed_form.h_matrix_rows(p, q, r, d2, d3, d4)),
+            "G": sp.Matrix(closed_form.printed_gravity(pp, t)),
+            "J": sp.Matrix(closed_form.tip_jacobian_rows(pp, t)),
             "velocity_vector": sp.Matrix([d2, d3, d2])}
+
+
+def teeth_jacobian() -> sp.Matrix:
+    """∂(forward, up)/∂θ of the teeth, the translation of 1T_4 (DH chain), 2x3."""
+    position = _between(1, LINKS[-1])[:2, 3]
+    return sp.Matrix(2, 3, lambda r, col: d_theta(position[r], LINKS[col]))
 
 
 # --------------------------------------------------------------------------

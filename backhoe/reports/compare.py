@@ -43,9 +43,7 @@ def pair_names(methods) -> list:
 
 def evaluated_joints(method: str, model) -> np.ndarray:
     """Indices of the joints a method evaluates (``paper`` leaves out the swing)."""
-    names = getattr(dynamics.backend(method), "EVALUATED_JOINTS", None)
-    joints = model.joint_names
-    return np.arange(len(joints)) if names is None else np.array([joints.index(n) for n in names])
+    return np.array([model.joint_names.index(n) for n in dynamics.evaluated_joints(method, model)])
 
 
 def _restrict(x: np.ndarray, index: np.ndarray, batch_ndim: int) -> np.ndarray:

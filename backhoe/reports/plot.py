@@ -7,8 +7,8 @@ The output is deterministic: fixed figure size and resolution, no software
 or date stamp in the PNG, so the same cycle gives the same bytes with the
 same matplotlib.
 
-:func:`frame_positions` (forward kinematics of the neutral chain, numpy only)
-is used to draw the arm and to find where the teeth meet the ground.
+:func:`backhoe.geometry.frame_positions` (forward kinematics of the neutral
+chain) gives the arm's joints and teeth to draw.
 """
 
 from __future__ import annotations
@@ -18,52 +18,11 @@ import io
 import numpy as np
 
 from backhoe.exceptions import BackhoeError
+from backhoe.geometry import frame_positions
 
 INSTALL_HINT = "plotting needs matplotlib: pip install backhoe[plot]"
 FIGURE_SIZE_IN = (14.0, 8.6)
 DPI = 110
-
-
-# --------------------------------------------------------------------------
-# Forward kinematics for drawing (independent of the dynamics backends)
-
-
-def _rotation(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Rotation about a unit axis, angles (...,) -> (..., 3, 3) (Rodrigues)."""
-    x, y, z = axis
-    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-    angle = np.asarray(angle, dtype=float)[..., None, None]
-    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
-
-
-def frame_positions(chain, q) -> np.ndarray:
-    """World positions of every joint origin and of the tip frame.
-
-    Parameters
-    ----------
-    chain : Chain
-    q : array, shape (..., nq)
-        rad.
-
-    Returns
-    -------
-    ndarray, shape (..., nq + 1, 3)
-        m; entries 0..nq-1 are the joint origins in chain order, the last
-        one is the tip frame's origin.
-    """
-    q = np.asarray(q, dtype=float)
-    batch = q.shape[:-1]
-    rot = np.broadcast_to(np.eye(3), batch + (3, 3))
-    pos = np.zeros(batch + (3,))
-    points, bodies = [], []
-    for i, joint in enumerate(chain.joints):
-        pos = pos + np.einsum("...ij,j->...i", rot, joint.origin[:3, 3])
-        rot = rot @ joint.origin[:3, :3] @ _rotation(joint.axis, q[..., i])
-        points.append(pos)
-        bodies.append((rot, pos))
-    rot, pos = bodies[chain.tip_body]
-    points.append(pos + np.einsum("...ij,j->...i", rot, chain.tip_origin[:3, 3]))
-    return np.stack(points, axis=-2)
 
 
 # --------------------------------------------------------------------------
