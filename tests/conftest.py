@@ -34,16 +34,39 @@ def erd_urdf(name: str) -> Path:
     return Path(str(robots)) / ERD_ROBOTS[name]
 
 
-def pinocchio_terms(bh, q, v):
-    """M (symmetrised), h = nle - g and g straight from Pinocchio's API at one state."""
+def pinocchio_reference(bh, q, v=None, a=None, force=None) -> dict:
+    """The reference quantities of one state straight from Pinocchio's API.
+
+    Keys ``M`` (crba, symmetrised), ``g`` (generalized gravity), ``h``
+    (nonLinearEffects - g), ``J`` (the tip frame's translation Jacobian,
+    world-aligned, (3, nq)) and ``tau`` = M a + h + g - Jᵀ F; v, a, the world
+    force F at the tip default to zero.
+    """
     import pinocchio as pin
     pm = bh.pin_model
-    config = pm.config(q)
-    mass = pin.crba(pm.model, pm.data, config)
+    model, data = pm.model, pm.data
+    v, a = (np.zeros(bh.nq) if x is None else np.asarray(x, dtype=float) for x in (v, a))
+    config = pm.config(q)  # (cos, sin) for continuous joints
+    mass = pin.crba(model, data, config)
     mass = np.triu(mass) + np.triu(mass, 1).T
-    grav = pin.computeGeneralizedGravity(pm.model, pm.data, config).copy()
-    h = pin.nonLinearEffects(pm.model, pm.data, config, v) - grav
-    return mass, h, grav
+    grav = pin.computeGeneralizedGravity(model, data, config).copy()
+    h = pin.nonLinearEffects(model, data, config, v) - grav
+    pin.computeJointJacobians(model, data, config)
+    pin.updateFramePlacements(model, data)
+    jac = pin.getFrameJacobian(model, data, pm.tip_id, pin.LOCAL_WORLD_ALIGNED)[:3].copy()
+    tau = mass @ a + h + grav - (0.0 if force is None else jac.T @ np.asarray(force, dtype=float))
+    return {"tau": tau, "M": mass, "h": h, "g": grav, "J": jac}
+
+
+def run(capsys, *argv):
+    """(exit code, stdout, stderr) of ``backhoe ARGV`` in this process (argparse errors: their exit code)."""
+    from backhoe.cli import main
+    try:
+        code = main([str(a) for a in argv])
+    except SystemExit as exc:  # argparse usage errors exit from parse_args
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
 
 
 def imported_modules(module) -> set:

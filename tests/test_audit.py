@@ -14,7 +14,6 @@ import json
 import math
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 import backhoe
@@ -23,7 +22,7 @@ from backhoe import cli
 from backhoe.model.presets import TABLE_I
 from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V, PUBLISHED_TAU
 from backhoe.soil import PAPER_LOAD
-from conftest import pinocchio_terms
+from conftest import pinocchio_reference
 
 Q, V, A = (np.array(x) for x in (PAPER_Q, PAPER_V, PAPER_A))
 LINKS = ("boom", "arm", "bucket")
@@ -55,14 +54,8 @@ def soil_force():
 
 def pinocchio_at(name, q=Q, v=V):
     """M, h, g (joints 2-4) and the teeth Jacobian (3, 3) at the paper state, by Pinocchio."""
-    bh = backhoe.load_model(name)
-    pm = bh.pin_model
-    config = pm.config(q)
-    mass, h, grav = pinocchio_terms(bh, q, v)
-    pin.computeJointJacobians(pm.model, pm.data, config)
-    pin.updateFramePlacements(pm.model, pm.data)
-    jac = pin.getFrameJacobian(pm.model, pm.data, pm.tip_id, pin.LOCAL_WORLD_ALIGNED)[:3, 1:].copy()
-    return {"M": mass[1:, 1:], "h": h[1:], "g": grav[1:], "J": jac}
+    ref = pinocchio_reference(backhoe.load_model(name), q, v)
+    return {"M": ref["M"][1:, 1:], "h": ref["h"][1:], "g": ref["g"][1:], "J": ref["J"][:, 1:]}
 
 
 def h_matrix_fd(name, step=1e-5):

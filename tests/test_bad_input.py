@@ -36,20 +36,11 @@ import pytest
 import backhoe
 from backhoe.model import presets
 from backhoe.cli import main
-from conftest import DELETE, set_field
+from conftest import DELETE, run, set_field
 
 # --------------------------------------------------------------------------
 # Helpers
 
-
-def run(capsys, *argv):
-    """(exit code, stdout, stderr) of ``backhoe ARGV`` in this process."""
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as exc:  # argparse usage errors exit from parse_args
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def run_process(*argv, **kwargs):
@@ -574,12 +565,15 @@ def test_broken_pipe_in_process(monkeypatch, capsys):
     assert main(["params"]) == 0
 
 
-def test_a_source_tree_without_the_compiled_loop_says_how_to_build_it(tmp_path):
+def test_a_source_tree_without_the_compiled_loop_runs_on_the_numpy_path(tmp_path):
     """`python -m backhoe.cli` run inside a source tree imports that tree, which has no compiled loop."""
     tree = tmp_path / "checkout"
     shutil.copytree(Path(backhoe.__file__).parent, tree / "backhoe",
                     ignore=shutil.ignore_patterns("*.so", "*.pyd", "__pycache__"))
     env = {k: v for k, v in os.environ.items() if k != "PYTHONSAFEPATH"}    # the working folder comes first
-    result = run_process("compare", "--state", "paper", cwd=tree, env=env)
-    assert_one_line_error(result.returncode, result.stdout, result.stderr, f"source tree {tree}",
-                          "pip install -e .")
+    version = run_process("--version", cwd=tree, env=env)
+    assert (version.returncode, version.stderr) == (0, "")
+    assert "method paper: numpy path (compiled loop not built)" in version.stdout
+    result = run_process("compare", "--state", "paper", "--load", "paper", "--format", "json", cwd=tree, env=env)
+    assert (result.returncode, result.stderr) == (0, "")
+    assert "paper" in json.loads(result.stdout)["tau"]

@@ -12,12 +12,8 @@ import backhoe
 from backhoe.model import params
 from backhoe.cli import main
 from backhoe.paper.state import PAPER_Q
+from conftest import run
 
-
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_compare_json_has_the_documented_fields(capsys):

@@ -13,11 +13,11 @@ import pytest
 
 import backhoe
 from backhoe.motion import cycle as cy
-from backhoe.cli import main
 from backhoe.reports.compare import compare_report, default_methods
 from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
 from backhoe.soil import PAPER_LOAD
 from backhoe.motion.trajectory import paper_cycle
+from conftest import run as run_cli
 
 SAMPLES = 120
 
@@ -33,9 +33,7 @@ def result(model):
 
 
 def run(capsys, *argv):
-    code = main(["cycle", *argv])
-    out, err = capsys.readouterr()
-    return code, out, err
+    return run_cli(capsys, "cycle", *argv)
 
 
 # --------------------------------------------------------------------------

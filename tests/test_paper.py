@@ -34,7 +34,7 @@ from backhoe.paper.parameters import paper_parameters
 from backhoe.model.presets import TABLE_I
 from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
 from backhoe.soil import PAPER_LOAD, SoilLoad, soil_force_at
-from conftest import imported_modules, load_named, rel_diff
+from conftest import imported_modules, load_named, pinocchio_reference, rel_diff
 
 RTOL = 1e-10   # against Pinocchio; measured ~1e-15
 FD_RTOL = 1e-7  # against central finite differences of Pinocchio's M (step 1e-5)
@@ -45,26 +45,6 @@ LINKS = ("boom", "arm", "bucket")
 def states(bh, n=25, seed=3):
     """Seeded states with the swing at rest and soil forces in the boom plane."""
     return backhoe_states(bh, n, seed, swing_at_rest=True)
-
-
-# --------------------------------------------------------------------------
-# Pinocchio, evaluated here
-
-
-def pin_quantities(bh, q, v, a, force=None):
-    """tau, M, h, g and the teeth Jacobian (3, 4) of one state, by Pinocchio directly."""
-    pm = bh.pin_model
-    model, data = pm.model, pm.data
-    config = pm.config(q)
-    mass = pin.crba(model, data, config)
-    mass = np.triu(mass) + np.triu(mass, 1).T
-    grav = pin.computeGeneralizedGravity(model, data, config).copy()
-    h = pin.nonLinearEffects(model, data, config, v) - grav
-    pin.computeJointJacobians(model, data, config)
-    pin.updateFramePlacements(model, data)
-    jac = pin.getFrameJacobian(model, data, pm.tip_id, pin.LOCAL_WORLD_ALIGNED)[:3].copy()
-    tau = mass @ a + h + grav - (0.0 if force is None else jac.T @ force)
-    return {"tau": tau, "M": mass, "h": h, "g": grav, "J": jac}
 
 
 # --------------------------------------------------------------------------
@@ -163,8 +143,8 @@ def test_every_quantity_agrees_with_pinocchio(name):
     grav = backhoe.gravity(bh, q, method="paper")
     h = backhoe.velocity_term(bh, q, v, method="paper")
     for k in range(len(q)):
-        ref = pin_quantities(bh, q[k], v[k], a[k], forces[k])
-        ref0 = pin_quantities(bh, q[k], v[k], a[k])
+        ref = pinocchio_reference(bh, q[k], v[k], a[k], forces[k])
+        ref0 = pinocchio_reference(bh, q[k], v[k], a[k])
         assert rel_diff(tau[k], ref0["tau"]) < RTOL
         assert rel_diff(tau_f[k], ref["tau"]) < RTOL
         assert rel_diff(mass[k, 1:, 1:], ref["M"][1:, 1:]) < RTOL
@@ -182,7 +162,7 @@ def test_any_tip_force_acts_through_its_boom_plane_part():
     forces = 5000.0 * rng.normal(size=(10, 3))
     tau = backhoe.inverse_dynamics(bh, q, v, a, method="paper", tip_force=forces)
     for k in range(10):
-        ref = pin_quantities(bh, q[k], v[k], a[k], forces[k])
+        ref = pinocchio_reference(bh, q[k], v[k], a[k], forces[k])
         assert rel_diff(tau[k, 1:], ref["tau"][1:]) < RTOL
         assert tau[k, 0] == 0.0
 
@@ -193,7 +173,7 @@ def test_tip_jacobian_is_pinocchios_in_the_boom_plane():
     q, _, _, _ = states(bh, 10, seed=8)
     jac = printed.tip_jacobian(pp, q[:, 1:])
     for k in range(10):
-        ref = pin_quantities(bh, q[k], np.zeros(4), np.zeros(4))["J"]
+        ref = pinocchio_reference(bh, q[k], np.zeros(4), np.zeros(4))["J"]
         forward = np.array([math.cos(q[k, 0]), math.sin(q[k, 0]), 0.0])
         np.testing.assert_allclose(jac[k, 0], forward @ ref[:, 1:], atol=1e-12)
         np.testing.assert_allclose(jac[k, 1], ref[2, 1:], atol=1e-12)
@@ -234,7 +214,7 @@ def test_cli_compare_at_the_paper_state_with_the_paper_load(capsys):
 def christoffel_h(bh, q, v, step=1e-5):
     """H_ij = Σ_k c_ijk v_k, c_ijk = ½(∂M_ij/∂q_k + ∂M_ik/∂q_j - ∂M_jk/∂q_i), joints 2-4, from Pinocchio's M."""
     def mass(x):
-        return pin_quantities(bh, x, np.zeros(4), np.zeros(4))["M"][1:, 1:]
+        return pinocchio_reference(bh, x, np.zeros(4), np.zeros(4))["M"][1:, 1:]
     dm = []
     for k in range(1, 4):
         e = np.zeros(4)
@@ -275,7 +255,7 @@ def test_printed_gravity_is_minus_dv_dq(name):
     q, _, _, _ = states(bh, 10, seed=12)
     as_printed = printed.printed_gravity_3(pp, q[:, 1:])
     for k in range(10):
-        assert rel_diff(as_printed[k], -pin_quantities(bh, q[k], np.zeros(4), np.zeros(4))["g"][1:]) < RTOL
+        assert rel_diff(as_printed[k], -pinocchio_reference(bh, q[k], np.zeros(4), np.zeros(4))["g"][1:]) < RTOL
 
 
 def eq14_by_hand(theta, lengths, load):
@@ -298,7 +278,7 @@ def test_eq14_variant_is_the_dynamics_plus_the_printed_load_vector(name):
     got = eq14.inverse_dynamics_eq14(bh.chain, q, v, a, load)
     got_printed_g = eq14.inverse_dynamics_eq14(bh.chain, q, v, a, load, printed_gravity=True)
     for k in range(6):
-        ref = pin_quantities(bh, q[k], v[k], a[k])
+        ref = pinocchio_reference(bh, q[k], v[k], a[k])
         load_vector = eq14_by_hand(q[k, 1:], lengths, load)
         assert got[k, 0] == 0.0
         assert rel_diff(got[k, 1:], ref["tau"][1:] + load_vector) < RTOL
@@ -308,7 +288,7 @@ def test_eq14_variant_is_the_dynamics_plus_the_printed_load_vector(name):
 def test_printed_terms_at_the_paper_state_add_up():
     bh = backhoe.load_model("patel2014")
     terms = eq14.printed_terms(bh.chain, PAPER_Q, PAPER_V, PAPER_A, PAPER_LOAD)
-    ref = pin_quantities(bh, np.array(PAPER_Q), np.array(PAPER_V), np.array(PAPER_A),
+    ref = pinocchio_reference(bh, np.array(PAPER_Q), np.array(PAPER_V), np.array(PAPER_A),
                          soil_force_at(bh.chain, np.array(PAPER_Q), PAPER_LOAD))
     total = terms["M_a"] + terms["H_v"] + terms["G"] + terms["load_jtf"]
     assert rel_diff(total, ref["tau"][1:]) < RTOL

@@ -3,34 +3,23 @@
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 import backhoe
 from backhoe.model.presets import GRAVITY, TABLE_I
 from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
 from backhoe.soil import PAPER_LOAD, soil_force_at
-from conftest import load_named, random_forces, random_states, rel_diff
+from conftest import load_named, pinocchio_reference, random_forces, random_states, rel_diff
 
 
 @pytest.mark.parametrize("name", ["patel2014", "ur5", "kinova"])
 def test_soil_torque_equals_m_a_plus_nle_minus_jt_f(name):
     bh = load_named(name)
-    model = pin.buildModelFromXML(bh.urdf_xml)
-    data = model.createData()
-    frame = model.getFrameId(bh.tip_frame)
     q, v, a = random_states(bh.nq, 10, seed=11)
     forces = random_forces(10, seed=12)
     tau = backhoe.inverse_dynamics(bh, q, v, a, method="pinocchio", tip_force=forces)
     for k in range(10):
-        config = bh.pin_model.config(q[k])  # (cos, sin) for continuous joints
-        mass = pin.crba(model, data, config)
-        mass = np.triu(mass) + np.triu(mass, 1).T
-        nle = pin.nonLinearEffects(model, data, config, v[k])
-        pin.computeJointJacobians(model, data, config)
-        pin.updateFramePlacements(model, data)
-        jac = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[:3]
-        expected = mass @ a[k] + nle - jac.T @ forces[k]
+        expected = pinocchio_reference(bh, q[k], v[k], a[k], forces[k])["tau"]  # crba, nle, frame Jacobian
         assert rel_diff(tau[k], expected) < 1e-12
 
 

@@ -22,7 +22,7 @@ sp = pytest.importorskip("sympy")
 import backhoe  # noqa: E402
 from backhoe.paper import closed_form, printed  # noqa: E402
 from backhoe.paper.parameters import paper_parameters  # noqa: E402
-from conftest import pinocchio_terms  # noqa: E402
+from conftest import pinocchio_reference as pinocchio_at_state  # noqa: E402
 
 symbolic = pytest.importorskip("backhoe.paper.symbolic")
 
@@ -109,8 +109,8 @@ def evaluate(expr, subs):
 
 
 def pinocchio_reference(bh, q, v):
-    mass, h, grav = pinocchio_terms(bh, q, v)
-    return mass[1:, 1:], h[1:], grav[1:]
+    ref = pinocchio_at_state(bh, q, v)
+    return ref["M"][1:, 1:], ref["h"][1:], ref["g"][1:]
 
 
 def test_derived_expressions_match_pinocchio():

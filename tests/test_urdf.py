@@ -31,6 +31,11 @@ def test_committed_urdfs_equal_generator_output():
         assert path.read_text(encoding="utf-8") == text, f"{path} is stale: run scripts/generate_urdf.py"
 
 
+def test_both_committed_copies_are_checked():
+    folders = {path.parent for path in _generator().expected_files()}
+    assert folders == {ROOT / "urdf", ROOT / "backhoe" / "data"}
+
+
 def test_shipped_urdf_found_through_importlib_resources():
     shipped = _shipped_urdf("patel2014")
     assert shipped == urdf.to_xml(chain.from_params(params.preset("patel2014")))
