@@ -13,8 +13,7 @@ import backhoe
 
 # Child processes (`python -m backhoe.cli`, `python -c ...`) import the backhoe
 # these tests import, the installed one, not the source tree in the working
-# directory: that has no compiled _paper_kernel unless installed editable
-# (Python >= 3.11 reads this variable).
+# directory (Python >= 3.11 reads this variable).
 os.environ["PYTHONSAFEPATH"] = "1"
 
 # Third-party URDFs of serial revolute chains in example-robot-data

@@ -20,8 +20,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from backhoe.geometry import parallel_axis
-
 
 @dataclass(frozen=True)
 class PaperParameters:
@@ -64,7 +62,6 @@ def paper_parameters(chain) -> PaperParameters:
     mass = np.array([b.mass for b in bodies], dtype=float)
     x_bar = np.array([b.com[0] for b in bodies], dtype=float) - lengths
     y_bar = np.array([b.com[2] for b in bodies], dtype=float)
-    # Izz about the distal origin: the neutral y axis is the paper's -z (joint axis)
-    izz = np.array([b.inertia[1, 1] + parallel_axis(m, np.array([x, 0.0, y]))[1, 1]
-                    for b, m, x, y in zip(bodies, mass, x_bar, y_bar)])
+    # Izz about the distal origin (the neutral y axis is the paper's joint axis): planar parallel axes
+    izz = np.array([b.inertia[1, 1] for b in bodies], dtype=float) + mass * (x_bar ** 2 + y_bar ** 2)
     return PaperParameters(lengths, mass, x_bar, y_bar, izz, float(-chain.gravity[2]))
