@@ -43,8 +43,9 @@ from pathlib import Path
 
 import numpy as np
 
-import backhoe  # the installed package: method paper's compiled loop is built by pip
+import backhoe  # the installed package: method paper's compiled loop is built by pip where it can be
 from backhoe import dynamics
+from backhoe.dynamics import paper
 from backhoe.reports.compare import default_methods, random_states
 
 ERD = {"double_pendulum": "double_pendulum_description/urdf/double_pendulum.urdf",
@@ -135,7 +136,8 @@ def machine() -> dict:
     except (OSError, StopIteration):
         pass
     return {"python": platform.python_version(), "machine": platform.machine(), "processor": cpu,
-            "cpus": os.cpu_count(), "numpy": np.__version__, "pin": importlib.metadata.version("pin")}
+            "cpus": os.cpu_count(), "numpy": np.__version__, "pin": importlib.metadata.version("pin"),
+            "paper_path": paper.PATH}
 
 
 def table(rows) -> str:
@@ -191,7 +193,8 @@ def markdown(rows, command: str) -> str:
         lines.append("| Pinocchio bare loop | " + " | ".join(f"{bare[robot]:.3g} (1)" for robot, _ in robots) + " |")
     info = machine()
     lines += ["", f"Measured on {info['processor']}, {info['cpus']} CPUs, Python {info['python']}, "
-              f"numpy {info['numpy']}, pin {info['pin']}, best of the repeats, all figures from one run of:",
+              f"numpy {info['numpy']}, pin {info['pin']}, method paper on its {info['paper_path']} path, "
+              "best of the repeats, all figures from one run of:",
               "", "```sh", command, "```"]
     return "\n".join(lines) + "\n"
 

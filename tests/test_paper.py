@@ -34,7 +34,7 @@ from backhoe.paper.parameters import paper_parameters
 from backhoe.model.presets import TABLE_I
 from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
 from backhoe.soil import PAPER_LOAD, SoilLoad, soil_force_at
-from conftest import imported_modules, load_named, pinocchio_reference, rel_diff
+from conftest import imported_modules, load_named, pinocchio_reference, rel_diff, run
 
 RTOL = 1e-10   # against Pinocchio; measured ~1e-15
 FD_RTOL = 1e-7  # against central finite differences of Pinocchio's M (step 1e-5)
@@ -363,3 +363,10 @@ def test_the_compiled_loop_holds_no_formula_and_includes_only_python():
     assert re.findall(r"#include\s*(\S+)", kernel) == ["<Python.h>"]
     # coefficients come in as arrays: no parameter of the paper is named in the loop
     assert not re.search(r"\b(a2|a3|a4|m2|m3|m4|x_bar|izz)\b", kernel)
+
+
+def test_version_names_the_path_paper_runs_on(capsys):
+    code, out, err = run(capsys, "--version")
+    expected = "compiled loop" if paper.PATH == "compiled" else "numpy path (compiled loop not built)"
+    assert (code, err) == (0, "")
+    assert out == f"backhoe {backhoe.__version__}; method paper: {expected}\n"
