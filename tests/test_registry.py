@@ -59,3 +59,12 @@ def test_a_module_without_the_protocol_is_refused(fresh_registry, tmp_path):
 def test_an_unknown_method_lists_the_available_ones():
     with pytest.raises(backhoe.UnknownNameError, match="'rnea'.*available: " + ", ".join(dynamics.METHODS)):
         dynamics.backend("rnea")
+
+
+def test_asking_for_one_method_does_not_import_pinocchio():
+    import subprocess
+    code = ("import sys, numpy as np, backhoe; bh = backhoe.load_model(); "
+            "backhoe.inverse_dynamics(bh, np.zeros(4), np.zeros(4), np.zeros(4), method='newton_euler'); "
+            "print('pinocchio' in sys.modules)")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert (result.returncode, result.stdout.strip()) == (0, "False"), result.stderr

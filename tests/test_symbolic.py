@@ -20,7 +20,8 @@ import pytest
 sp = pytest.importorskip("sympy")
 
 import backhoe  # noqa: E402
-from backhoe.paper import closed_form, printed  # noqa: E402
+from backhoe.paper import closed_form  # noqa: E402
+from backhoe.paper import printed as numeric  # noqa: E402
 from backhoe.paper.parameters import paper_parameters  # noqa: E402
 from conftest import pinocchio_reference as pinocchio_at_state  # noqa: E402
 
@@ -137,12 +138,12 @@ def test_sympy_and_numpy_evaluate_the_one_transcription_alike():
     for _ in range(3):
         theta, theta_dot = rng.uniform(-3, 3, 3), rng.normal(size=3)
         subs = substitutions(pp, theta, theta_dot)
-        np.testing.assert_allclose(evaluate(pri["M"], subs), printed.mass_matrix_3(pp, theta), rtol=1e-12)
-        np.testing.assert_allclose(evaluate(pri["H"], subs), printed.h_matrix_3(pp, theta, theta_dot),
+        np.testing.assert_allclose(evaluate(pri["M"], subs), numeric.mass_matrix_3(pp, theta), rtol=1e-12)
+        np.testing.assert_allclose(evaluate(pri["H"], subs), numeric.h_matrix_3(pp, theta, theta_dot),
                                    rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(evaluate(pri["G"], subs).ravel(), printed.printed_gravity_3(pp, theta),
+        np.testing.assert_allclose(evaluate(pri["G"], subs).ravel(), numeric.printed_gravity_3(pp, theta),
                                    rtol=1e-12)
-        np.testing.assert_allclose(evaluate(pri["J"], subs), printed.tip_jacobian(pp, theta), rtol=1e-12)
+        np.testing.assert_allclose(evaluate(pri["J"], subs), numeric.tip_jacobian(pp, theta), rtol=1e-12)
         printed_vector = evaluate(pri["velocity_vector"], subs).ravel()
         np.testing.assert_allclose(printed_vector, theta_dot[[0, 1, 0]])
 

@@ -39,10 +39,14 @@ def available_methods() -> tuple:
 
 
 def backend(name: str) -> Backend:
-    """The backend module of a method; raises UnknownNameError listing the available ones."""
-    if name not in available_methods():
+    """The backend module of a method; raises UnknownNameError listing the available ones.
+
+    Imports only that method's module (Pinocchio is not loaded for another method).
+    """
+    module = _imported(name) if name in METHODS else None
+    if module is None:
         raise UnknownNameError("method", name, available_methods())
-    return _imported(name)
+    return module
 
 
 def model_argument(name: str, model):

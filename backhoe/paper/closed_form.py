@@ -86,7 +86,7 @@ ANGLES = ("2", "3", "4", "23", "34", "234")
 def mass_matrix_entries(pp, trig) -> tuple:
     """(M22, M23, M24, M33, M34, M44) as printed, kg·m² (M is symmetric)."""
     (a2, a3, a4), (m2, m3, m4) = pp.length, pp.mass
-    (x2, x3, x4), (y2, y3, y4), (i2, i3, i4) = pp.x_bar, pp.y_bar, pp.izz
+    (x2, x3, x4), (_, y3, y4), (i2, i3, i4) = pp.x_bar, pp.y_bar, pp.izz
     c3, s3 = trig["3"]
     c4, s4 = trig["4"]
     c34, s34 = trig["34"]
