@@ -243,7 +243,7 @@ def test_paper_backend_equals_the_printed_functions(name, paper_path):
     np.testing.assert_array_equal(paper.mass_matrix(chain, q)[:, :, 0], 0.0)
 
 
-def test_the_numpy_path_called_directly_equals_the_printed_functions():
+def test_paper_numpy_path_called_directly_equals_the_printed_functions():
     model = load_named("patel2014")
     q, v, a, forces = backhoe_states(model, 30, seed=39, swing_at_rest=True)
     q[:, 0] = np.random.default_rng(40).uniform(-2.0, 2.0, 30)
@@ -259,7 +259,7 @@ def test_the_numpy_path_called_directly_equals_the_printed_functions():
 
 
 @pytest.mark.skipif(paper.PATH != "compiled", reason="the compiled loop is not built here")
-def test_the_two_paths_agree_to_rounding():
+def test_paper_paths_agree_to_rounding():
     model = load_named("patel2014")
     q, v, a, forces = backhoe_states(model, 5000, seed=41, swing_at_rest=True)
     tables = coefficients.coefficients(model.chain)
