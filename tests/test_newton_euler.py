@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 
 import backhoe
+from backhoe import geometry
 from backhoe.dynamics import newton_euler as ne
 from backhoe.soil import PAPER_LOAD, soil_force_at
 from conftest import imported_modules, load_named, random_forces, random_states, rel_diff
@@ -192,20 +193,9 @@ def test_empty_batch():
 # The tip force alone against finite differences, no Pinocchio
 
 
-def rodrigues(axis, angle):
-    """Rotation by angle about a unit axis, as a 4x4 transform."""
-    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    out = np.eye(4)
-    out[:3, :3] = np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
-    return out
-
-
 def tip_position(chain, q):
     """World position of the tip frame for one state q (nq,), from the chain's origins and axes."""
-    transform = np.eye(4)
-    for i, joint in enumerate(chain.joints[:chain.tip_body + 1]):
-        transform = transform @ joint.origin @ rodrigues(joint.axis, q[i])
-    return (transform @ chain.tip_origin)[:3, 3]
+    return geometry.frame_positions(chain, q)[-1]
 
 
 def tip_jacobian_fd(chain, q, step=1e-5):

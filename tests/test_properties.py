@@ -58,6 +58,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import backhoe
+from backhoe import geometry
 from backhoe.model import params as bparams
 from conftest import ERD_ROBOTS, TEST_URDFS, load_named
 
@@ -234,22 +235,12 @@ def models_and_states(draw):
 # Our own kinematics of the neutral chain (independent of every backend)
 
 
-def _rodrigues(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    angle = np.asarray(angle)[..., None, None]
-    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
-
-
 def body_poses(chain, q: np.ndarray) -> list:
-    """World poses of the body frames, one (..., 4, 4) array per body."""
-    q = np.asarray(q, dtype=float)
-    pose = np.broadcast_to(np.eye(4), q.shape[:-1] + (4, 4))
+    """World poses of the body frames, one (..., 4, 4) array per body (backhoe.geometry's kinematics)."""
     out = []
-    for i, joint in enumerate(chain.joints):
-        turn = np.zeros(q.shape[:-1] + (4, 4))
-        turn[..., :3, :3] = _rodrigues(joint.axis, q[..., i])
-        turn[..., 3, 3] = 1.0
-        pose = pose @ joint.origin @ turn
+    for rot, origin in geometry.body_frames(chain, q):
+        pose = np.zeros(rot.shape[:-2] + (4, 4))
+        pose[..., :3, :3], pose[..., :3, 3], pose[..., 3, 3] = rot, origin, 1.0
         out.append(pose)
     return out
 
