@@ -5,8 +5,7 @@ protocols when the registry hands it out (:func:`backhoe.dynamics.backend`).
 All arrays are validated float64 by :mod:`backhoe.api` before they reach a
 backend, with one common batch shape ``B`` (any number of leading
 dimensions, possibly none) and SI units: q rad, v rad/s, a rad/s², forces
-N in the world frame, torques N·m (N for a prismatic joint, which the
-toolkit does not load), M kg·m².
+N in the world frame, torques N·m, M kg·m² (all joints are revolute).
 """
 
 from __future__ import annotations
