@@ -115,16 +115,6 @@ class ResultError(BackhoeError, ArithmeticError):
                          f"numbers; the inputs are too large for float64 arithmetic ({largest_input})")
 
 
-class NotBuiltError(BackhoeError, ImportError):
-    """The compiled loop of method ``paper`` is missing: a source tree was imported, not the installed package."""
-
-    def __init__(self, folder):
-        self.folder = folder
-        super().__init__(f"backhoe was imported from the source tree {folder}, where the compiled loop of "
-                         "method 'paper' (_paper_kernel.c) is not built; run from another folder to use the "
-                         "installed package, or build it here with `pip install -e .`")
-
-
 class NoActuatorsError(BackhoeError, ValueError):
     """Actuator quantities asked of a model that declares no cylinders."""
 

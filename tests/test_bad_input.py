@@ -36,20 +36,11 @@ import pytest
 import backhoe
 from backhoe.model import presets
 from backhoe.cli import main
-from conftest import DELETE, set_field
+from conftest import DELETE, run, set_field
 
 # --------------------------------------------------------------------------
 # Helpers
 
-
-def run(capsys, *argv):
-    """(exit code, stdout, stderr) of ``backhoe ARGV`` in this process."""
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as exc:  # argparse usage errors exit from parse_args
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def run_process(*argv, timeout=120, **kwargs):
@@ -575,15 +566,18 @@ def test_broken_pipe_in_process(monkeypatch, capsys):
 
 
 @pytest.mark.slow  # a process
-def test_a_source_tree_without_the_compiled_loop_says_how_to_build_it(tmp_path):
+def test_a_source_tree_without_the_compiled_loop_runs_on_the_numpy_path(tmp_path):
     """`python -m backhoe.cli` run inside a source tree imports that tree, which has no compiled loop."""
     tree = tmp_path / "checkout"
     shutil.copytree(Path(backhoe.__file__).parent, tree / "backhoe",
                     ignore=shutil.ignore_patterns("*.so", "*.pyd", "__pycache__"))
     env = {k: v for k, v in os.environ.items() if k != "PYTHONSAFEPATH"}    # the working folder comes first
-    result = run_process("compare", "--state", "paper", cwd=tree, env=env)
-    assert_one_line_error(result.returncode, result.stdout, result.stderr, f"source tree {tree}",
-                          "pip install -e .")
+    version = run_process("--version", cwd=tree, env=env)
+    assert (version.returncode, version.stderr) == (0, "")
+    assert "method paper: numpy path (compiled loop not built)" in version.stdout
+    result = run_process("compare", "--state", "paper", "--load", "paper", "--format", "json", cwd=tree, env=env)
+    assert (result.returncode, result.stderr) == (0, "")
+    assert "paper" in json.loads(result.stdout)["tau"]
 
 
 # --------------------------------------------------------------------------
@@ -746,7 +740,7 @@ def test_compare_help_lists_the_presets_of_the_registry(capsys, monkeypatch):
 def test_version(capsys):
     with pytest.raises(SystemExit) as info:
         main(["--version"])
-    assert info.value.code == 0 and capsys.readouterr().out == f"backhoe {backhoe.__version__}\n"
+    assert info.value.code == 0 and capsys.readouterr().out.startswith(f"backhoe {backhoe.__version__}; method paper: ")
 
 
 @pytest.mark.slow  # a process
@@ -759,5 +753,5 @@ def test_version_from_a_source_checkout_that_is_not_installed(tmp_path):
     env = {k: v for k, v in os.environ.items() if k != "PYTHONSAFEPATH"}  # the checkout comes first on sys.path
     result = run_process("--version", cwd=tree, env=env)
     assert (result.returncode, result.stderr) == (0, "")
-    assert result.stdout == f"backhoe {backhoe.__version__}\n"
+    assert result.stdout.startswith(f"backhoe {backhoe.__version__}; method paper: numpy path")
     assert importlib.metadata.version("backhoe") == backhoe.__version__
