@@ -15,6 +15,7 @@ import sys
 
 from backhoe import soil
 from backhoe.exceptions import BackhoeError
+from backhoe.model.presets import DEFAULT_PRESET
 
 FORMATS = ("table", "json", "csv")
 
@@ -122,7 +123,7 @@ def _preset_descriptions() -> str:
 
 
 def _add_model(parser):
-    group = parser.add_argument_group("model (default: --preset patel2014)")
+    group = parser.add_argument_group(f"model (default: --preset {DEFAULT_PRESET})")
     exclusive = group.add_mutually_exclusive_group()
     exclusive.add_argument("--preset", type=_name, metavar="NAME",
                            help=f"a built-in parameter set: {_preset_names()} (described in `backhoe params --help`)")
@@ -163,6 +164,14 @@ def _add_methods(parser, help_text: str):
     parser.add_argument("--methods", metavar="M1,M2", help=help_text)
 
 
+def _version_text() -> str:
+    """The version, and which path method ``paper`` runs on (its compiled loop is optional)."""
+    from backhoe import __version__
+    from backhoe.dynamics import paper
+    path = "compiled loop" if paper.PATH == "compiled" else "numpy path (compiled loop not built)"
+    return f"backhoe {__version__}; method paper: {path}"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="backhoe", description="Excavator inverse dynamics, three independent ways, cross-checked.")
     parser.add_argument("--version", action="version", version=_version_text())
@@ -192,6 +201,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_methods(p, "comma-separated methods (default: every available one)")
     _add_format(p)
 
+    _add_actuation_commands(sub)
+
     p = sub.add_parser("urdf", help="write the URDF of a model")
     _add_model(p)
     p.add_argument("-o", "--output", type=_file_name, metavar="FILE", help="output file (default: stdout)")
@@ -199,16 +210,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("params", help="write a parameter file to start from", epilog=_preset_descriptions(),
                        formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--preset", type=_name, default="patel2014", metavar="NAME",
+    p.add_argument("--preset", type=_name, default=DEFAULT_PRESET, metavar="NAME",
                    help=f"the preset to copy: {_preset_names()}")
     p.add_argument("-o", "--output", type=_file_name, metavar="FILE", help="output file (default: stdout)")
     p.add_argument("--force", action="store_true", help="overwrite FILE if it exists")
     return parser
-
-
-def _version_text() -> str:
-    from backhoe import __version__
-    return f"backhoe {__version__}"
 
 
 # --------------------------------------------------------------------------
@@ -223,7 +229,7 @@ def load_model_from_args(args):
         return load_model(urdf=args.urdf, tip_frame=args.tip_frame)
     if args.params is not None:
         return load_model(params=args.params)
-    return load_model(args.preset if args.preset is not None else "patel2014")
+    return load_model(args.preset if args.preset is not None else DEFAULT_PRESET)
 
 
 def _vector(text: str, name: str, nq: int):
@@ -364,7 +370,39 @@ def _cmd_params(args):
     return 0
 
 
-_REPORT_COMMANDS = {"compare": _cmd_compare, "check": _cmd_check, "audit": _cmd_audit, "cycle": _cmd_cycle}
+def _add_actuation_commands(sub):
+    p = sub.add_parser("actuators", help="cylinder lengths, forces (two ways), pressures, flows, power, pin loads")
+    _add_model(p), _add_state(p), _add_load(p)
+    p.add_argument("--method", default="newton_euler", metavar="M",
+                   help="inverse-dynamics method for the virtual-work forces (default newton_euler)")
+    _add_format(p)
+    p = sub.add_parser("toolforces", help="ISO 6015 tool forces over the arm and bucket ranges")
+    _add_model(p)
+    p.add_argument("--samples", type=_positive_int, default=181, metavar="N",
+                   help="angles per joint range (default 181)")
+    p.add_argument("--plot", metavar="FILE.png", help="write a PNG of the envelope (needs matplotlib)")
+    _add_format(p)
+
+
+def _cmd_actuators(args):
+    from backhoe.reports.actuators import actuators_report
+    from backhoe.soil import soil_force_at
+    model = load_model_from_args(args)
+    q, v, a, label = state_from_args(args, model)
+    load = load_from_args(args)
+    force = None if load is None else soil_force_at(model.chain, q, load)
+    methods_from_args(args.method, ())  # an unknown name lists the available ones
+    return model, actuators_report(model, q, v, a, force, label, method=args.method)
+
+
+def _cmd_toolforces(args):
+    from backhoe.reports.actuators import toolforces_report
+    model = load_model_from_args(args)
+    return model, toolforces_report(model, args.samples, plot=args.plot)
+
+
+_REPORT_COMMANDS = {"compare": _cmd_compare, "check": _cmd_check, "audit": _cmd_audit, "cycle": _cmd_cycle,
+                    "actuators": _cmd_actuators, "toolforces": _cmd_toolforces}
 _FILE_COMMANDS = {"urdf": _cmd_urdf, "params": _cmd_params}
 
 

@@ -115,11 +115,19 @@ class ResultError(BackhoeError, ArithmeticError):
                          f"numbers; the inputs are too large for float64 arithmetic ({largest_input})")
 
 
-class NotBuiltError(BackhoeError, ImportError):
-    """The compiled loop of method ``paper`` is missing: a source tree was imported, not the installed package."""
+class NoActuatorsError(BackhoeError, ValueError):
+    """Actuator quantities asked of a model that declares no cylinders."""
 
-    def __init__(self, folder):
-        self.folder = folder
-        super().__init__(f"backhoe was imported from the source tree {folder}, where the compiled loop of "
-                         "method 'paper' (_paper_kernel.c) is not built; run from another folder to use the "
-                         "installed package, or build it here with `pip install -e .`")
+    def __init__(self, model_name: str, source: str = ""):
+        self.model_name, self.source = model_name, source
+        where = f" ({source})" if source else ""
+        super().__init__(f"model {model_name!r}{where} declares no actuators (cylinders); use a preset with "
+                         "cylinders (exactmpc, patel2014) or a parameter file with an \"actuators\" section")
+
+
+class ActuatorPoseError(BackhoeError, ValueError):
+    """A pose the linkage cannot take: the four-bar cannot close, or no pose has a given cylinder length."""
+
+    def __init__(self, cylinder: str, problem: str, expected: str):
+        self.cylinder, self.problem, self.expected = cylinder, problem, expected
+        super().__init__(f"{cylinder} cylinder: {problem}; expected {expected}")

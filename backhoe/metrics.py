@@ -38,9 +38,7 @@ RULE = (f"rel = max|x - y| / scale over every state and compared joint; scale = 
 
 def evaluated_joints(method: str, model) -> np.ndarray:
     """Indices of the joints a method evaluates (``paper`` leaves out the swing)."""
-    names = getattr(dynamics.backend(method), "EVALUATED_JOINTS", None)
-    joints = model.joint_names
-    return np.arange(len(joints)) if names is None else np.array([joints.index(n) for n in names])
+    return np.array([model.joint_names.index(n) for n in dynamics.evaluated_joints(method, model)])
 
 
 def pair_name(a: str, b: str) -> str:

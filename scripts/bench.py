@@ -25,6 +25,11 @@ all of its cost.  The loops:
   kinematics, the force moved into the joint frame as ``fext`` (a fresh list
   per state, ``actInv`` of the world force at the world tip point), ``rnea``.
 
+With patel2014 among the robots it also times ``cylinder_forces`` with the
+soil load, by virtual work on N-E torques (the default) and by the force
+balance, against N-E inverse dynamics alone on the same states in the same
+run (the actuation rows).
+
 Each figure is the best of ``--repeat`` runs; the bare loop is timed before
 and after the methods of each (robot, N) and its best time kept, so that a
 busy moment does not flatter the ratios.  Robots of 2, 6 and 7 joints from
@@ -45,10 +50,11 @@ from pathlib import Path
 
 import numpy as np
 
-import backhoe  # the installed package: method paper's compiled loop is built by pip
+import backhoe  # the installed package: method paper's compiled loop is built by pip where it can be
 from backhoe import dynamics
 from backhoe.reports.compare import default_methods
 from backhoe.sampling import random_states
+from backhoe.dynamics import paper
 
 ERD = {"double_pendulum": "double_pendulum_description/urdf/double_pendulum.urdf",
        "ur5": "ur_description/urdf/ur5_robot.urdf",
@@ -132,6 +138,47 @@ def bench_robot(name: str, sizes, repeat: int) -> list:
     return rows
 
 
+ACTUATION = (("cylinder forces, virtual work on N-E", {"method": "newton_euler"}),
+              ("cylinder forces, force balance", {"method": "force_balance"}))
+
+
+def bench_actuation(sizes, repeat: int) -> list:
+    """Cylinder forces of patel2014 with the soil load against N-E inverse dynamics alone, same states, same run.
+
+    The three are timed in turns, one call each per round, best of the rounds: a busy moment of the
+    machine then hits all three alike instead of one of them.
+    """
+    model = load("patel2014")
+    rows = []
+    for n in sizes:
+        q, v, a, forces = random_states(model, n, seed=1)
+        rounds = max(repeat, 200) if n == 1 else max(repeat, 20) if n <= 1000 else 3 * repeat
+        calls = {"N-E": lambda: backhoe.inverse_dynamics(model, q, v, a, method="newton_euler", tip_force=forces)}
+        for label, kwargs in ACTUATION:
+            calls[label] = (lambda kw: lambda: backhoe.cylinder_forces(model, q, v, a, tip_force=forces, **kw))(kwargs)
+        best = {label: float("inf") for label in calls}
+        for _ in range(rounds):
+            for label, call in calls.items():
+                best[label] = min(best[label], best_time(call, 1))
+        for label, _ in ACTUATION:
+            rows.append({"robot": "patel2014", "N": n, "what": label, "us": 1e6 * best[label] / n,
+                         "ne_us": 1e6 * best["N-E"] / n, "vs_ne": best[label] / best["N-E"]})
+            print(f"  actuation N={n} {label}: {1e6 * best[label] / n:.3f} us/state "
+                  f"({best[label] / best['N-E']:.2f} x N-E)", file=sys.stderr)
+    return rows
+
+
+def actuation_markdown(rows) -> str:
+    lines = ["| robot | N | computation | µs/state | ratio to N-E inverse dynamics with the load |",
+             "|---|---:|---|---:|---:|"]
+    for n in dict.fromkeys(r["N"] for r in rows):
+        lines.append(f"| patel2014 | {n:,} | N-E inverse dynamics with the load | "
+                     f"{next(r['ne_us'] for r in rows if r['N'] == n):.3g} | 1 |")
+        lines += [f"| patel2014 | {n:,} | {r['what']} | {r['us']:.3g} | {r['vs_ne']:.3g} |"
+                  for r in rows if r["N"] == n]
+    return "\n".join(lines) + "\n"
+
+
 def machine() -> dict:
     cpu = platform.processor() or platform.machine()
     try:
@@ -140,7 +187,8 @@ def machine() -> dict:
     except (OSError, StopIteration):
         pass
     return {"python": platform.python_version(), "machine": platform.machine(), "processor": cpu,
-            "cpus": os.cpu_count(), "numpy": np.__version__, "pin": importlib.metadata.version("pin")}
+            "cpus": os.cpu_count(), "numpy": np.__version__, "pin": importlib.metadata.version("pin"),
+            "paper_path": paper.PATH}
 
 
 def table(rows) -> str:
@@ -196,7 +244,8 @@ def markdown(rows, command: str) -> str:
         lines.append("| Pinocchio bare loop | " + " | ".join(f"{bare[robot]:.3g} (1)" for robot, _ in robots) + " |")
     info = machine()
     lines += ["", f"Measured on {info['processor']}, {info['cpus']} CPUs, Python {info['python']}, "
-              f"numpy {info['numpy']}, pin {info['pin']}, best of the repeats, all figures from one run of:",
+              f"numpy {info['numpy']}, pin {info['pin']}, method paper on its {info['paper_path']} path, "
+              "best of the repeats, all figures from one run of:",
               "", "```sh", command, "```"]
     return "\n".join(lines) + "\n"
 
@@ -212,17 +261,26 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     command = "python scripts/bench.py " + " ".join(sys.argv[1:] if argv is None else argv)
     rows = [row for name in args.robots for row in bench_robot(name, args.sizes, args.repeat)]
+    actuation = bench_actuation(args.sizes, args.repeat) if "patel2014" in args.robots else []
     if args.json:
         print(json.dumps({"machine": machine(), "methods": list(dynamics.available_methods()),
                           "command": command.strip(), "baselines": {"bare": BARE_LOOP, "user": USER_LOOP},
-                          "results": rows}, indent=2))
+                          "results": rows, "actuation": actuation}, indent=2))
     elif args.markdown:
         print(markdown(rows, command.strip()), end="")
+        if actuation:
+            print("\n" + actuation_markdown(actuation), end="")
     else:
         print(f"machine: {machine()}")
         print(table(rows), end="")
         print()
         print(growth_table(rows), end="")
+        if actuation:
+            from backhoe.reports.report import table as render
+            print()
+            print(render(["actuation, patel2014", "N", "µs/state", "N-E µs/state", "ratio to N-E"],
+                         [[r["what"], str(r["N"]), r["us"], r["ne_us"], r["vs_ne"]] for r in actuation], "{:.3g}"),
+                  end="")
     return 0
 
 

@@ -12,12 +12,8 @@ import backhoe
 from backhoe.model import params
 from backhoe.cli import main
 from backhoe.paper.state import PAPER_Q
+from conftest import run
 
-
-def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_compare_json_has_the_documented_fields(capsys):
@@ -98,7 +94,7 @@ BAD_INPUT = [  # argv, fragment of the one line on stderr
     (["compare", "--q", "0,nan,0,0"], "--q: got 'nan', expected finite numbers"),
     (["compare", "--v", "0,0,0,0"], "--v and --a need --q"),
     (["compare", "--methods", "magic"], "unknown method 'magic'; available:"),
-    (["compare", "--preset", "nope"], "unknown preset 'nope'; available: patel2014, patel2014-literal"),
+    (["compare", "--preset", "nope"], "unknown preset 'nope'; available: exactmpc, patel2014, patel2014-literal"),
     (["compare", "--params", "/nonexistent/p.json"], "parameter file /nonexistent/p.json: no such file"),
     (["compare", "--urdf", "/nonexistent/r.urdf"], "URDF /nonexistent/r.urdf: no such file"),
     (["compare", "--soil-force", "abc"], "argument --soil-force: got 'abc', expected a number"),

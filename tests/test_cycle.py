@@ -19,6 +19,7 @@ from backhoe.reports.compare import compare_report, default_methods
 from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
 from backhoe.soil import PAPER_LOAD
 from backhoe.motion.trajectory import paper_cycle
+from conftest import run as run_cli
 
 SAMPLES = 120
 
@@ -34,9 +35,7 @@ def result(model):
 
 
 def run(capsys, *argv):
-    code = main(["cycle", *argv])
-    out, err = capsys.readouterr()
-    return code, out, err
+    return run_cli(capsys, "cycle", *argv)
 
 
 # --------------------------------------------------------------------------
@@ -185,7 +184,9 @@ def test_cli_table(capsys):
 
 def documented_columns(joints, methods):
     return (["t"] + [f"q_{j}" for j in joints] + [f"v_{j}" for j in joints] + [f"a_{j}" for j in joints]
-            + ["Fx", "Fy", "Fz"] + [f"tau_{m}_{j}" for m in methods for j in joints])
+            + ["Fx", "Fy", "Fz"] + [f"tau_{m}_{j}" for m in methods for j in joints]
+            + ["F_boom", "F_arm", "F_bucket"]  # the model's cylinders (the preset declares bores)
+            + [f"p_{side}_{c}" for c in ("boom", "arm", "bucket") for side in ("head", "rod")])
 
 
 def test_cli_csv_file_parses_with_documented_columns(capsys, tmp_path, model):

@@ -1,1 +1,19 @@
-"""Hydraulic actuation: cylinders, the bucket four-bar, pressures, pin loads, ISO 6015 tool forces."""
+"""Hydraulic actuation: cylinders, the bucket four-bar, forces two ways, pressures, pin loads, ISO 6015 tool forces.
+
+Modules: :mod:`~backhoe.actuation.layout` (declarations, parsing, validation),
+:mod:`~backhoe.actuation.kinematics` (lengths, moment arms, four-bar, inverse),
+:mod:`~backhoe.actuation.virtual_work` and :mod:`~backhoe.actuation.force_balance`
+(the two independent force formulations; :mod:`~backhoe.actuation.body_motion`
+gives the balance its inertial wrenches), :mod:`~backhoe.actuation.hydraulics`
+(pressures, flows, power), :mod:`~backhoe.actuation.tool_forces` (ISO 6015),
+:mod:`~backhoe.actuation.api` (the public functions).
+"""
+
+from backhoe.actuation.api import (ActuatorState, CylinderState, actuator_state, cylinder_forces,  # noqa: E402
+                                   cylinder_lengths, cylinder_moment_arms, cylinder_velocities,
+                                   joint_angles_from_lengths, joint_torque_limits, stroke_findings)
+from backhoe.actuation.tool_forces import ToolForces, tool_forces  # noqa: E402
+
+__all__ = ["ActuatorState", "CylinderState", "actuator_state", "cylinder_forces", "cylinder_lengths",
+           "cylinder_moment_arms", "cylinder_velocities", "joint_angles_from_lengths", "joint_torque_limits",
+           "stroke_findings", "ToolForces", "tool_forces"]

@@ -51,7 +51,7 @@ from backhoe import api
 from backhoe.exceptions import BackhoeError
 from backhoe.metrics import pairwise
 from backhoe.progress import Progress
-from backhoe.reports.plot import frame_positions
+from backhoe.geometry import frame_positions
 from backhoe.soil import PAPER_LOAD, SoilLoad, soil_force_at
 from backhoe.motion.trajectory import Cycle, paper_cycle, wrap_angle
 

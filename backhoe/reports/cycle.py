@@ -16,6 +16,9 @@ One row per time sample, columns:
     soil force acting on the bucket at the teeth, world frame, N.
 ``tau_<method>_<joint>``
     joint torque by each method (in the order of the methods), N·m.
+
+On a model with actuators, the cylinder columns follow
+(:mod:`backhoe.reports.cycle_actuators`).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ import numpy as np
 from backhoe.fileio import check_writable, write_bytes_atomic, write_text_atomic
 from backhoe.motion.cycle import CycleResult, evaluate_cycle, peak_torques
 from backhoe.progress import Progress
+from backhoe.reports import cycle_actuators
 from backhoe.reports.report import Report, table, to_csv
 
 
@@ -44,14 +48,14 @@ def csv_rows(result: CycleResult) -> list:
     return [csv_header(result.joint_names, result.methods)] + [[float(x) for x in row] for row in columns]
 
 
-def _write_files(result: CycleResult, chain, rows, plot, csv_path) -> dict:
+def _write_files(result: CycleResult, chain, rows, plot, csv_path, actuators=None) -> dict:
     files = {}
     if csv_path is not None:
         write_text_atomic(csv_path, to_csv(rows))
         files["csv"] = str(csv_path)
     if plot is not None:
         from backhoe.reports.plot import cycle_figure_png
-        write_bytes_atomic(plot, cycle_figure_png(result, chain))
+        write_bytes_atomic(plot, cycle_figure_png(result, chain, actuators=actuators))
         files["plot"] = str(plot)
     for path in files.values():
         print(f"wrote {path}", file=sys.stderr)
@@ -141,9 +145,12 @@ def cycle_report(model, methods, samples: int, plot=None, csv_path=None, progres
             check_writable(path)
     result = evaluate_cycle(model, methods, samples, progress=Progress() if progress is None else progress)
     peaks = peak_torques(result)
-    rows = csv_rows(result)
+    cylinders = cycle_actuators.cycle_actuators(model, result)  # None without actuators
+    rows = cycle_actuators.extend_rows(csv_rows(result), cylinders)
     limits = [None if j.limits is None else (j.limits.lower, j.limits.upper) for j in model.chain.joints]
     violations = result.cycle.trajectory.limit_violations(limits)
-    files = _write_files(result, model.chain, rows, plot, csv_path)
+    files = _write_files(result, model.chain, rows, plot, csv_path, cycle_actuators.plottable(cylinders))
     data = _data(model, result, peaks, violations, rows, files)
-    return Report(data, _text(model, result, peaks, violations), rows)
+    data["cylinders"] = cycle_actuators.summary(cylinders, result.time)
+    text = _text(model, result, peaks, violations) + cycle_actuators.table_text(cylinders, result.time)
+    return Report(data, text, rows)

@@ -7,8 +7,8 @@ The output is deterministic: fixed figure size and resolution, no software
 or date stamp in the PNG, so the same cycle gives the same bytes with the
 same matplotlib.
 
-:func:`frame_positions` (forward kinematics of the neutral chain, numpy only)
-is used to draw the arm and to find where the teeth meet the ground.
+:func:`backhoe.geometry.frame_positions` (forward kinematics of the neutral
+chain) gives the arm's joints and teeth to draw.
 """
 
 from __future__ import annotations
@@ -18,52 +18,11 @@ import io
 import numpy as np
 
 from backhoe.exceptions import BackhoeError
+from backhoe.geometry import frame_positions
 
 INSTALL_HINT = "plotting needs matplotlib: pip install backhoe[plot]"
 FIGURE_SIZE_IN = (14.0, 8.6)
 DPI = 110
-
-
-# --------------------------------------------------------------------------
-# Forward kinematics for drawing (independent of the dynamics backends)
-
-
-def _rotation(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Rotation about a unit axis, angles (...,) -> (..., 3, 3) (Rodrigues)."""
-    x, y, z = axis
-    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-    angle = np.asarray(angle, dtype=float)[..., None, None]
-    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
-
-
-def frame_positions(chain, q) -> np.ndarray:
-    """World positions of every joint origin and of the tip frame.
-
-    Parameters
-    ----------
-    chain : Chain
-    q : array, shape (..., nq)
-        rad.
-
-    Returns
-    -------
-    ndarray, shape (..., nq + 1, 3)
-        m; entries 0..nq-1 are the joint origins in chain order, the last
-        one is the tip frame's origin.
-    """
-    q = np.asarray(q, dtype=float)
-    batch = q.shape[:-1]
-    rot = np.broadcast_to(np.eye(3), batch + (3, 3))
-    pos = np.zeros(batch + (3,))
-    points, bodies = [], []
-    for i, joint in enumerate(chain.joints):
-        pos = pos + np.einsum("...ij,j->...i", rot, joint.origin[:3, 3])
-        rot = rot @ joint.origin[:3, :3] @ _rotation(joint.axis, q[..., i])
-        points.append(pos)
-        bodies.append((rot, pos))
-    rot, pos = bodies[chain.tip_body]
-    points.append(pos + np.einsum("...ij,j->...i", rot, chain.tip_origin[:3, 3]))
-    return np.stack(points, axis=-2)
 
 
 # --------------------------------------------------------------------------
@@ -94,7 +53,7 @@ def _style(index: int) -> dict:
     return _STYLES[index % len(_STYLES)]
 
 
-def cycle_figure_png(result, chain, poses: int = 6) -> bytes:
+def cycle_figure_png(result, chain, poses: int = 6, actuators=None) -> bytes:
     """A PNG of a cycle: torque vs time per joint (all methods overlaid), soil
     force, joint angles, and the arm at ``poses`` instants with the soil force arrow.
 
@@ -113,9 +72,10 @@ def cycle_figure_png(result, chain, poses: int = 6) -> bytes:
               if max(float(np.max(np.abs(result.tau[m][:, j]))) for m in methods) > 1e-9 * max(peak, 1.0)]
     idle = [j for j in range(len(joints)) if j not in moving]
 
-    fig = Figure(figsize=FIGURE_SIZE_IN, dpi=DPI)
+    extra = 0 if actuators is None else 2  # cylinder force and pressure panels
+    fig = Figure(figsize=(FIGURE_SIZE_IN[0], FIGURE_SIZE_IN[1] * (1 + 0.3 * extra)), dpi=DPI)
     FigureCanvasAgg(fig)
-    rows = len(moving) + 1
+    rows = len(moving) + 1 + extra
     grid = fig.add_gridspec(rows, 2, width_ratios=(1.25, 1.0), hspace=0.12, wspace=0.16,
                             left=0.065, right=0.985, top=0.895, bottom=0.07)
     fig.suptitle(f"{result.cycle_title}: model {result.model_name}", fontsize=13, fontweight="bold")
@@ -132,6 +92,9 @@ def cycle_figure_png(result, chain, poses: int = 6) -> bytes:
                     color="#b30000", ls="none", label="published L-E torque, Table I state")
         ax.set_ylabel(f"{joints[j]} torque\n[kN·m]")
         ax.axhline(0.0, color="#999999", lw=0.6)
+    if actuators is not None:
+        from backhoe.reports.cycle_actuators import draw_cylinder_panels
+        axes += draw_cylinder_panels(fig, grid, len(moving), axes[0] if axes else None, time, actuators)
     force_ax = fig.add_subplot(grid[rows - 1, 0], sharex=axes[0] if axes else None)
     axes.append(force_ax)
     force_ax.plot(time, np.linalg.norm(result.force, axis=-1) / 1e3, color="#8c510a", lw=1.8,
