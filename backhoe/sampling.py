@@ -17,7 +17,7 @@ What is drawn (uniform unless said):
   with a warning for the degenerate case (:func:`sample_ranges` says which);
 * v within +-1 rad/s, or +- the joint's velocity limit where one is set;
 * a within +-2 rad/s²;
-* the tip force: on the backhoe a soil load (DESIGN.md) with Fr in
+* the tip force: on the backhoe a soil load (docs/DESIGN.md) with Fr in
   [0, 10 kN], rho in [0, pi/2] rad and eta in [0, 0.3] rad; on other chains
   a normal random force of 1 kN scale per component.
 """

@@ -1,4 +1,4 @@
-"""The soil load at the bucket teeth (DESIGN.md, "Soil load at the bucket teeth").
+"""The soil load at the bucket teeth (docs/DESIGN.md, "The soil load at the teeth").
 
 A resistive force of magnitude ``Fr`` acts on the bucket at the teeth, in
 the boom plane.  With ``e_f`` the swing frame's forward axis and ``e_u`` up::

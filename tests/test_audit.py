@@ -47,7 +47,7 @@ def data(report):
 
 
 def soil_force():
-    """DESIGN.md's soil force at the paper state (swing at 0: forward = world x), world frame."""
+    """docs/DESIGN.md's soil force at the paper state (swing at 0: forward = world x), world frame."""
     ft = PAPER_LOAD.resistive_force * math.cos(PAPER_LOAD.eta)
     fn = PAPER_LOAD.resistive_force * math.sin(PAPER_LOAD.eta)
     rho = PAPER_LOAD.digging_angle

@@ -1,4 +1,4 @@
-"""Deterministic outputs and atomic file writes (issue 8, part 3).
+"""Deterministic outputs and atomic file writes.
 
 Determinism: the same command run twice, each time in a fresh process with a
 different ``PYTHONHASHSEED`` (so that an iteration over a set or a hash-ordered

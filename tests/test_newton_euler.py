@@ -31,7 +31,7 @@ RTOL = 1e-11        # against Pinocchio and within the module; measured differen
 FD_RTOL = 1e-9      # against central finite differences (step 1e-5: measured ~2e-11)
 N_STATES = 20
 
-# The paper's state (Table I, DESIGN.md): swing first.
+# The paper's state (Table I, docs/DESIGN.md): swing first.
 PAPER_Q = np.array([0.0, 0.2618, 5.1569, 6.2832])
 PAPER_V = np.array([0.0, 0.3156, 0.2402, 0.3442])
 PAPER_A = np.array([0.0, 0.0223, -0.0552, -0.1543])

@@ -44,7 +44,7 @@ def test_stretched_out_arm_at_rest_holds_the_gravity_moment():
 
 
 def test_soil_force_follows_the_design_convention():
-    # Hand calculation of DESIGN.md's formula with the swing turned by 0.5 rad.
+    # Hand calculation of docs/DESIGN.md's formula with the swing turned by 0.5 rad.
     bh = backhoe.load_model("patel2014")
     q = np.array([0.5, 0.2, -1.0, 0.1])
     fr, rho, eta = PAPER_LOAD.resistive_force, PAPER_LOAD.digging_angle, PAPER_LOAD.eta

@@ -81,7 +81,7 @@ def test_teeth_at_q0_are_where_the_link_lengths_put_them():
 
 
 def test_positive_boom_angle_raises_the_arm():
-    # DESIGN.md: boom, arm and bucket turn about -y, so a positive angle lifts (counter-clockwise seen from -y).
+    # docs/DESIGN.md: boom, arm and bucket turn about -y, so a positive angle lifts (counter-clockwise seen from -y).
     model = pin.buildModelFromXML(backhoe.load_model("patel2014").urdf_xml)
     data = model.createData()
     pin.framesForwardKinematics(model, data, np.array([0.0, 0.3, 0.0, 0.0]))

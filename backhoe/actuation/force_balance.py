@@ -1,6 +1,6 @@
 """Cylinder forces and pin loads from the equilibrium of every body: one linear solve per state.
 
-The second formulation (DESIGN.md, "Actuation conventions"); it never uses
+The second formulation (docs/DESIGN.md, "Actuation conventions"); it never uses
 joint torques.  Every body is in equilibrium under its d'Alembert inertial
 wrench (:mod:`backhoe.actuation.body_motion`, full 3-D, so a moving swing is
 included), gravity, the soil force at the teeth, the pin reactions and the

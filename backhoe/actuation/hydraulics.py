@@ -1,4 +1,4 @@
-"""Pressures, flows and power of a cylinder from its force and its rate (DESIGN.md, "Signs and hydraulics").
+"""Pressures, flows and power of a cylinder from its force and its rate (docs/DESIGN.md, "Signs and hydraulics").
 
 ::
 

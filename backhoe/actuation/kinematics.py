@@ -3,7 +3,7 @@
 Planar, in the boom plane, coordinates ``(x, z)``.  A point ``p`` of a link
 at joint angle ``theta`` is ``pivot + R(theta) p`` in the parent link's
 frame, with ``R`` the counter-clockwise rotation (seen from -y, the joint
-axis of boom, arm and bucket; DESIGN.md).  Each cylinder depends on its own
+axis of boom, arm and bucket; docs/DESIGN.md).  Each cylinder depends on its own
 joint only:
 
 * boom: ``l = |B + R(alpha) D - C|`` (C on the swing link, D on the boom,

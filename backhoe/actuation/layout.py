@@ -1,6 +1,6 @@
 """Declarations of the hydraulic cylinders and the bucket four-bar: parsing, validation, file form.
 
-A parameter set may carry an ``"actuators"`` section (DESIGN.md,
+A parameter set may carry an ``"actuators"`` section (docs/DESIGN.md,
 "Actuation conventions").  Everything is planar, in the boom plane: a pin is
 a point ``(x, z)`` in the frame of the link it belongs to (origin at the
 link's proximal joint, x towards the next joint, z up in the boom plane; for

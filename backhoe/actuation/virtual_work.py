@@ -1,6 +1,6 @@
 """Cylinder forces by virtual work: ``F_c l'_c = tau_j q'_j``, so ``F_c = tau_j / (dl_c/dq_j)``.
 
-The first formulation (DESIGN.md, "Actuation conventions").  Each cylinder
+The first formulation (docs/DESIGN.md, "Actuation conventions").  Each cylinder
 moves one joint only (the bucket's through the massless four-bar), so the
 joint torques of boom, arm and bucket from any inverse-dynamics method, with
 the moment arms of :mod:`backhoe.actuation.kinematics`, give the forces.  The

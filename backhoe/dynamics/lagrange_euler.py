@@ -56,7 +56,7 @@ Where this departs from the paper, and why the result is the same:
   dM_ik/dθ_i for the middle term; the Christoffel symbol has dM_ik/dθ_j.)
 * **Load.**  The paper's eq. (14) is a planar formula for one backhoe; here
   the tip force enters as -J_tipᵀ F, with J_tip built from the same d
-  matrices (DESIGN.md, "Soil load").
+  matrices (docs/DESIGN.md, "The soil load at the teeth").
 * **Swing and any serial chain.**  The sums run over all joints of the
   chain (p from 1 to n), not only the paper's boom, arm and bucket.
 

@@ -7,7 +7,7 @@ q = 0, and the joint rotates it by ``q`` about ``axis`` (a unit vector in the
 joint frame).  Each body has a mass, a COM and an inertia about the COM, in
 its own frame.  A massless tip frame rides on one body.
 
-For the backhoe (:func:`from_params`) the frames are those of DESIGN.md: a
+For the backhoe (:func:`from_params`) the frames are those of docs/DESIGN.md: a
 body frame at its proximal joint with x pointing at the next joint, swing
 about +z, boom/arm/bucket about -y, ``bucket_teeth`` at the teeth.
 
@@ -124,7 +124,7 @@ def translation(xyz) -> np.ndarray:
 
 
 def from_params(params: ParameterSet) -> Chain:
-    """The backhoe chain of a parameter set (any reading), in DESIGN.md frames."""
+    """The backhoe chain of a parameter set (any reading), in docs/DESIGN.md frames."""
     inertials = neutral_inertials(params)
     forward, up = params.boom_foot
     links = params.links

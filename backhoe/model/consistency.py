@@ -5,7 +5,7 @@ positive definite and its principal moments satisfy the triangle
 inequalities (I1 + I2 >= I3 and permutations); for a body of positive mass
 this is the same as a positive definite 4x4 pseudo-inertia.  An
 inconsistency is a *finding*, not an error: computations go on and report
-it (DESIGN.md), because auditing a flawed model is part of the job.
+it (docs/DESIGN.md), because auditing a flawed model is part of the job.
 """
 
 from __future__ import annotations

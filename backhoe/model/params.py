@@ -10,7 +10,7 @@ joint limits).  It is written in the *link axes of the paper*:
 * ``z`` along the joint axis (the paper's planar z, out of the x-y plane);
 * ``y = z x x``, in the boom plane (the paper's y; for the swing, left).
 
-A set declares its *reading* (DESIGN.md, "two readings"):
+A set declares its *reading* (docs/DESIGN.md, "Parameters: the two readings of Table I"):
 
 * ``com_from``: ``"proximal_joint"`` (COM measured from the link's own
   joint) or ``"distal_frame"`` (from the paper's DH frame {i}, at the next

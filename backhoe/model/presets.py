@@ -21,7 +21,7 @@ the link length.  Everything else is our choice, stated here:
   URDF and never enforced by the dynamics).
 
 Actuators (the paper gives no linkage; every value below is our choice, see
-:data:`PATEL2014_ACTUATORS` and DESIGN.md "Actuation conventions"):
+:data:`PATEL2014_ACTUATORS` and docs/DESIGN.md "Actuation conventions"):
 
 * Working (relief) pressure 20 MPa (200 bar), no back pressure: the class
   of a 1-1.5 t mini excavator (typically 20-24 MPa).  Bores / rods: boom

@@ -29,7 +29,7 @@ The soil force profile
       s = 0                                       otherwise
 
   Only the contact interval that contains the breakout carries load.
-* **Direction.**  The soil load law of DESIGN.md
+* **Direction.**  The soil load law of docs/DESIGN.md
   (:func:`backhoe.soil.soil_force_at`): ``F = Ft t + Fn n`` in the boom
   plane with the paper's ``F_r = 7626 N``, ``rho = 75.82°`` and Koivo's
   ``eta = 0.1 rad`` (:data:`backhoe.soil.PAPER_LOAD`), acting on the bucket

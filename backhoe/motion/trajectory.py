@@ -89,7 +89,7 @@ and Table I the state at the maximum breakout force,
    -3.0058 rad; the ``patel2014`` limits (boom upper 1.6, arm lower -3.1)
    were chosen to contain this cycle.  Limits are not enforced by the
    dynamics; :meth:`Trajectory.limit_violations` reports any excess.
-7. **What the stroke looks like.**  With the signs of DESIGN.md (positive =
+7. **What the stroke looks like.**  With the signs of docs/DESIGN.md (positive =
    counter-clockwise seen from -y, x forward) the arm opens and the bucket
    uncurls during the cycle, while the boom rises: the teeth come down near
    the machine and sweep outwards and upwards, a face-shovel-like stroke,
