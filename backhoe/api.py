@@ -7,10 +7,13 @@ arrays of one common batch shape.  ``q, v, a`` have shape ``(..., nq)``
 
 from __future__ import annotations
 
+import functools
+import math
+
 import numpy as np
 
 from backhoe import dynamics
-from backhoe.exceptions import BackhoeError, StateError
+from backhoe.exceptions import BackhoeError, ResultError, StateError
 
 DEFAULT_METHOD = "newton_euler"
 
@@ -23,7 +26,7 @@ def as_state(value, name: str, nq: int, per: str = "one value per joint") -> np.
         raise StateError(name, repr(value), f"numbers, shape (..., {nq})") from None
     if array.ndim == 0 or array.shape[-1] != nq:
         raise StateError(name, f"shape {array.shape}", f"shape (..., {nq}), {per}")
-    if np.isfinite(array.sum()):  # cheap test first: a sum is finite only if every entry is
+    if _sum_is_finite(array):  # cheap test first: a sum is finite only if every entry is
         return array
     bad = ~np.isfinite(array)
     if np.any(bad):
@@ -34,8 +37,28 @@ def as_state(value, name: str, nq: int, per: str = "one value per joint") -> np.
     return array
 
 
+# Up to this many entries (one state, its mass matrix) a sum of Python floats is cheaper than a numpy
+# reduction inside np.errstate, and silent on overflow
+_FEW_ENTRIES = 64
+
+
+def _sum_is_finite(array: np.ndarray) -> bool:
+    """Whether the sum of the entries is finite: it is when every entry is, barring an overflow.
+
+    An overflow (entries near 1e308) only sends the caller on to its exact,
+    entry by entry test; no numpy warning is raised either way.
+    """
+    if array.size <= _FEW_ENTRIES:
+        return math.isfinite(sum(array.ravel().tolist()))
+    with np.errstate(over="ignore", invalid="ignore"):
+        return bool(np.isfinite(array.sum()))
+
+
 def _broadcast(named: dict, nq: int):
     arrays = {k: as_state(v, k, nq) for k, v in named.items()}
+    shapes = {a.shape for a in arrays.values()}
+    if len(shapes) == 1:  # the usual case, one state or a batch of equal shapes: nothing to broadcast
+        return shapes.pop()[:-1], list(arrays.values())
     try:
         batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays.values()))
     except ValueError:
@@ -48,6 +71,8 @@ def _tip_force(tip_force, batch):
     if tip_force is None:
         return None
     force = as_state(tip_force, "tip_force", 3, per="a world force (Fx, Fy, Fz) in N")
+    if force.shape[:-1] == batch:
+        return force
     try:
         return np.broadcast_to(force, batch + (3,))
     except ValueError:
@@ -55,12 +80,47 @@ def _tip_force(tip_force, batch):
         raise StateError("tip_force", f"shape {force.shape}", f"shape {allowed} to match the state") from None
 
 
+_QUANTITY = {"inverse_dynamics": "tau", "mass_matrix": "M", "gravity": "g", "velocity_term": "h"}
+
+
 def _call(method: str, model, function: str, *args):
+    if not isinstance(method, str):
+        dynamics.backend(method)  # raises UnknownNameError, listing the methods
+    backend, argument = _backend_for(method, model)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # overflow is reported below, once
+        result = getattr(backend, function)(argument, *args)
+    return finite_result(result, _QUANTITY.get(function, function), method, args)
+
+
+@functools.lru_cache(maxsize=32)
+def _backend_for(method: str, model):
+    """The backend module of ``method`` and what it takes of ``model``, resolved once per (method, model).
+
+    Models are immutable and hashed by identity; a refusal (an unknown method,
+    a model the method cannot evaluate) raises and is not cached.
+    """
     if not dynamics.supports(method, model):
         raise BackhoeError(f"method {method!r} cannot evaluate model {model.name!r}: "
                            f"{dynamics.backend(method).SUPPORTS_TEXT}")
-    backend = dynamics.backend(method)
-    return getattr(backend, function)(dynamics.model_argument(method, model), *args)
+    return dynamics.backend(method), dynamics.model_argument(method, model)
+
+
+def finite_result(result: np.ndarray, quantity: str, method: str, inputs) -> np.ndarray:
+    """``result`` itself if every entry is finite; ResultError naming ``quantity`` otherwise.
+
+    Finite inputs (checked on the way in) give a non-finite result only when
+    float64 overflows, e.g. for a tip force of 1e308 N.
+    """
+    if _sum_is_finite(result):  # cheap test first: a sum is finite only if every entry is
+        return result
+    bad = ~np.isfinite(result)
+    if not np.any(bad):  # the sum overflowed, the entries did not
+        return result
+    where = np.argwhere(bad)[:3]
+    shown = ", ".join(f"{result[tuple(i)]} at {tuple(int(k) for k in i)}" for i in where)
+    largest = max((float(np.max(np.abs(x))) for x in inputs if x is not None and np.size(x)), default=0.0)
+    raise ResultError(quantity, method, shown + (", ..." if bad.sum() > 3 else ""),
+                      f"largest input magnitude {largest:.3g}")
 
 
 def inverse_dynamics(model, q, v, a, method: str = DEFAULT_METHOD, tip_force=None) -> np.ndarray:

@@ -88,15 +88,49 @@ class UnphysicalModelError(BackhoeError, ValueError):
 
     def __init__(self, findings):
         self.findings = tuple(findings)
+        super().__init__(self.advice("allow_unphysical=True"))
+
+    def advice(self, how: str) -> str:
+        """The message, telling the reader to pass ``how`` (the CLI says ``--allow-unphysical``)."""
         lines = "; ".join(str(f) for f in self.findings)
-        super().__init__(
-            f"refusing to write a URDF from a physically inconsistent model "
-            f"({lines}); pass --allow-unphysical (allow_unphysical=True) to write it anyway")
+        return (f"refusing to write a URDF from a physically inconsistent model "
+                f"({lines}); pass {how} to write it anyway")
 
 
-class NotBuiltError(BackhoeError, ImportError):
-    """The compiled loop of method ``paper`` is missing: a source tree was imported, not the installed package."""
+class ResultError(BackhoeError, ArithmeticError):
+    """A computation on finite inputs gave non-finite numbers (float64 overflowed).
 
+    Attributes
+    ----------
+    quantity : str
+        What was computed, e.g. ``"tau"``.
+    method : str
+    where : str
+        The first non-finite entries and their indices.
+    """
+
+    def __init__(self, quantity: str, method: str, where: str, largest_input: str):
+        self.quantity, self.method, self.where = quantity, method, where
+        super().__init__(f"{quantity} by method {method!r}: got non-finite values ({where}), expected finite "
+                         f"numbers; the inputs are too large for float64 arithmetic ({largest_input})")
+
+
+class NoActuatorsError(BackhoeError, ValueError):
+    """Actuator quantities asked of a model that declares no cylinders."""
+
+    def __init__(self, model_name: str, source: str = ""):
+        self.model_name, self.source = model_name, source
+        where = f" ({source})" if source else ""
+        super().__init__(f"model {model_name!r}{where} declares no actuators (cylinders); use a preset with "
+                         "cylinders (exactmpc, patel2014) or a parameter file with an \"actuators\" section")
+
+
+class ActuatorPoseError(BackhoeError, ValueError):
+    """A pose the linkage cannot take: the four-bar cannot close, or no pose has a given cylinder length."""
+
+    def __init__(self, cylinder: str, problem: str, expected: str):
+        self.cylinder, self.problem, self.expected = cylinder, problem, expected
+        super().__init__(f"{cylinder} cylinder: {problem}; expected {expected}")
     def __init__(self, folder):
         self.folder = folder
         super().__init__(f"backhoe was imported from the source tree {folder}, where the compiled loop of "

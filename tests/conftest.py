@@ -11,11 +11,21 @@ import pytest
 
 import backhoe
 
-# Child processes (`python -m backhoe.cli`, `python -c ...`) import the backhoe
-# these tests import, the installed one, not the source tree in the working
-# directory: that has no compiled _paper_kernel unless installed editable
-# (Python >= 3.11 reads this variable).
-os.environ["PYTHONSAFEPATH"] = "1"
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _start_outside_the_source_tree(tmp_path_factory):
+    """Tests, and the processes they start, work in an empty folder.
+
+    ``python -m backhoe.cli`` and ``python -c`` put the working folder first on
+    sys.path: started in a checkout, they would import its source tree instead
+    of the installed package these tests import.  (PYTHONSAFEPATH would do it
+    from Python 3.11 on; a neutral folder does it on every supported Python.)
+    """
+    previous = os.getcwd()
+    os.chdir(tmp_path_factory.mktemp("cwd"))
+    yield
+    os.chdir(previous)
 
 # Third-party URDFs of serial revolute chains in example-robot-data
 # (robot name -> path below its robots/ folder).
@@ -34,16 +44,39 @@ def erd_urdf(name: str) -> Path:
     return Path(str(robots)) / ERD_ROBOTS[name]
 
 
-def pinocchio_terms(bh, q, v):
-    """M (symmetrised), h = nle - g and g straight from Pinocchio's API at one state."""
+def pinocchio_reference(bh, q, v=None, a=None, force=None) -> dict:
+    """The reference quantities of one state straight from Pinocchio's API.
+
+    Keys ``M`` (crba, symmetrised), ``g`` (generalized gravity), ``h``
+    (nonLinearEffects - g), ``J`` (the tip frame's translation Jacobian,
+    world-aligned, (3, nq)) and ``tau`` = M a + h + g - Jᵀ F; v, a, the world
+    force F at the tip default to zero.
+    """
     import pinocchio as pin
-    pm = bh.pin_model
-    config = pm.config(q)
-    mass = pin.crba(pm.model, pm.data, config)
+    pm = bh._pinocchio  # the backend's model, data, tip frame and configuration map
+    model, data = pm.model, pm.data
+    v, a = (np.zeros(bh.nq) if x is None else np.asarray(x, dtype=float) for x in (v, a))
+    config = pm.config(q)  # (cos, sin) for continuous joints
+    mass = pin.crba(model, data, config)
     mass = np.triu(mass) + np.triu(mass, 1).T
-    grav = pin.computeGeneralizedGravity(pm.model, pm.data, config).copy()
-    h = pin.nonLinearEffects(pm.model, pm.data, config, v) - grav
-    return mass, h, grav
+    grav = pin.computeGeneralizedGravity(model, data, config).copy()
+    h = pin.nonLinearEffects(model, data, config, v) - grav
+    pin.computeJointJacobians(model, data, config)
+    pin.updateFramePlacements(model, data)
+    jac = pin.getFrameJacobian(model, data, pm.tip_id, pin.LOCAL_WORLD_ALIGNED)[:3].copy()
+    tau = mass @ a + h + grav - (0.0 if force is None else jac.T @ np.asarray(force, dtype=float))
+    return {"tau": tau, "M": mass, "h": h, "g": grav, "J": jac}
+
+
+def run(capsys, *argv):
+    """(exit code, stdout, stderr) of ``backhoe ARGV`` in this process (argparse errors: their exit code)."""
+    from backhoe.cli import main
+    try:
+        code = main([str(a) for a in argv])
+    except SystemExit as exc:  # argparse usage errors exit from parse_args
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
 
 
 def imported_modules(module) -> set:

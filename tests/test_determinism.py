@@ -1,4 +1,4 @@
-"""Deterministic outputs and atomic file writes (issue 8, part 3).
+"""Deterministic outputs and atomic file writes.
 
 Determinism: the same command run twice, each time in a fresh process with a
 different ``PYTHONHASHSEED`` (so that an iteration over a set or a hash-ordered
@@ -67,25 +67,37 @@ STDOUT_COMMANDS = {
 }
 
 
+@pytest.mark.slow  # processes
 @pytest.mark.parametrize("name", list(STDOUT_COMMANDS))
-def test_stdout_is_byte_identical_across_processes(tmp_path, name):
-    argv = STDOUT_COMMANDS[name]
-    first = cli(argv, tmp_path, hash_seed=1)
-    second = cli(argv, tmp_path, hash_seed=2)
-    assert first.stdout, "empty output"
-    assert first.stdout == second.stdout
-    assert (first.returncode, first.stderr) == (second.returncode, second.stderr)
+def test_stdout_is_byte_identical_across_processes(tmp_path, capsys, monkeypatch, name):
+    """A fresh process and this one (another hash seed, warm caches) print the same bytes.
+
+    One child process per command, not two: the audit's sympy check alone takes seconds.
+    """
+    _same_here_and_in_a_process(STDOUT_COMMANDS[name], tmp_path, capsys, monkeypatch)
 
 
-def test_outputs_of_other_models_are_byte_identical(tmp_path, unphysical_and_products_params):
+def _same_here_and_in_a_process(argv, folder, capsys, monkeypatch):
+    """``backhoe ARGV`` prints the same bytes in a child process and in this one."""
+    other_seed = 2 if os.environ.get("PYTHONHASHSEED") == "1" else 1  # never this process's seed
+    first = cli(argv, folder, hash_seed=other_seed)
+    monkeypatch.chdir(folder)
+    code = main(list(map(str, argv)))
+    out, err = capsys.readouterr()
+    assert first.stdout, f"empty output of {argv}"
+    assert first.stdout == out.encode("utf-8"), argv
+    assert (first.returncode, first.stderr) == (code, err.encode("utf-8")), argv
+
+
+@pytest.mark.slow  # processes
+def test_outputs_of_other_models_are_byte_identical(tmp_path, capsys, monkeypatch, unphysical_and_products_params):
     ur5 = erd_urdf("ur5")
     for argv in (["compare", "--urdf", ur5, "--tip-frame", "tool0", "--format", "json"],
                  ["check", "--urdf", ur5, "--samples", "10", "--format", "csv"],
                  ["urdf", "--urdf", ur5],
                  ["urdf", "--params", unphysical_and_products_params, "--allow-unphysical"],
                  ["compare", "--params", unphysical_and_products_params, "--format", "json"]):
-        first, second = cli(argv, tmp_path, 1), cli(argv, tmp_path, 2)
-        assert first.stdout and first.stdout == second.stdout, argv
+        _same_here_and_in_a_process(argv, tmp_path, capsys, monkeypatch)
 
 
 FILE_COMMANDS = {  # name -> (argv with {out} for the output file, output file name)
@@ -96,6 +108,7 @@ FILE_COMMANDS = {  # name -> (argv with {out} for the output file, output file n
 }
 
 
+@pytest.mark.slow  # processes
 @pytest.mark.parametrize("name", list(FILE_COMMANDS))
 def test_files_are_byte_identical_across_processes(tmp_path, name):
     argv, filename = FILE_COMMANDS[name]
@@ -245,6 +258,7 @@ _KILL_MIDWAY = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow  # processes
 @pytest.mark.parametrize("argv", [["urdf", "-o"], ["params", "--force", "-o"],
                                   ["cycle", "--samples", "20", "--csv"]])
 def test_process_killed_midway_leaves_the_good_file(tmp_path, argv):

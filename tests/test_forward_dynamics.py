@@ -56,13 +56,13 @@ def test_methods_agree_on_the_accelerations(model):
 
 
 def test_pinocchio_aba_equals_a_solve_with_pinocchios_own_terms():
-    from conftest import pinocchio_terms
+    from conftest import pinocchio_reference
     model = load_named("ur5")
     q, v, _, _ = _states(model, 7)
     tau = np.random.default_rng(8).normal(size=q.shape) * 50.0
     for qk, vk, tk in zip(q[:5], v[:5], tau[:5]):
-        mass, h, grav = pinocchio_terms(model, qk, vk)
-        expected = np.linalg.solve(mass, tk - h - grav)
+        terms = pinocchio_reference(model, qk, vk)
+        expected = np.linalg.solve(terms["M"], tk - terms["h"] - terms["g"])
         assert rel_diff(backhoe.forward_dynamics(model, qk, vk, tk, method="pinocchio"), expected) < 1e-10
 
 

@@ -15,7 +15,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import subprocess
 import sys
 
@@ -23,6 +22,7 @@ import numpy as np
 import pytest
 
 import backhoe
+from backhoe import geometry
 from backhoe.dynamics import newton_euler as ne
 from backhoe.soil import PAPER_LOAD, soil_force_at
 from conftest import imported_modules, load_named, random_forces, random_states, rel_diff
@@ -31,7 +31,7 @@ RTOL = 1e-11        # against Pinocchio and within the module; measured differen
 FD_RTOL = 1e-9      # against central finite differences (step 1e-5: measured ~2e-11)
 N_STATES = 20
 
-# The paper's state (Table I, DESIGN.md): swing first.
+# The paper's state (Table I, docs/DESIGN.md): swing first.
 PAPER_Q = np.array([0.0, 0.2618, 5.1569, 6.2832])
 PAPER_V = np.array([0.0, 0.3156, 0.2402, 0.3442])
 PAPER_A = np.array([0.0, 0.0223, -0.0552, -0.1543])
@@ -192,20 +192,9 @@ def test_empty_batch():
 # The tip force alone against finite differences, no Pinocchio
 
 
-def rodrigues(axis, angle):
-    """Rotation by angle about a unit axis, as a 4x4 transform."""
-    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    out = np.eye(4)
-    out[:3, :3] = np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
-    return out
-
-
 def tip_position(chain, q):
     """World position of the tip frame for one state q (nq,), from the chain's origins and axes."""
-    transform = np.eye(4)
-    for i, joint in enumerate(chain.joints[:chain.tip_body + 1]):
-        transform = transform @ joint.origin @ rodrigues(joint.axis, q[i])
-    return (transform @ chain.tip_origin)[:3, 3]
+    return geometry.frame_positions(chain, q)[-1]
 
 
 def tip_jacobian_fd(chain, q, step=1e-5):
@@ -266,13 +255,9 @@ def test_runs_without_pinocchio_loaded():
 
 
 # --------------------------------------------------------------------------
-# Three-way check, once the Lagrange-Euler backend exists
-
-needs_le = pytest.mark.skipif(importlib.util.find_spec("backhoe.dynamics.lagrange_euler") is None,
-                              reason="backhoe.dynamics.lagrange_euler not present")
+# Against the independent Lagrange-Euler backend
 
 
-@needs_le
 def test_agrees_with_lagrange_euler(any_model):
     q, v, a = states(any_model, seed=18)
     force = random_forces(N_STATES, seed=19)

@@ -31,6 +31,11 @@ def test_committed_urdfs_equal_generator_output():
         assert path.read_text(encoding="utf-8") == text, f"{path} is stale: run scripts/generate_urdf.py"
 
 
+def test_both_committed_copies_are_checked():
+    folders = {path.parent for path in _generator().expected_files()}
+    assert folders == {ROOT / "urdf", ROOT / "backhoe" / "data"}
+
+
 def test_shipped_urdf_found_through_importlib_resources():
     shipped = _shipped_urdf("patel2014")
     assert shipped == urdf.to_xml(chain.from_params(params.preset("patel2014")))
@@ -76,7 +81,7 @@ def test_teeth_at_q0_are_where_the_link_lengths_put_them():
 
 
 def test_positive_boom_angle_raises_the_arm():
-    # DESIGN.md: boom, arm and bucket turn about -y, so a positive angle lifts (counter-clockwise seen from -y).
+    # docs/DESIGN.md: boom, arm and bucket turn about -y, so a positive angle lifts (counter-clockwise seen from -y).
     model = pin.buildModelFromXML(backhoe.load_model("patel2014").urdf_xml)
     data = model.createData()
     pin.framesForwardKinematics(model, data, np.array([0.0, 0.3, 0.0, 0.0]))
@@ -102,7 +107,7 @@ def test_urdf_round_trip_gives_the_same_chain(preset):
 
 def test_unphysical_model_is_refused_unless_allowed():
     literal = chain.from_params(params.preset("patel2014-literal"))
-    with pytest.raises(backhoe.UnphysicalModelError, match="boom_link.*allow-unphysical"):
+    with pytest.raises(backhoe.UnphysicalModelError, match="boom_link.*pass allow_unphysical=True"):
         urdf.to_xml(literal)
     assert "<robot" in urdf.to_xml(literal, allow_unphysical=True)
 

@@ -32,7 +32,13 @@ _NO_MOMENT = np.zeros(3)
 
 
 class PinModel:
-    """A Pinocchio model with its data, tip frame id and configuration map."""
+    """The backend's own Pinocchio model and data, with the tip frame and the configuration map.
+
+    Internal: a loaded :class:`~backhoe.model.Model` keeps one (``model._pinocchio``)
+    and gives the user a copy of the ``pinocchio.Model`` and a ``Data`` of their own
+    (``model.pin_model``, ``model.pin_data``), so that nothing a user does with
+    those changes what this backend computes.
+    """
 
     def __init__(self, model, tip_frame: str):
         self.model = model
@@ -41,8 +47,15 @@ class PinModel:
         self.tip_joint = model.frames[self.tip_id].parentJoint
         self.idx_q = [model.joints[j].idx_q for j in range(1, model.njoints)]
         self.is_unbounded = [model.joints[j].nq == 2 for j in range(1, model.njoints)]
+        self.has_unbounded = any(self.is_unbounded)
         # the tip frame's origin in its joint's frame, as a translation-only placement
         self.tip_in_joint = pin.SE3(np.eye(3), model.frames[self.tip_id].placement.translation.copy())
+        # where crba writes M (the upper triangle), and one external-force vector per model, zero
+        # but for the tip joint's entry (written per state)
+        self.upper = np.triu(np.ones((model.nv, model.nv), dtype=bool))
+        self.fext = pin.StdVec_Force()
+        for _ in range(model.njoints):
+            self.fext.append(pin.Force.Zero())
 
     def config(self, q: np.ndarray) -> np.ndarray:
         """Pinocchio configuration of joint angles q (nq,), shape (nq_pin,)."""
@@ -50,7 +63,7 @@ class PinModel:
 
     def configs(self, qs: np.ndarray) -> np.ndarray:
         """Pinocchio configurations of joint angles qs (N, nq), shape (N, nq_pin)."""
-        if not any(self.is_unbounded):
+        if not self.has_unbounded:
             return qs
         out = np.empty((qs.shape[0], self.model.nq))
         for i, (start, unbounded) in enumerate(zip(self.idx_q, self.is_unbounded)):
@@ -74,59 +87,45 @@ def build_model(chain, urdf_xml: str) -> PinModel:
     return PinModel(model, chain.tip_frame)
 
 
-def _states(*arrays):
-    """Flatten (B..., n) arrays to (N, n) and return the batch shape."""
-    batch = arrays[0].shape[:-1]
-    return batch, [a.reshape(-1, a.shape[-1]) for a in arrays]
-
-
-def _zero_forces(pm: PinModel):
-    fext = pin.StdVec_Force()
-    for _ in range(pm.model.njoints):
-        fext.append(pin.Force.Zero())
-    return fext
+def _as_rows(array):
+    """(B..., n) -> (N, n): the states one per row (a view where numpy can)."""
+    return array.reshape(-1, array.shape[-1])
 
 
 def inverse_dynamics(model, q, v, a, tip_force=None):
     """tau = M a + h + g - J_tipᵀ F, shape (B..., nq)."""
-    pm = model.pin_model
-    batch, (qs, vs, accs) = _states(q, v, a)
-    configs = pm.configs(qs)
-    out = np.empty_like(qs)
+    pm = model._pinocchio
+    configs, vs, accs = pm.configs(_as_rows(q)), _as_rows(v), _as_rows(a)
     mdl, data, rnea = pm.model, pm.data, pin.rnea
     if tip_force is None:
-        for k, (config, vk, ak) in enumerate(zip(configs, vs, accs)):
-            out[k] = rnea(mdl, data, config, vk, ak)
+        out = np.array([rnea(mdl, data, config, vk, ak) for config, vk, ak in zip(configs, vs, accs)])
     else:
-        forces = tip_force.reshape(-1, 3)
-        fext, joint, tip, oMi = _zero_forces(pm), pm.tip_joint, pm.tip_in_joint, data.oMi
-        for k, (config, vk, ak, force) in enumerate(zip(configs, vs, accs, forces)):
-            pin.forwardKinematics(mdl, data, config)
-            fext[joint] = tip.act(pin.Force(force @ oMi[joint].rotation, _NO_MOMENT))  # (Rᵀ F, r × Rᵀ F)
+        fext, joint, tip, oMi = pm.fext, pm.tip_joint, pm.tip_in_joint, data.oMi
+        kinematics, force_at = pin.forwardKinematics, pin.Force
+        out = np.empty((configs.shape[0], q.shape[-1]))
+        for k, (config, vk, ak, force) in enumerate(zip(configs, vs, accs, _as_rows(tip_force))):
+            kinematics(mdl, data, config)
+            fext[joint] = tip.act(force_at(force @ oMi[joint].rotation, _NO_MOMENT))  # (Rᵀ F, r × Rᵀ F)
             out[k] = rnea(mdl, data, config, vk, ak, fext)
-    return out.reshape(batch + (q.shape[-1],))
+    return out.reshape(q.shape)
 
 
 def mass_matrix(model, q):
     """M(q) by CRBA, symmetrised (the C++ fills the upper triangle), shape (B..., nq, nq)."""
-    pm = model.pin_model
-    batch, (qs,) = _states(q)
-    out = np.empty((qs.shape[0], qs.shape[1], qs.shape[1]))
-    for k, config in enumerate(pm.configs(qs)):
-        out[k] = pin.crba(pm.model, pm.data, config)
-    upper = np.triu(out)
-    out = upper + np.swapaxes(np.triu(upper, 1), -1, -2)
-    return out.reshape(batch + out.shape[1:])
+    pm = model._pinocchio
+    mdl, data, crba = pm.model, pm.data, pin.crba
+    configs = pm.configs(_as_rows(q))
+    upper = np.empty((configs.shape[0],) + q.shape[-1:] * 2)
+    for k, config in enumerate(configs):
+        upper[k] = crba(mdl, data, config)
+    return np.where(pm.upper, upper, upper.swapaxes(-1, -2)).reshape(q.shape + q.shape[-1:])
 
 
 def gravity(model, q):
     """g(q) = dV/dq, shape (B..., nq)."""
-    pm = model.pin_model
-    batch, (qs,) = _states(q)
-    out = np.empty_like(qs)
-    for k, config in enumerate(pm.configs(qs)):
-        out[k] = pin.computeGeneralizedGravity(pm.model, pm.data, config)
-    return out.reshape(q.shape)
+    pm = model._pinocchio
+    mdl, data, generalized_gravity = pm.model, pm.data, pin.computeGeneralizedGravity
+    return np.array([generalized_gravity(mdl, data, config) for config in pm.configs(_as_rows(q))]).reshape(q.shape)
 
 
 def velocity_term(model, q, v):
@@ -135,36 +134,112 @@ def velocity_term(model, q, v):
     (``nonLinearEffects - computeGeneralizedGravity`` would give the same
     number, less accurately: h is small beside g at slow speeds.)
     """
-    pm = model.pin_model
-    batch, (qs, vs) = _states(q, v)
-    out = np.empty_like(qs)
-    for k, (config, vk) in enumerate(zip(pm.configs(qs), vs)):
-        out[k] = pin.computeCoriolisMatrix(pm.model, pm.data, config, vk) @ vk
-    return out.reshape(q.shape)
+    pm = model._pinocchio
+    mdl, data, coriolis = pm.model, pm.data, pin.computeCoriolisMatrix
+    out = [coriolis(mdl, data, config, vk) @ vk for config, vk in zip(pm.configs(_as_rows(q)), _as_rows(v))]
+    return np.array(out).reshape(q.shape)
 
 
 def tip_jacobian(model, q):
     """Linear Jacobian of the tip frame's origin in world axes, shape (B..., 3, nq)."""
-    pm = model.pin_model
-    batch, (qs,) = _states(q)
+    pm = model._pinocchio
+    qs = _as_rows(q)
     out = np.empty((qs.shape[0], 3, qs.shape[1]))
     for k, config in enumerate(pm.configs(qs)):
         pin.computeJointJacobians(pm.model, pm.data, config)
         pin.updateFramePlacements(pm.model, pm.data)
         out[k] = pin.getFrameJacobian(pm.model, pm.data, pm.tip_id,
                                       pin.LOCAL_WORLD_ALIGNED)[:3]
-    return out.reshape(batch + (3, qs.shape[1]))
+    return out.reshape(q.shape[:-1] + (3, qs.shape[1]))
 
 
-def tip_position(model, q):
-    """World position of the tip frame, shape (B..., 3)."""
-    pm = model.pin_model
-    batch, (qs,) = _states(q)
-    out = np.empty((qs.shape[0], 3))
-    for k, config in enumerate(pm.configs(qs)):
-        pin.framesForwardKinematics(pm.model, pm.data, config)
-        out[k] = pm.data.oMf[pm.tip_id].translation
-    return out.reshape(batch + (3,))
+# --------------------------------------------------------------------------
+# Every quantity of a batch of states in one pass (for `backhoe check`)
+
+
+def _weightless(pm: PinModel):
+    """A copy of the Pinocchio model without gravity, its data and a pool of both, built once per model."""
+    cached = getattr(pm, "_weightless", None)
+    if cached is None:
+        model = pin.Model(pm.model)
+        model.gravity.linear = np.zeros(3)
+        parallel = hasattr(pin, "rneaInParallel")  # builds without OpenMP lack it
+        cached = (model, model.createData(),
+                  (pin.ModelPool(pm.model, 1), pin.ModelPool(model, 1)) if parallel else None)
+        pm._weightless = cached
+    return cached
+
+
+def _rnea_all(pm: PinModel, with_gravity: bool, configs, v, a) -> np.ndarray:
+    """RNEA of every state, shape (N, nv): one C++ call over the states (one thread) where available."""
+    model, data, pools = _weightless(pm)
+    if with_gravity:
+        model, data = pm.model, pm.data
+    if pools is None:
+        return np.array([pin.rnea(model, data, c, vk, ak) for c, vk, ak in zip(configs, v, a)]).reshape(v.shape)
+    out = np.empty((v.shape[1], v.shape[0]), order="F")
+    pin.rneaInParallel(1, pools[0 if with_gravity else 1], np.asfortranarray(configs.T),
+                       np.asfortranarray(v.T), np.asfortranarray(a.T), out)
+    return out.T
+
+
+def _mass_and_tip_jacobian(pm: PinModel, configs, nv: int):
+    """M (N, nv, nv) by CRBA and the tip frame's Jacobian (N, 6, nv) in world axes, one pass per state."""
+    mass = np.empty((configs.shape[0], nv, nv))
+    jacobian = np.empty((configs.shape[0], 6, nv))
+    mdl, data, tip, frame = pm.model, pm.data, pm.tip_id, pin.LOCAL_WORLD_ALIGNED
+    for k, config in enumerate(configs):
+        pin.computeJointJacobians(mdl, data, config)  # the kinematics the Jacobian is read from
+        jacobian[k] = pin.getFrameJacobian(mdl, data, tip, frame)
+        mass[k] = pin.crba(mdl, data, config)
+    below = np.tril_indices(nv, -1)
+    mass[:, below[0], below[1]] = mass[:, below[1], below[0]]  # the C++ fills the upper triangle
+    return mass, jacobian
+
+
+def all_quantities(model, q, v, a, tip_force) -> dict:
+    """tau, tau with the tip force, M, g and h of a batch of states, sharing the work between them.
+
+    The results are those of this module's functions up to round-off (tau, g
+    and M are bitwise the same; h and the load term agree to ~1e-16 relative):
+
+    * tau (no load), g and h by RNEA over all states in one C++ call each
+      (``rneaInParallel``): g is RNEA at v = a = 0, h = C(q, v) v is RNEA at
+      a = 0 on a copy of the model without gravity (no g - g cancellation);
+    * one Python pass per state for the rest: ``computeJointJacobians`` (the
+      kinematics), the tip frame's Jacobian from it, and ``crba``;
+    * tau with load = tau - J_tipᵀ F, with J_tip the linear part of the tip
+      frame's Jacobian in world axes.
+
+    Parameters
+    ----------
+    model : Model
+    q, v, a : ndarray, shape (B..., nq)
+        rad, rad/s, rad/s².
+    tip_force : ndarray, shape (B..., 3)
+        World force on the body at the tip frame, N.
+
+    Returns
+    -------
+    dict
+        ``tau``, ``tau_load``, ``gravity``, ``velocity_term`` of shape
+        (B..., nq) in N·m, ``mass_matrix`` of shape (B..., nq, nq) in kg·m².
+    """
+    pm = model._pinocchio
+    batch = q.shape[:-1]
+    qs, vs, accs = _as_rows(q), _as_rows(v), _as_rows(a)
+    configs = pm.configs(qs)
+    still = np.zeros_like(vs)
+    tau = _rnea_all(pm, True, configs, vs, accs)
+    gravity_torque = _rnea_all(pm, True, configs, still, still)
+    velocity_torque = _rnea_all(pm, False, configs, vs, still)
+    mass, jacobian = _mass_and_tip_jacobian(pm, configs, qs.shape[1])
+    tau_load = tau - np.einsum("kij,ki->kj", jacobian[:, :3], tip_force.reshape(-1, 3))
+    nv = qs.shape[1]
+    shape = batch + (nv,)
+    return {"tau": tau.reshape(shape), "tau_load": tau_load.reshape(shape),
+            "mass_matrix": mass.reshape(batch + (nv, nv)), "gravity": gravity_torque.reshape(shape),
+            "velocity_term": velocity_torque.reshape(shape)}
 
 
 def forward_dynamics(model, q, v, tau, tip_force=None):
@@ -174,7 +249,7 @@ def forward_dynamics(model, q, v, tau, tip_force=None):
     builds it (the force on the tip's body, in its joint's local frame, after
     ``forwardKinematics``).
     """
-    pm = model.pin_model
+    pm = model._pinocchio
     nq = q.shape[-1]
     configs, vs, taus = pm.configs(q.reshape(-1, nq)), v.reshape(-1, nq), tau.reshape(-1, nq)
     mdl, data, aba = pm.model, pm.data, pin.aba

@@ -10,6 +10,7 @@ from typing import Optional
 from backhoe.model import chain as _chain
 from backhoe.model import params as _params
 from backhoe.model.consistency import chain_findings, massless_warnings
+from backhoe.model.presets import DEFAULT_PRESET
 from backhoe.exceptions import BackhoeError
 from backhoe.model.urdf import to_xml
 
@@ -52,9 +53,30 @@ class Model:
     def name(self) -> str:
         return self.chain.name
 
+    @property
+    def actuators(self):
+        """The cylinders and bucket four-bar (backhoe.actuation.layout.Actuators), None when none are declared."""
+        return None if self.params is None else self.params.actuators
+
     @cached_property
     def pin_model(self):
-        """The Pinocchio model, built on first use from :attr:`urdf_xml`."""
+        """The ``pinocchio.Model`` that Pinocchio's own parser reads from :attr:`urdf_xml`.
+
+        Built on first use (``import backhoe`` and the other methods never load
+        Pinocchio), with the chain's gravity.  It is the user's own copy:
+        changing it leaves what method ``pinocchio`` computes unchanged.
+        """
+        import pinocchio
+        return pinocchio.Model(self._pinocchio.model)
+
+    @cached_property
+    def pin_data(self):
+        """A ``pinocchio.Data`` of :attr:`pin_model`, the user's own work buffers (built on first use)."""
+        return self.pin_model.createData()
+
+    @cached_property
+    def _pinocchio(self):
+        """The Pinocchio backend's model, data, tip frame and configuration map, built on first use."""
         from backhoe.dynamics.pinocchio_ import build_model
         return build_model(self.chain, self.urdf_xml)
 
@@ -81,7 +103,7 @@ def load_model(preset: Optional[str] = None, *, params=None, urdf: Optional[str]
     if tip_frame is not None:
         raise BackhoeError("tip_frame goes with urdf=...; a parameter set's tip is bucket_teeth")
     if params is None:
-        params = _params.preset(preset or "patel2014")
+        params = _params.preset(preset or DEFAULT_PRESET)
         xml = _shipped_urdf(params.name)
     else:
         if not isinstance(params, _params.ParameterSet):
@@ -109,7 +131,7 @@ def _shipped_urdf(preset: str) -> Optional[str]:
 def _from_urdf(path: str, tip_frame: Optional[str]) -> Model:
     xml = _chain.read_urdf_text(path)
     chain = _chain.from_urdf_string(xml, tip_frame=tip_frame, source=path)
-    return Model(chain, xml, None, _warnings(chain))
+    return Model(chain, _chain.with_limits_for_urdfdom(xml), None, _warnings(chain))
 
 
 def _warnings(chain) -> tuple:

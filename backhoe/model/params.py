@@ -10,7 +10,7 @@ joint limits).  It is written in the *link axes of the paper*:
 * ``z`` along the joint axis (the paper's planar z, out of the x-y plane);
 * ``y = z x x``, in the boom plane (the paper's y; for the swing, left).
 
-A set declares its *reading* (DESIGN.md, "two readings"):
+A set declares its *reading* (docs/DESIGN.md, "Parameters: the two readings of Table I"):
 
 * ``com_from``: ``"proximal_joint"`` (COM measured from the link's own
   joint) or ``"distal_frame"`` (from the paper's DH frame {i}, at the next
@@ -37,8 +37,9 @@ from typing import Mapping
 import numpy as np
 
 from backhoe.exceptions import MISSING, ParameterError, ParameterFileError, UnknownNameError
+from backhoe.geometry import parallel_axis
 
-LINK_NAMES = ("swing", "boom", "arm", "bucket")
+LINK_NAMES = ("swing", "boom", "arm", "bucket")  # also the names of the joints that turn them
 FILE_FORMAT = "backhoe-params/1"
 COM_FROM = ("proximal_joint", "distal_frame")
 INERTIA_ABOUT = ("com", "proximal_joint", "distal_frame")
@@ -100,9 +101,7 @@ class ParameterSet:
     gravity: float
     boom_foot: tuple
     links: Mapping[str, LinkParams]
-
-    def link(self, name: str) -> LinkParams:
-        return self.links[name]
+    actuators: object = None  # backhoe.actuation.layout.Actuators, or None
 
     def distal_offset(self, name: str) -> np.ndarray:
         """Position of the link's distal frame in its paper axes, shape (3,), m."""
@@ -125,11 +124,6 @@ def _inertia_matrix(inertia) -> np.ndarray:
     return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
 
 
-def _shift(mass: float, r: np.ndarray) -> np.ndarray:
-    """Parallel-axis term m(|r|² 1 - r rᵀ), shape (3, 3)."""
-    return mass * (np.dot(r, r) * np.eye(3) - np.outer(r, r))
-
-
 def _origin(params: ParameterSet, name: str, where: str) -> np.ndarray:
     """A reading's reference point in the link's paper axes, from the proximal joint."""
     return params.distal_offset(name) if where == "distal_frame" else np.zeros(3)
@@ -148,7 +142,7 @@ def link_com_and_inertia(params: ParameterSet, name: str):
     inertia = _inertia_matrix(link.inertia)
     if params.reading.inertia_about != "com":
         about = _origin(params, name, params.reading.inertia_about)
-        inertia = inertia - _shift(link.mass, com - about)
+        inertia = inertia - parallel_axis(link.mass, com - about)
     return com, inertia
 
 
@@ -175,7 +169,7 @@ def to_reading(params: ParameterSet, reading: Reading) -> ParameterSet:
         link = params.links[name]
         com, inertia = link_com_and_inertia(params, name)
         if reading.inertia_about != "com":
-            inertia = inertia + _shift(link.mass, com - _origin(params, name, reading.inertia_about))
+            inertia = inertia + parallel_axis(link.mass, com - _origin(params, name, reading.inertia_about))
         com = com - _origin(params, name, reading.com_from)
         entries = (inertia[0, 0], inertia[1, 1], inertia[2, 2],
                    inertia[0, 1], inertia[0, 2], inertia[1, 2])
@@ -250,6 +244,7 @@ def _parse_link(value, field: str, name: str) -> LinkParams:
 
 
 TOP_KEYS = ("format", "name", "description", "reading", "gravity", "boom_foot", "links")
+OPTIONAL_TOP_KEYS = ("actuators",)  # cylinders and the bucket four-bar: backhoe.actuation.layout
 
 
 def from_dict(data) -> ParameterSet:
@@ -260,7 +255,8 @@ def from_dict(data) -> ParameterSet:
     ParameterError
         Naming the first offending field, its value and what was expected.
     """
-    _require_mapping(data, "", TOP_KEYS)
+    present = tuple(k for k in OPTIONAL_TOP_KEYS if isinstance(data, Mapping) and k in data)
+    _require_mapping(data, "", TOP_KEYS + present)
     if data["format"] != FILE_FORMAT:
         raise ParameterError("format", data["format"], repr(FILE_FORMAT))
     for key in ("name", "description"):
@@ -268,13 +264,17 @@ def from_dict(data) -> ParameterSet:
             raise ParameterError(key, data[key], "a string")
     reading = _require_mapping(data["reading"], "reading", ("com_from", "inertia_about"))
     links = _require_mapping(data["links"], "links", LINK_NAMES)
-    return ParameterSet(
+    params = ParameterSet(
         name=data["name"], description=data["description"],
         reading=Reading(_choice(reading["com_from"], "reading.com_from", COM_FROM),
                         _choice(reading["inertia_about"], "reading.inertia_about", INERTIA_ABOUT)),
         gravity=_number(data["gravity"], "gravity", positive=True),
         boom_foot=_vector(data["boom_foot"], "boom_foot", 2),
         links={n: _parse_link(links[n], f"links.{n}", n) for n in LINK_NAMES})
+    if data.get("actuators") is None:
+        return params
+    from backhoe.actuation import layout
+    return layout.attach(params, layout.from_dict(data["actuators"]))
 
 
 def to_dict(params: ParameterSet) -> dict:
@@ -290,7 +290,13 @@ def to_dict(params: ParameterSet) -> dict:
             "reading": {"com_from": params.reading.com_from,
                         "inertia_about": params.reading.inertia_about},
             "gravity": params.gravity, "boom_foot": list(params.boom_foot),
-            "links": {n: link_dict(n, params.links[n]) for n in LINK_NAMES}}
+            "links": {n: link_dict(n, params.links[n]) for n in LINK_NAMES},
+            **({} if params.actuators is None else {"actuators": _actuators_dict(params.actuators)})}
+
+
+def _actuators_dict(actuators) -> dict:
+    from backhoe.actuation import layout
+    return layout.to_dict(actuators)
 
 
 def dumps(params: ParameterSet) -> str:
@@ -300,13 +306,8 @@ def dumps(params: ParameterSet) -> str:
 
 def load(path) -> ParameterSet:
     """Read and validate a JSON parameter file."""
-    try:
-        with open(path, encoding="utf-8") as handle:
-            text = handle.read()
-    except OSError as exc:
-        raise ParameterFileError(str(path), exc.strerror or str(exc)) from None
-    except UnicodeDecodeError as exc:
-        raise ParameterFileError(str(path), f"not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    from backhoe.fileio import read_text
+    text = read_text(path, lambda reason: ParameterFileError(str(path), reason))
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:

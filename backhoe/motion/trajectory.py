@@ -89,7 +89,7 @@ and Table I the state at the maximum breakout force,
    -3.0058 rad; the ``patel2014`` limits (boom upper 1.6, arm lower -3.1)
    were chosen to contain this cycle.  Limits are not enforced by the
    dynamics; :meth:`Trajectory.limit_violations` reports any excess.
-7. **What the stroke looks like.**  With the signs of DESIGN.md (positive =
+7. **What the stroke looks like.**  With the signs of docs/DESIGN.md (positive =
    counter-clockwise seen from -y, x forward) the arm opens and the bucket
    uncurls during the cycle, while the boom rises: the teeth come down near
    the machine and sweep outwards and upwards, a face-shovel-like stroke,
@@ -105,6 +105,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from backhoe.exceptions import StateError
+from backhoe.model.params import LINK_NAMES
 
 _ORDER = 6  # quintic: six coefficients per segment
 
@@ -149,10 +150,6 @@ class JointPath:
     @property
     def end(self) -> float:
         return float(self.breaks[-1])
-
-    def shifted(self, delay: float) -> "JointPath":
-        """The same motion, ``delay`` seconds later."""
-        return JointPath(self.breaks + float(delay), self.coeffs)
 
     def evaluate(self, t):
         """(q, v, a) at times ``t`` of shape (...,), each of shape (...,)."""
@@ -471,7 +468,7 @@ class Cycle:
     breakout_a: np.ndarray
 
 
-def paper_cycle(joint_names=("swing", "boom", "arm", "bucket")) -> Cycle:
+def paper_cycle(joint_names=LINK_NAMES) -> Cycle:
     """The digging cycle of section IX, reconstructed (see the module docstring).
 
     The swing is at rest at 0; boom, arm and bucket each follow two quintic

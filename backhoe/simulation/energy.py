@@ -14,7 +14,7 @@ import numpy as np
 
 from backhoe import api
 from backhoe.model.chain import translation
-from backhoe.simulation.soil_contact import frame_positions
+from backhoe.geometry import frame_positions
 
 
 def kinetic_energy(model, q, v, method: str) -> np.ndarray:

@@ -28,8 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-# the chain's forward kinematics, the one the cycle uses for its teeth height
-from backhoe.motion.cycle import SoilProfile, frame_positions, soil_profile
+from backhoe.geometry import frame_positions
+from backhoe.motion.cycle import SoilProfile, soil_profile
 from backhoe.soil import soil_force_at
 
 
