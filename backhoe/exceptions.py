@@ -131,15 +131,10 @@ class ActuatorPoseError(BackhoeError, ValueError):
     def __init__(self, cylinder: str, problem: str, expected: str):
         self.cylinder, self.problem, self.expected = cylinder, problem, expected
         super().__init__(f"{cylinder} cylinder: {problem}; expected {expected}")
-    def __init__(self, folder):
-        self.folder = folder
-        super().__init__(f"backhoe was imported from the source tree {folder}, where the compiled loop of "
-                         "method 'paper' (_paper_kernel.c) is not built; run from another folder to use the "
-                         "installed package, or build it here with `pip install -e .`")
 
 
 class ReferenceFileError(BackhoeError, ValueError):
-    """A reference-motion CSV (``simulate --csv``'s input) cannot be read or is malformed."""
+    """A reference-motion CSV (``simulate --reference``) cannot be read or is malformed."""
 
     def __init__(self, path: str, reason: str):
         self.path, self.reason = path, reason
