@@ -186,13 +186,13 @@ def simulation_rows(batch: int = 1000) -> list:
     over as many states as the run has RK4 stages (52,280), timed in the same run."""
     import pinocchio as pin
     model = backhoe.load_model("patel2014")
-    pm = model.pin_model
+    mdl, data = model.pin_model, model.pin_data  # what the loader gives a user
     stages = 4 * round(13.07 / SIM_DT)
     q, v, a, _ = random_states(model, stages, seed=1, swing_at_rest=True)
-    configs = np.ascontiguousarray(pm.configs(q))
+    configs = np.ascontiguousarray(model._pinocchio.configs(q))  # (cos, sin) for continuous joints
     start = time.perf_counter()
     for qk, vk, ak in zip(configs, v, a):
-        pin.aba(pm.model, pm.data, qk, vk, ak)
+        pin.aba(mdl, data, qk, vk, ak)
     bare = time.perf_counter() - start
 
     def timed(label, target, **kwargs):
