@@ -5,19 +5,36 @@
 >>> tau = backhoe.inverse_dynamics(bh, q, v, a, method="newton_euler", tip_force=F)
 """
 
-from backhoe.actuation.api import (ActuatorState, CylinderState, actuator_state, cylinder_forces,
-                                   cylinder_lengths, cylinder_moment_arms, cylinder_velocities,
-                                   joint_angles_from_lengths, joint_torque_limits, stroke_findings)
+from backhoe.actuation.api import (
+                                   ActuatorState,
+                                   CylinderState,
+                                   actuator_state,
+                                   cylinder_forces,
+                                   cylinder_lengths,
+                                   cylinder_moment_arms,
+                                   cylinder_velocities,
+                                   joint_angles_from_lengths,
+                                   joint_torque_limits,
+                                   stroke_findings,
+)
 from backhoe.actuation.tool_forces import ToolForces, tool_forces
 from backhoe.api import forward_dynamics, gravity, inverse_dynamics, mass_matrix, velocity_term
 from backhoe.dynamics import METHODS, available_methods
-from backhoe.exceptions import (BackhoeError, ParameterError, ParameterFileError, StateError,
-                         UnknownNameError, UnphysicalModelError, URDFError)
-from backhoe.exceptions import ActuatorPoseError, NoActuatorsError
+from backhoe.exceptions import (
+                                   ActuatorPoseError,
+                                   BackhoeError,
+                                   NoActuatorsError,
+                                   ParameterError,
+                                   ParameterFileError,
+                                   StateError,
+                                   UnknownNameError,
+                                   UnphysicalModelError,
+                                   URDFError,
+)
 from backhoe.model.load import Model, load_model
 from backhoe.model.params import ParameterSet
-from backhoe.simulation import SimulationResult, simulate
 from backhoe.paper.eq14 import paper_load_vector
+from backhoe.simulation import SimulationResult, simulate
 from backhoe.soil import soil_force
 
 __all__ = [

@@ -184,9 +184,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("check", help="all methods on seeded random states; exit 1 on disagreement")
     _add_model(p)
-    p.add_argument("--samples", type=_positive_int, default=200, metavar="N", help="number of random states (default 200)")
+    p.add_argument("--samples", type=_positive_int, default=200, metavar="N",
+                   help="number of random states (default 200)")
     p.add_argument("--seed", type=_seed, default=0, metavar="S", help="random seed, a whole number >= 0 (default 0)")
-    p.add_argument("--rtol", type=_positive_float, default=1e-9, metavar="R", help="largest accepted relative difference (default 1e-9)")
+    p.add_argument("--rtol", type=_positive_float, default=1e-9, metavar="R",
+                   help="largest accepted relative difference (default 1e-9)")
     _add_methods(p, "comma-separated methods (default: lagrange_euler, newton_euler, pinocchio)")
     _add_format(p)
 
@@ -196,7 +198,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("cycle", help="torques along the paper's digging cycle")
     _add_model(p)
     p.add_argument("--samples", type=_positive_int, default=200, metavar="N", help="time samples (default 200)")
-    p.add_argument("--plot", type=_png_name, metavar="FILE.png", help="write a PNG of torques and poses (needs matplotlib)")
+    p.add_argument("--plot", type=_png_name, metavar="FILE.png",
+                   help="write a PNG of torques and poses (needs matplotlib)")
     p.add_argument("--csv", type=_file_name, metavar="FILE", help="write the time series as CSV")
     _add_methods(p, "comma-separated methods (default: every available one)")
     _add_format(p)
@@ -315,7 +318,8 @@ def methods_from_args(text, default):
         return tuple(default)
     names = tuple(t.strip() for t in text.split(",") if t.strip())
     if not names:
-        raise BackhoeError(f"--methods: got {text!r}, expected comma-separated names of {', '.join(dynamics.available_methods())}")
+        raise BackhoeError(f"--methods: got {text!r}, expected comma-separated names of "
+                           f"{', '.join(dynamics.available_methods())}")
     for name in names:
         dynamics.backend(name)  # UnknownNameError lists the available ones
     twice = sorted({name for name in names if names.count(name) > 1})

@@ -41,7 +41,7 @@ class ParameterError(BackhoeError, ValueError):
         where = f"parameter file {path}: " if path else ""
         super().__init__(f"{where}{field}: got {shown}, expected {expected}")
 
-    def in_file(self, path) -> "ParameterError":
+    def in_file(self, path) -> ParameterError:
         """The same error, naming the file it came from."""
         return ParameterError(self.field, self.value, self.expected, str(path))
 

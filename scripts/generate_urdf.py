@@ -16,10 +16,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from backhoe.model import chain  # noqa: E402
-from backhoe.model import params  # noqa: E402
-from backhoe.model import urdf  # noqa: E402
 from backhoe.fileio import write_text_atomic  # noqa: E402
+from backhoe.model import chain, params, urdf  # noqa: E402
 from backhoe.model.load import shipped_urdf_name  # noqa: E402
 
 SHIPPED_PRESETS = ("patel2014", "exactmpc")  # the literal preset is unphysical: not shipped

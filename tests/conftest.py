@@ -12,7 +12,6 @@ import pytest
 import backhoe
 
 
-
 @pytest.fixture(scope="session", autouse=True)
 def _start_outside_the_source_tree(tmp_path_factory):
     """Tests, and the processes they start, work in an empty folder.

@@ -131,19 +131,22 @@ def test_exactmpc_lengths_match_the_sources_quartic_fits():
 
 
 def test_exactmpc_boom_and_arm_lengths_by_the_sources_own_triangle_formulas():
-    """The source's comments give the exact triangles: lenBoom² = lenBD² + lenBC² - 2 lenBC lenBD cos(alpha - theta + angABD)
-    with theta = atan2(iBC), and lenArm² = lenAF² + lenAE² - 2 lenAE lenAF sin(beta + theta' + angFAL), theta' = atan2(bAE_x, bAE_y)."""
+    """The source's comments give the exact triangles:
+    lenBoom² = lenBD² + lenBC² - 2 lenBC lenBD cos(alpha - theta + angABD) with theta = atan2(iBC),
+    and lenArm² = lenAF² + lenAE² - 2 lenAE lenAF sin(beta + theta' + angFAL), theta' = atan2(bAE_x, bAE_y)."""
     bd, bc, ba = (1.025, 0.278), (0.135, -0.264), (2.050, 0.0)
     len_bd, len_bc = math.hypot(*bd), math.hypot(*bc)
     len_da = math.hypot(ba[0] - bd[0], ba[1] - bd[1])
     ang_abd = math.acos((2.05 ** 2 + len_bd ** 2 - len_da ** 2) / (2 * 2.05 * len_bd))
     alpha, beta = 0.5, -1.0
-    boom = math.sqrt(len_bd ** 2 + len_bc ** 2 - 2 * len_bc * len_bd * math.cos(alpha - math.atan2(bc[1], bc[0]) + ang_abd))
+    boom = math.sqrt(len_bd ** 2 + len_bc ** 2
+                     - 2 * len_bc * len_bd * math.cos(alpha - math.atan2(bc[1], bc[0]) + ang_abd))
     af, al, ae = (-0.251, 0.158), (1.050, 0.0), (0.977 - 2.050, 0.737)
     len_af, len_ae = math.hypot(*af), math.hypot(*ae)
     len_fl = math.hypot(al[0] - af[0], al[1] - af[1])
     ang_fal = math.acos((1.05 ** 2 + len_af ** 2 - len_fl ** 2) / (2 * len_af * 1.05))
-    arm = math.sqrt(len_af ** 2 + len_ae ** 2 - 2 * len_ae * len_af * math.sin(beta + math.atan2(ae[0], ae[1]) + ang_fal))
+    arm = math.sqrt(len_af ** 2 + len_ae ** 2
+                    - 2 * len_ae * len_af * math.sin(beta + math.atan2(ae[0], ae[1]) + ang_fal))
     lengths = backhoe.cylinder_lengths(backhoe.load_model("exactmpc"), [0.0, alpha, beta, -0.5])
     np.testing.assert_allclose(lengths[:2], [boom, arm], rtol=1e-13)
 
@@ -349,7 +352,8 @@ def test_other_machines_agree_both_ways_and_with_finite_differences(seed):
     for k in range(3):
         step = np.zeros(4)
         step[k + 1] = h
-        central = (backhoe.cylinder_lengths(bh, q + step)[:, k] - backhoe.cylinder_lengths(bh, q - step)[:, k]) / (2 * h)
+        central = (backhoe.cylinder_lengths(bh, q + step)[:, k]
+                   - backhoe.cylinder_lengths(bh, q - step)[:, k]) / (2 * h)
         np.testing.assert_allclose(arms[:, k], central, rtol=1e-7, atol=1e-9)
     np.testing.assert_allclose(backhoe.joint_angles_from_lengths(bh, backhoe.cylinder_lengths(bh, q)), q[:, 1:],
                                atol=1e-9)
@@ -377,4 +381,5 @@ def test_pin_loads_at_the_boom_balance_pinocchios_subtree_momentum():
         carried = swing.T @ (state.pins["boom_joint_B"][k] + state.pins["boom_cylinder_rod_D"][k])
         scale = np.max(np.abs(planar))
         assert abs(carried[0] - planar[0]) <= 1e-9 * scale and abs(carried[2] - planar[2]) <= 1e-9 * scale
-        assert abs(carried[1]) <= 1e-12 * scale  # the out-of-plane part is left to the pins' bending (stated approximation)
+        # the out-of-plane part is left to the pins' bending (stated approximation)
+        assert abs(carried[1]) <= 1e-12 * scale

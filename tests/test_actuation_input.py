@@ -33,11 +33,14 @@ def _with(path: str, value, preset: str = "patel2014") -> dict:
 
 BAD = [
     ("actuators.cylinders.boom.bore", KeyError, r"actuators\.cylinders\.boom\.bore: got missing"),
-    ("actuators.cylinders.boom.colour", "red", r"actuators\.cylinders\.boom\.colour: got 'red', expected no such field"),
+    ("actuators.cylinders.boom.colour", "red", r"actuators\.cylinders\.boom\.colour: got 'red', "
+                                               r"expected no such field"),
     ("actuators.four_bar.assembly", "up", r"actuators\.four_bar\.assembly: got 'up', expected one of 'left', 'right'"),
     ("actuators.four_bar.length_JH", -0.2, r"actuators\.four_bar\.length_JH: got -0\.2, expected a number > 0"),
-    ("actuators.cylinders.arm.rod_diameter", 0.06, r"actuators\.cylinders\.arm\.rod_diameter: got 0\.06, expected a number < bore"),
-    ("actuators.cylinders.arm.bore", None, r"actuators\.cylinders\.arm\.bore: got null, expected bore, rod_diameter and "
+    ("actuators.cylinders.arm.rod_diameter", 0.06, r"actuators\.cylinders\.arm\.rod_diameter: got 0\.06, "
+                                                   r"expected a number < bore"),
+    ("actuators.cylinders.arm.bore", None, r"actuators\.cylinders\.arm\.bore: got null, "
+                                           r"expected bore, rod_diameter and "
                                            r"working_pressure all numbers, or all null"),
     ("actuators.cylinders.arm.extended_length", 0.7, r"actuators\.cylinders\.arm\.extended_length: got 0\.7, "
                                                      r"expected a number > retracted_length"),
@@ -55,12 +58,14 @@ BAD = [
     ("actuators.four_bar.J", [0.72296, 0.0], r"four_bar\.J: .*apart from the bucket joint"),
     ("actuators.cylinders.bucket.base_pin", [0.637, -0.009], r"bucket\.base_pin: .*apart from the four-bar's J"),
     # a four-bar that never closes, one that closes over part of the range
-    ("actuators.four_bar.length_HK", 2.0, r"actuators\.four_bar: .*closes somewhere in the bucket range .*closes nowhere"),
+    ("actuators.four_bar.length_HK", 2.0, r"actuators\.four_bar: .*closes somewhere in the bucket range "
+                                          r".*closes nowhere"),
     # a cylinder that passes a dead point within its joint range: the boom's lines up C, B and D at 1.79 rad
     ("links.boom.joint_limits.upper", 2.0, r"actuators\.cylinders\.boom: .*moment arm keeps its sign over the boom "
                                            r"joint limits -1\.2\.\.2 rad \(it passes a dead point near 1\.79"),
     # strokes that contradict the joint limits
-    ("actuators.cylinders.boom.extended_length", 1.2, r"actuators\.cylinders\.boom: got \[0\.785, 1\.2\], expected a stroke "
+    ("actuators.cylinders.boom.extended_length", 1.2, r"actuators\.cylinders\.boom: got \[0\.785, 1\.2\], "
+                                                      r"expected a stroke "
                                                       r"covering 0\.787.*1\.34.* boom joint limits -1\.2\.\.1\.6 rad"),
     ("links.arm.joint_limits.lower", -3.6, r"actuators\.cylinders\.arm: .*arm joint limits -3\.6\.\.-0\.3 rad"),
 ]
@@ -90,7 +95,8 @@ def test_a_four_bar_that_cannot_close_inside_the_joint_range_is_an_error():
 def test_errors_in_a_file_name_the_file(tmp_path):
     path = tmp_path / "bad.json"
     path.write_text(json.dumps(_with("actuators.cylinders.arm.bore", "wide")), encoding="utf-8")
-    with pytest.raises(ParameterError, match=r"parameter file .*bad\.json: actuators\.cylinders\.arm\.bore: got 'wide'"):
+    with pytest.raises(ParameterError, match=r"parameter file .*bad\.json: "
+                                             r"actuators\.cylinders\.arm\.bore: got 'wide'"):
         params.load(path)
 
 
@@ -149,7 +155,8 @@ def test_out_of_stroke_is_reported_per_sample_by_name():
 
 def test_a_length_no_pose_has_is_named():
     bh = backhoe.load_model("patel2014")
-    with pytest.raises(ActuatorPoseError, match=r"arm cylinder: no pose of the linkage has a arm cylinder length of 5 m"):
+    with pytest.raises(ActuatorPoseError, match=r"arm cylinder: no pose of the linkage "
+                                                r"has a arm cylinder length of 5 m"):
         backhoe.joint_angles_from_lengths(bh, [1.0, 5.0, 0.6])
 
 

@@ -17,7 +17,8 @@ def test_actuation_example_runs(capsys):
     exec(compile(block, "README.md", "exec"), namespace)
     assert namespace["Fc"].shape == namespace["l"].shape == namespace["r"].shape == (3,)
     np.testing.assert_allclose(namespace["Fc"], namespace["Fb"], rtol=1e-9)
-    np.testing.assert_allclose(namespace["angles"][:2], np.asarray(namespace["PAPER_Q"][1:3]) - [0.0, 2 * np.pi], atol=1e-9)
+    np.testing.assert_allclose(namespace["angles"][:2],
+                               np.asarray(namespace["PAPER_Q"][1:3]) - [0.0, 2 * np.pi], atol=1e-9)
     assert np.isinf(namespace["lower"][0]) and np.all(np.isfinite(namespace["upper"][1:]))
     assert "bar;" in capsys.readouterr().out
 

@@ -15,14 +15,14 @@ import math
 
 import numpy as np
 import pytest
+from conftest import pinocchio_reference
 
 import backhoe
-from backhoe.reports import audit
 from backhoe import cli
 from backhoe.model.presets import TABLE_I
 from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V, PUBLISHED_TAU
+from backhoe.reports import audit
 from backhoe.soil import PAPER_LOAD
-from conftest import pinocchio_reference
 
 pytestmark = pytest.mark.slow  # the audit runs the sympy check (seconds, once per session)
 

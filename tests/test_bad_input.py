@@ -32,11 +32,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import DELETE, run, set_field
 
 import backhoe
-from backhoe.model import presets
 from backhoe.cli import main
-from conftest import DELETE, run, set_field
+from backhoe.model import presets
 
 # --------------------------------------------------------------------------
 # Helpers
@@ -99,7 +99,8 @@ PARAMETER_FIELD_CASES = [  # (field, value, fragments of the one line)
 
 
 @pytest.mark.parametrize("field, value, fragments", PARAMETER_FIELD_CASES,
-                         ids=[f"{f}={v!r}"[:40] if v is not DELETE else f"{f} missing" for f, v, _ in PARAMETER_FIELD_CASES])
+                         ids=[f"{f}={v!r}"[:40] if v is not DELETE else f"{f} missing"
+                              for f, v, _ in PARAMETER_FIELD_CASES])
 @pytest.mark.parametrize("command", ["compare", "check", "urdf"])
 def test_malformed_parameter_file_through_the_cli(capsys, tmp_path, command, field, value, fragments):
     path = edited_params(tmp_path, field, value)
@@ -369,7 +370,8 @@ def _model():
 
 
 STATE_CASES = [  # (id, function, changes, name, value (exact or fragment), expected fragment)
-    ("q too short", "inverse_dynamics", {"q": [0.0, 0.0, 0.0]}, "q", "shape (3,)", "shape (..., 4), one value per joint"),
+    ("q too short", "inverse_dynamics", {"q": [0.0, 0.0, 0.0]}, "q", "shape (3,)",
+     "shape (..., 4), one value per joint"),
     ("q too long", "mass_matrix", {"q": np.zeros(5)}, "q", "shape (5,)", "shape (..., 4)"),
     ("q scalar", "gravity", {"q": 0.5}, "q", "shape ()", "shape (..., 4)"),
     ("q batch of wrong width", "gravity", {"q": np.zeros((7, 3))}, "q", "shape (7, 3)", "shape (..., 4)"),
@@ -385,7 +387,8 @@ STATE_CASES = [  # (id, function, changes, name, value (exact or fragment), expe
      "state", "v (2, 4), a (3, 4)", "batch shapes that broadcast together"),
     ("tip force of 2", "inverse_dynamics", {"tip_force": [1.0, 2.0]}, "tip_force", "shape (2,)",
      "shape (..., 3), a world force (Fx, Fy, Fz) in N"),
-    ("tip force nan", "inverse_dynamics", {"tip_force": [1.0, np.nan, 0.0]}, "tip_force", "non-finite values", "finite"),
+    ("tip force nan", "inverse_dynamics", {"tip_force": [1.0, np.nan, 0.0]}, "tip_force",
+     "non-finite values", "finite"),
     ("tip force batch vs single state", "inverse_dynamics", {"tip_force": np.zeros((2, 3))},
      "tip_force", "shape (2, 3)", "to match the state"),
 ]
@@ -443,7 +446,8 @@ CLI_STATE_CASES = [  # (argv, fragments)
     (["compare", "--state", "zero", "--q", "0,0,0,0"], ["give --state or --q/--v/--a, not both"]),
     (["compare", "--load", "paper", "--soil-force", "10"], ["give --load or --soil-force, not both"]),
     (["compare", "--soil-force", "nan"], ["argument --soil-force: got 'nan', expected a finite number"]),
-    (["compare", "--soil-force", "100", "--digging-angle", "inf"], ["argument --digging-angle: got 'inf', expected a finite number"]),
+    (["compare", "--soil-force", "100", "--digging-angle", "inf"],
+     ["argument --digging-angle: got 'inf', expected a finite number"]),
     (["compare", "--soil-force", "100", "--eta", "x"], ["argument --eta: got 'x', expected a number"]),
     (["compare", "--state", "1,2,3,4"], ["argument --state: invalid choice: '1,2,3,4'"]),
 ]
@@ -502,8 +506,10 @@ CLI_CASES = [  # (argv, fragments)
     (["cycle", "--samples", "ten"], ["argument --samples: got 'ten', expected a whole number > 0"]),
     (["cycle", "--samples", "5", "--csv", "/nonexistent/dir/c.csv"], ["/nonexistent/dir", "does not exist"]),
     (["cycle", "--samples", "5", "--plot", "/nonexistent/dir/c.png"], ["/nonexistent/dir", "does not exist"]),
-    (["params", "--preset", "koivo1996"], ["unknown preset 'koivo1996'; available: exactmpc, patel2014, patel2014-literal"]),
-    (["compare", "--preset", "patel2014", "--params", "p.json"], ["argument --params: not allowed with argument --preset"]),
+    (["params", "--preset", "koivo1996"],
+     ["unknown preset 'koivo1996'; available: exactmpc, patel2014, patel2014-literal"]),
+    (["compare", "--preset", "patel2014", "--params", "p.json"],
+     ["argument --params: not allowed with argument --preset"]),
 ]
 
 
@@ -692,8 +698,9 @@ def test_non_finite_results_are_errors_through_the_api(method):
 
 def test_large_finite_results_pass_the_check():
     """The quick test sums the result; a sum that overflows while every entry is finite is not an error."""
-    from backhoe.api import finite_result
     import warnings
+
+    from backhoe.api import finite_result
     big = np.array([1e308, 1e308])
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -705,7 +712,8 @@ def test_missing_and_unreadable_files_are_worded_alike(capsys, tmp_path):
     for option, kind in (("--params", "parameter file"), ("--urdf", "URDF")):
         absent, folder = tmp_path / "absent", tmp_path
         assert_one_line_error(*run(capsys, "compare", option, absent), f"{kind} {absent}: no such file")
-        assert_one_line_error(*run(capsys, "compare", option, folder), f"{kind} {folder}: is a directory, expected a file")
+        assert_one_line_error(*run(capsys, "compare", option, folder),
+                              f"{kind} {folder}: is a directory, expected a file")
         binary = tmp_path / "binary"
         binary.write_bytes(b"\xff\xfe\x00")
         assert_one_line_error(*run(capsys, "compare", option, binary), f"{kind} {binary}: not UTF-8 text (")
@@ -728,7 +736,8 @@ def test_compare_help_lists_the_presets_of_the_registry(capsys, monkeypatch):
     with pytest.raises(SystemExit):
         main(["compare", "--help"])
     compare_help = " ".join(capsys.readouterr().out.split())
-    assert "--preset NAME a built-in parameter set: patel2014 (default), patel2014-literal, exactmpc, quarry" in compare_help
+    assert ("--preset NAME a built-in parameter set: patel2014 (default), patel2014-literal, "
+            "exactmpc, quarry") in compare_help
     assert "`backhoe params --help`" in compare_help
     with pytest.raises(SystemExit):
         main(["params", "--help"])

@@ -5,18 +5,19 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import TEST_URDFS, erd_urdf
 
 import backhoe
 from backhoe.model import chain
 from backhoe.model.consistency import massless_warnings
-from conftest import TEST_URDFS, erd_urdf
 
 
 def _urdf(body: str) -> str:
     return f'<?xml version="1.0"?>\n<robot name="t">\n{body}\n</robot>\n'
 
 
-LINK = '<link name="{0}"><inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>'
+LINK = ('<link name="{0}"><inertial><mass value="1"/>'
+        '<inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>')
 JOINT = ('<joint name="{0}" type="{1}"><parent link="{2}"/><child link="{3}"/>'
          '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>')
 
@@ -80,7 +81,8 @@ def test_branching_through_a_fixed_link_is_refused():
 @pytest.mark.parametrize("kind", ["prismatic", "floating", "planar"])
 def test_unsupported_joint_types(kind):
     xml = _urdf(LINK.format("base") + LINK.format("a") + JOINT.format("ja", kind, "base", "a"))
-    with pytest.raises(backhoe.URDFError, match=f"joint 'ja' is of type '{kind}'; supported types: revolute, continuous, fixed"):
+    with pytest.raises(backhoe.URDFError, match=f"joint 'ja' is of type '{kind}'; "
+                                                "supported types: revolute, continuous, fixed"):
         chain.from_urdf_string(xml)
 
 
@@ -150,7 +152,8 @@ def _exported_urdf() -> str:
         + frame.format("camera_link", "l1", "0.1 0 0.05", "0 0.3 0")
         + frame.format("camera_optical_frame", "camera_link", "0 0 0", "-1.5708 0 -1.5708")
         + '<link name="l2"/>'  # massless, no <inertial>
-        + moving.format("j2", "l1", "l2", "0.4 0 0", "0 1 0", '<limit lower="0.5" upper="0.5" effort="0" velocity="0"/>')
+        + moving.format("j2", "l1", "l2", "0.4 0 0", "0 1 0",
+                        '<limit lower="0.5" upper="0.5" effort="0" velocity="0"/>')
         + '<link name="l3"><inertial><mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>'
           '</inertial></link>'
         + moving.format("j3", "l2", "l3", "0 0 0", "0 1 0", '<limit effort="10" velocity="1"/>')  # no lower/upper
@@ -194,5 +197,6 @@ def test_limits_are_completed_for_urdfdom_only_where_needed():
 def test_limits_with_lower_above_upper_are_an_error():
     xml = _urdf(LINK.format("base") + LINK.format("a")
                 + JOINT.format("ja", "revolute", "base", "a").replace('lower="-1" upper="1"', 'lower="1" upper="-1"'))
-    with pytest.raises(backhoe.URDFError, match="joint 'ja' has limits lower 1.0 > upper -1.0; expected lower <= upper"):
+    with pytest.raises(backhoe.URDFError, match="joint 'ja' has limits lower 1.0 > upper -1.0; "
+                                                "expected lower <= upper"):
         chain.from_urdf_string(xml)

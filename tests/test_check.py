@@ -18,6 +18,7 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import load_named
 
 import backhoe
 from backhoe import metrics, sampling
@@ -25,7 +26,6 @@ from backhoe.cli import main
 from backhoe.dynamics import pinocchio_
 from backhoe.reports import check
 from backhoe.reports.report import render
-from conftest import load_named
 
 BLOCK = sampling.BLOCK
 METHODS = check.INDEPENDENT

@@ -7,13 +7,12 @@ import io
 import json
 
 import pytest
-
-import backhoe
-from backhoe.model import params
-from backhoe.cli import main
-from backhoe.paper.state import PAPER_Q
 from conftest import run
 
+import backhoe
+from backhoe.cli import main
+from backhoe.model import params
+from backhoe.paper.state import PAPER_Q
 
 
 def test_compare_json_has_the_documented_fields(capsys):
@@ -48,8 +47,8 @@ def test_literal_preset_warns_on_stderr_and_in_json(capsys):
     code, out, err = run(capsys, "compare", "--preset", "patel2014-literal", "--format", "json")
     assert code == 0
     lines = err.strip().splitlines()
-    assert len(lines) == 2 and all(l.startswith("warning: link '") for l in lines)
-    assert json.loads(out)["warnings"] == [l[len("warning: "):] for l in lines]
+    assert len(lines) == 2 and all(line.startswith("warning: link '") for line in lines)
+    assert json.loads(out)["warnings"] == [line[len("warning: "):] for line in lines]
 
 
 def test_urdf_command_refuses_unphysical_unless_allowed(capsys, tmp_path):
@@ -104,8 +103,10 @@ BAD_INPUT = [  # argv, fragment of the one line on stderr
     (["check", "--samples", "0"], "argument --samples: got 0, expected a whole number from 1 to 10,000,000"),
     (["check", "--samples", "-5"], "argument --samples: got -5, expected a whole number from 1 to 10,000,000"),
     (["check", "--rtol", "-1"], "argument --rtol: got '-1', expected a number > 0"),
-    (["urdf", "-o", "/nonexistent/dir/x.urdf"], "cannot write /nonexistent/dir/x.urdf: folder /nonexistent/dir does not exist"),
-    (["params", "-o", "/nonexistent/dir/p.json"], "cannot write /nonexistent/dir/p.json: folder /nonexistent/dir does not exist"),
+    (["urdf", "-o", "/nonexistent/dir/x.urdf"], "cannot write /nonexistent/dir/x.urdf: "
+                                                "folder /nonexistent/dir does not exist"),
+    (["params", "-o", "/nonexistent/dir/p.json"], "cannot write /nonexistent/dir/p.json: "
+                                                  "folder /nonexistent/dir does not exist"),
     (["compare", "--tip-frame", "x"], "--tip-frame goes with --urdf"),
 ]
 

@@ -10,16 +10,15 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import run as run_cli
 
 import backhoe
 from backhoe.motion import cycle as cy
-from backhoe.cli import main
+from backhoe.motion.trajectory import paper_cycle
+from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
 from backhoe.progress import Progress
 from backhoe.reports.compare import compare_report, default_methods
-from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
 from backhoe.soil import PAPER_LOAD
-from backhoe.motion.trajectory import paper_cycle
-from conftest import run as run_cli
 
 SAMPLES = 120
 

@@ -23,12 +23,12 @@ import sys
 import textwrap
 
 import pytest
+from conftest import erd_urdf
 
 import backhoe
 from backhoe import fileio
-from backhoe.model import presets
 from backhoe.cli import main
-from conftest import erd_urdf
+from backhoe.model import presets
 
 # --------------------------------------------------------------------------
 # Determinism across processes

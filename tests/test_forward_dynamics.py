@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import load_named, random_forces, random_states, rel_diff
 
 import backhoe
 from backhoe import dynamics
-from conftest import load_named, random_forces, random_states, rel_diff
 
 MODELS = ["patel2014", "patel2014-literal", "ur5", "double_pendulum", "skewed_chain"]
 N_STATES = 50

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import load_named
 
 from backhoe import geometry
-from conftest import load_named
 
 
 def test_skew_is_the_cross_product():

@@ -7,14 +7,13 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import imported_modules, load_named, random_forces, random_states, rel_diff
 
 import backhoe
-from backhoe.model import presets
-from backhoe.model.consistency import chain_findings
 from backhoe.dynamics import lagrange_euler as le
 from backhoe.dynamics import pinocchio_
-
-from conftest import imported_modules, load_named, random_forces, random_states, rel_diff
+from backhoe.model import presets
+from backhoe.model.consistency import chain_findings
 
 RTOL = 1e-10  # measured ~1e-15; anything near this is a bug, not round-off
 N_STATES = 20

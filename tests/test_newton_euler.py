@@ -20,12 +20,12 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import imported_modules, load_named, random_forces, random_states, rel_diff
 
 import backhoe
 from backhoe import geometry
 from backhoe.dynamics import newton_euler as ne
 from backhoe.soil import PAPER_LOAD, soil_force_at
-from conftest import imported_modules, load_named, random_forces, random_states, rel_diff
 
 RTOL = 1e-11        # against Pinocchio and within the module; measured differences are ~1e-15
 FD_RTOL = 1e-9      # against central finite differences (step 1e-5: measured ~2e-11)

@@ -17,24 +17,23 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import imported_modules, load_named, pinocchio_reference, rel_diff, run
 
 import backhoe
 from backhoe import cli
-from backhoe.model.chain import translation
-from backhoe.sampling import random_states as backhoe_states
 from backhoe.dynamics import paper
+from backhoe.model.chain import translation
+from backhoe.model.presets import TABLE_I
 from backhoe.paper import eq14, printed
 from backhoe.paper.parameters import paper_parameters
-from backhoe.model.presets import TABLE_I
 from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
+from backhoe.sampling import random_states as backhoe_states
 from backhoe.soil import PAPER_LOAD, SoilLoad, soil_force_at
-from conftest import imported_modules, load_named, pinocchio_reference, rel_diff, run
 
 RTOL = 1e-10   # against Pinocchio; measured ~1e-15
 FD_RTOL = 1e-7  # against central finite differences of Pinocchio's M (step 1e-5)
@@ -262,7 +261,8 @@ def eq14_by_hand(theta, lengths, load):
     """Eq. (14) of the paper, written out here."""
     t2, t3, t4 = theta
     a2, a3, a4 = lengths
-    ft, fn, rho = load.resistive_force * math.cos(load.eta), load.resistive_force * math.sin(load.eta), load.digging_angle
+    ft, fn, rho = (load.resistive_force * math.cos(load.eta), load.resistive_force * math.sin(load.eta),
+                   load.digging_angle)
     lam = t2 + t3 + t4 - 3 * math.pi - rho
     return np.array([a2 * (ft * math.sin(t2 - rho) - fn * math.cos(t2 - rho)),
                      a3 * (ft * math.sin(t2 + t3 - rho) - fn * math.cos(t2 + t3 - rho)),

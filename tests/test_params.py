@@ -7,13 +7,12 @@ import json
 
 import numpy as np
 import pytest
+from conftest import DELETE, set_field
 
 import backhoe
-from backhoe.model import params
-from backhoe.model import presets
-from backhoe.model.consistency import chain_findings
+from backhoe.model import params, presets
 from backhoe.model.chain import from_params
-from conftest import DELETE, set_field
+from backhoe.model.consistency import chain_findings
 
 
 def _good() -> dict:

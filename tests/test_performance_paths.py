@@ -27,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import MODEL_NAMES, load_named, random_forces, random_states, rel_diff
 
 from backhoe.dynamics import lagrange_euler as le
 from backhoe.dynamics import newton_euler as ne
@@ -34,8 +35,6 @@ from backhoe.dynamics import paper, pinocchio_
 from backhoe.paper import closed_form, coefficients, printed
 from backhoe.paper.parameters import paper_parameters
 from backhoe.sampling import random_states as backhoe_states
-
-from conftest import MODEL_NAMES, load_named, random_forces, random_states, rel_diff
 
 MODULES = {"newton_euler": ne, "lagrange_euler": le}
 

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import load_named, pinocchio_reference, random_forces, random_states, rel_diff
 
 import backhoe
 from backhoe.model.presets import GRAVITY, TABLE_I
 from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
 from backhoe.soil import PAPER_LOAD, soil_force_at
-from conftest import load_named, pinocchio_reference, random_forces, random_states, rel_diff
 
 
 @pytest.mark.parametrize("name", ["patel2014", "ur5", "kinova"])
@@ -61,7 +61,8 @@ def test_batch_shapes():
     batch = [x.reshape(2, 3, 4) for x in (q, v, a)]
     tau = backhoe.inverse_dynamics(bh, *batch, method="pinocchio")
     assert tau.shape == (2, 3, 4)
-    np.testing.assert_array_equal(tau.reshape(6, 4)[4], backhoe.inverse_dynamics(bh, q[4], v[4], a[4], method="pinocchio"))
+    np.testing.assert_array_equal(tau.reshape(6, 4)[4],
+                                  backhoe.inverse_dynamics(bh, q[4], v[4], a[4], method="pinocchio"))
     assert backhoe.mass_matrix(bh, batch[0], method="pinocchio").shape == (2, 3, 4, 4)
     assert backhoe.inverse_dynamics(bh, PAPER_Q, PAPER_V, PAPER_A, method="pinocchio").shape == (4,)
 

@@ -60,13 +60,13 @@ import os
 
 import numpy as np
 import pytest
+from conftest import ERD_ROBOTS, TEST_URDFS, load_named
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import backhoe
 from backhoe import geometry
 from backhoe.model import params as bparams
-from conftest import ERD_ROBOTS, TEST_URDFS, load_named
 
 pytestmark = pytest.mark.slow  # about 1,500 random models
 
@@ -178,7 +178,7 @@ def parameter_dicts(draw) -> dict:
     return in_reading(draw(neutral_parameter_dicts()), draw(readings))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _corpus_model(name: str):
     return load_named(name)
 

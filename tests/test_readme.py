@@ -112,7 +112,8 @@ def _fragments(data) -> dict:
         "\"L-E and N-E differ by 2–9 %\"": [f"differ by {data['le_vs_ne']['ours_max_abs_diff']:.1e} N·m"],
         "Printed M and H (sympy)": ["identical to the trace formulation term by term; printed G is its exact negative"],
         "Corrected closed form vs Pinocchio": [
-            f"{data['paper_vs_pinocchio']['no_load']:.1e} relative, {data['paper_vs_pinocchio']['samples']} random states"],
+            f"{data['paper_vs_pinocchio']['no_load']:.1e} relative, "
+            f"{data['paper_vs_pinocchio']['samples']} random states"],
     }
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import load_named
 
 import backhoe
 from backhoe.motion.trajectory import paper_cycle, point_to_point
@@ -11,7 +12,6 @@ from backhoe.simulation.energy import kinetic_energy, potential_energy
 from backhoe.simulation.integrators import rk4_step
 from backhoe.simulation.reference import hermite_path, read_reference_csv
 from backhoe.simulation.soil_contact import teeth_height
-from conftest import load_named
 
 JOINTS = ("swing", "boom", "arm", "bucket")
 SLOW_GAINS = dict(kp=30.0 ** 2, kd=2 * 30.0)  # computed torque at 30 rad/s: accurate at dt = 10 ms
@@ -50,8 +50,10 @@ def test_rk4_order_on_the_free_backhoe(bh):
 
     def run(dt, seconds=0.4):
         x = np.concatenate([q0, v0])[None]
-        f = lambda t, y: np.concatenate([y[:, 4:], backhoe.forward_dynamics(bh, y[:, :4], y[:, 4:], 0.0 * y[:, 4:])],
-                                        axis=1)
+        def f(t, y):
+            a = backhoe.forward_dynamics(bh, y[:, :4], y[:, 4:], 0.0 * y[:, 4:])
+            return np.concatenate([y[:, 4:], a], axis=1)
+
         for _ in range(round(seconds / dt)):
             x = rk4_step(f, x, dt, 0, 0, 0)
         return x[0]
@@ -265,7 +267,8 @@ def test_bad_reference_csv(bh, tmp_path, text, match):
     (dict(kp=[1.0, 2.0]), r"kp: got shape \(2,\), expected shape \(\.\.\., 4\)"),
     (dict(kd=-1.0), r"kd: got .*expected gains >= 0"),
     (dict(payload=-5.0), r"payload: got -5.0, expected a mass >= 0 kg"),
-    (dict(kp=np.ones((2, 4)), payload=np.ones(3)), r"batch: got \(2,\), .*\(3,\), expected gains, payload and initial states"),
+    (dict(kp=np.ones((2, 4)), payload=np.ones(3)), r"batch: got \(2,\), .*\(3,\), "
+                                                   r"expected gains, payload and initial states"),
     (dict(torque_limits=np.ones((3, 4))), r"torque_limits: got shape \(3, 4\)"),
     (dict(soil="clay"), r"soil: got 'clay'"),
     (dict(reference=42), r"reference: got int"),

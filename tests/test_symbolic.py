@@ -19,11 +19,12 @@ import pytest
 
 sp = pytest.importorskip("sympy")
 
+from conftest import pinocchio_reference as pinocchio_at_state  # noqa: E402
+
 import backhoe  # noqa: E402
 from backhoe.paper import closed_form  # noqa: E402
 from backhoe.paper import printed as numeric  # noqa: E402
 from backhoe.paper.parameters import paper_parameters  # noqa: E402
-from conftest import pinocchio_reference as pinocchio_at_state  # noqa: E402
 
 symbolic = pytest.importorskip("backhoe.paper.symbolic")
 pytestmark = pytest.mark.slow  # sympy

@@ -11,9 +11,7 @@ import pytest
 import yourdfpy
 
 import backhoe
-from backhoe.model import chain
-from backhoe.model import params
-from backhoe.model import urdf
+from backhoe.model import chain, params, urdf
 from backhoe.model.load import _shipped_urdf
 
 ROOT = Path(__file__).resolve().parent.parent

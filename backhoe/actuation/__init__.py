@@ -9,9 +9,18 @@ gives the balance its inertial wrenches), :mod:`~backhoe.actuation.hydraulics`
 :mod:`~backhoe.actuation.api` (the public functions).
 """
 
-from backhoe.actuation.api import (ActuatorState, CylinderState, actuator_state, cylinder_forces,  # noqa: E402
-                                   cylinder_lengths, cylinder_moment_arms, cylinder_velocities,
-                                   joint_angles_from_lengths, joint_torque_limits, stroke_findings)
+from backhoe.actuation.api import (  # noqa: E402
+                                   ActuatorState,
+                                   CylinderState,
+                                   actuator_state,
+                                   cylinder_forces,
+                                   cylinder_lengths,
+                                   cylinder_moment_arms,
+                                   cylinder_velocities,
+                                   joint_angles_from_lengths,
+                                   joint_torque_limits,
+                                   stroke_findings,
+)
 from backhoe.actuation.tool_forces import ToolForces, tool_forces  # noqa: E402
 
 __all__ = ["ActuatorState", "CylinderState", "actuator_state", "cylinder_forces", "cylinder_lengths",

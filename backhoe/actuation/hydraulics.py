@@ -15,14 +15,12 @@ and no flow: the functions return None for it.
 
 from __future__ import annotations
 
-from typing import Optional
-
 import numpy as np
 
 from backhoe.actuation.layout import Cylinder
 
 
-def pressures(cylinder: Cylinder, force) -> Optional[tuple]:
+def pressures(cylinder: Cylinder, force) -> tuple | None:
     """(p_head, p_rod), arrays like ``force`` (N), in Pa; None without a bore."""
     if not cylinder.has_bore:
         return None
@@ -33,7 +31,7 @@ def pressures(cylinder: Cylinder, force) -> Optional[tuple]:
     return head, rod
 
 
-def flow(cylinder: Cylinder, rate) -> Optional[np.ndarray]:
+def flow(cylinder: Cylinder, rate) -> np.ndarray | None:
     """Oil flow into the cylinder, m³/s, from its rate l' (m/s); None without a bore."""
     if not cylinder.has_bore:
         return None

@@ -27,6 +27,7 @@ Batched: angles of any shape ``(...)``; results ``(...)`` per cylinder or
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import numpy as np
 
 from backhoe.actuation.layout import CYLINDER_NAMES, Actuators, FourBar

@@ -32,8 +32,8 @@ called by the parameter-set parser.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Mapping, Optional
 
 import numpy as np
 
@@ -63,12 +63,12 @@ class Cylinder:
 
     name: str
     base_pin: tuple
-    rod_pin: Optional[tuple]
-    bore: Optional[float]
-    rod_diameter: Optional[float]
+    rod_pin: tuple | None
+    bore: float | None
+    rod_diameter: float | None
     retracted_length: float
     extended_length: float
-    working_pressure: Optional[float]
+    working_pressure: float | None
     back_pressure: float = 0.0
 
     @property
@@ -76,12 +76,12 @@ class Cylinder:
         return self.bore is not None
 
     @property
-    def area_head(self) -> Optional[float]:
+    def area_head(self) -> float | None:
         """Piston area on the head side, pi D²/4, m² (None without a bore)."""
         return None if self.bore is None else math.pi * self.bore ** 2 / 4.0
 
     @property
-    def area_rod(self) -> Optional[float]:
+    def area_rod(self) -> float | None:
         """Annulus area on the rod side, pi (D² - d²)/4, m² (None without a bore)."""
         if self.bore is None:
             return None
@@ -194,7 +194,7 @@ def _parse_four_bar(value, field: str) -> FourBar:
                    value["assembly"])
 
 
-def from_dict(value, field: str = "actuators") -> Optional[Actuators]:
+def from_dict(value, field: str = "actuators") -> Actuators | None:
     """Validate the file form of an actuators section (None stays None).
 
     Raises
@@ -210,7 +210,7 @@ def from_dict(value, field: str = "actuators") -> Optional[Actuators]:
                      _parse_four_bar(value["four_bar"], f"{field}.four_bar"))
 
 
-def to_dict(actuators: Optional[Actuators]):
+def to_dict(actuators: Actuators | None):
     """The file form (inverse of :func:`from_dict`); None for no actuators."""
     if actuators is None:
         return None

@@ -20,7 +20,7 @@ METHODS = ("lagrange_euler", "newton_euler", "pinocchio", "paper")
 _MODULES = {name: f"{__name__}.{'pinocchio_' if name == 'pinocchio' else name}" for name in METHODS}
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _imported(name: str):
     """The backend module of a registered method, or None when importing it fails."""
     try:

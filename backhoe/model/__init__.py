@@ -1,1 +1,2 @@
-"""The model: parameter sets and their readings, presets, the neutral chain, URDF in and out, consistency, the loader."""
+"""The model: parameter sets and their readings, presets, the neutral chain, URDF in and out, consistency,
+the loader."""

@@ -24,12 +24,11 @@ from __future__ import annotations
 import io
 import logging
 from dataclasses import dataclass
-from typing import Optional
 from xml.etree import ElementTree
 
 import numpy as np
 
-from backhoe.exceptions import URDFError, UnknownNameError
+from backhoe.exceptions import UnknownNameError, URDFError
 from backhoe.fileio import read_text
 from backhoe.geometry import parallel_axis
 from backhoe.model.params import LINK_NAMES, JointLimits, ParameterSet, neutral_inertials
@@ -56,7 +55,7 @@ class Joint:
     name: str
     origin: np.ndarray
     axis: np.ndarray
-    limits: Optional[JointLimits] = None
+    limits: JointLimits | None = None
 
 
 @dataclass(frozen=True)
@@ -314,12 +313,12 @@ def _loop_through(link: str, parent_joint) -> list:
     return path[seen[link]:][::-1]
 
 
-def from_urdf(path, tip_frame: Optional[str] = None) -> Chain:
+def from_urdf(path, tip_frame: str | None = None) -> Chain:
     """Read a serial revolute chain from a URDF file (see :func:`from_urdf_string`)."""
     return from_urdf_string(read_urdf_text(path), tip_frame, source=str(path))
 
 
-def from_urdf_string(xml: str, tip_frame: Optional[str] = None, source: str = "<xml>") -> Chain:
+def from_urdf_string(xml: str, tip_frame: str | None = None, source: str = "<xml>") -> Chain:
     """Read a serial revolute chain from URDF text.
 
     Parameters
@@ -391,7 +390,7 @@ def _joint(joint, origin, source: str) -> Joint:
     return Joint(joint.name, origin, axis / norm, _limits(joint, source))
 
 
-def _limits(joint, source: str) -> Optional[JointLimits]:
+def _limits(joint, source: str) -> JointLimits | None:
     """The range of a revolute joint; None when it has none (continuous, or no ``<limit>``).
 
     As in the URDF specification, a ``<limit>`` without ``lower`` or ``upper``
@@ -402,7 +401,9 @@ def _limits(joint, source: str) -> Optional[JointLimits]:
     if joint.type != "revolute" or lim is None:
         return None
     lower, upper, velocity, effort = (float(x or 0.0) for x in (lim.lower, lim.upper, lim.velocity, lim.effort))
-    _check_finite([lower, upper, velocity, effort], source, f"joint {joint.name!r} limit (lower, upper, velocity, effort)")
+    _check_finite([lower, upper, velocity, effort], source,
+                  f"joint {joint.name!r} limit (lower, upper, velocity, effort)")
     if lower > upper:
-        raise URDFError(source, f"joint {joint.name!r} has limits lower {lower} > upper {upper}; expected lower <= upper")
+        raise URDFError(source, f"joint {joint.name!r} has limits lower {lower} > upper {upper}; "
+                                "expected lower <= upper")
     return JointLimits(lower, upper, velocity, effort)

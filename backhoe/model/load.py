@@ -5,13 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from functools import cached_property
 from importlib import resources
-from typing import Optional
 
+from backhoe.exceptions import BackhoeError
 from backhoe.model import chain as _chain
 from backhoe.model import params as _params
 from backhoe.model.consistency import chain_findings, massless_warnings
 from backhoe.model.presets import DEFAULT_PRESET
-from backhoe.exceptions import BackhoeError
 from backhoe.model.urdf import to_xml
 
 
@@ -34,7 +33,7 @@ class Model:
 
     chain: _chain.Chain
     urdf_xml: str
-    params: Optional[_params.ParameterSet] = None
+    params: _params.ParameterSet | None = None
     warnings: tuple = field(default=())
 
     @property
@@ -81,8 +80,8 @@ class Model:
         return build_model(self.chain, self.urdf_xml)
 
 
-def load_model(preset: Optional[str] = None, *, params=None, urdf: Optional[str] = None,
-               tip_frame: Optional[str] = None) -> Model:
+def load_model(preset: str | None = None, *, params=None, urdf: str | None = None,
+               tip_frame: str | None = None) -> Model:
     """Load a model from a preset name, a parameter set or file, or a URDF path.
 
     Parameters
@@ -117,7 +116,7 @@ def shipped_urdf_name(preset: str) -> str:
     return f"backhoe_{preset}.urdf"
 
 
-def _shipped_urdf(preset: str) -> Optional[str]:
+def _shipped_urdf(preset: str) -> str | None:
     """The URDF shipped in the package for a preset, if there is one.
 
     Pinocchio then reads the very file a user gets, while L-E and N-E build
@@ -128,7 +127,7 @@ def _shipped_urdf(preset: str) -> Optional[str]:
     return resource.read_text(encoding="utf-8") if resource.is_file() else None
 
 
-def _from_urdf(path: str, tip_frame: Optional[str]) -> Model:
+def _from_urdf(path: str, tip_frame: str | None) -> Model:
     xml = _chain.read_urdf_text(path)
     chain = _chain.from_urdf_string(xml, tip_frame=tip_frame, source=path)
     return Model(chain, _chain.with_limits_for_urdfdom(xml), None, _warnings(chain))

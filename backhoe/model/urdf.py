@@ -14,9 +14,9 @@ import math
 
 import numpy as np
 
+from backhoe.exceptions import UnphysicalModelError
 from backhoe.model.chain import Chain
 from backhoe.model.consistency import chain_findings
-from backhoe.exceptions import UnphysicalModelError
 
 _WIDTH = 0.08  # m, visual box cross-section and cylinder radius scale
 _COLORS = ("0.85 0.65 0.10 1", "0.20 0.20 0.20 1")

@@ -49,11 +49,11 @@ import numpy as np
 
 from backhoe import api
 from backhoe.exceptions import BackhoeError
-from backhoe.metrics import pairwise
-from backhoe.progress import Progress
 from backhoe.geometry import frame_positions
-from backhoe.soil import PAPER_LOAD, SoilLoad, soil_force_at
+from backhoe.metrics import pairwise
 from backhoe.motion.trajectory import Cycle, paper_cycle, wrap_angle
+from backhoe.progress import Progress
+from backhoe.soil import PAPER_LOAD, SoilLoad, soil_force_at
 
 PAPER_GROUND_Z = 0.0  # m, base frame
 _CHUNK = 500  # states per call, so that progress can be shown

@@ -104,7 +104,7 @@ class Coefficients:
         self.gravity = _coefficients(-np.stack(closed_form.printed_gravity(pp, absolute)))
         jacobian = printed.matrix(closed_form.tip_jacobian_rows(pp, absolute), (N_TERMS,))  # (7, 2, 3)
         self.jacobian = _coefficients(jacobian.reshape(N_TERMS, 6).T)
-        self.velocity = np.vstack([_quadratic_map(lambda d: _h_times_velocity(f, d)) for f in np.eye(3)])
+        self.velocity = np.vstack([_quadratic_map(lambda d, f=f: _h_times_velocity(f, d)) for f in np.eye(3)])
         self._check()
         # C order: the compiled loop reads them as plain arrays
         self.load = np.ascontiguousarray(np.hstack([self.gravity, -self.jacobian[:3], -self.jacobian[3:]]))

@@ -32,7 +32,7 @@ sympy is imported when this module is imported; import it lazily
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cache
 
 import sympy as sp
 
@@ -46,7 +46,7 @@ LINKS = (2, 3, 4)
 # Symbols
 
 
-@lru_cache(maxsize=None)
+@cache
 def symbols() -> dict:
     """The symbols, by name (all real): C2, S2, ... (cos and sin of θ2, θ3, θ4),
     dtheta2.., m2.., xbar2.., ybar2.., zbar2.., Izz2.., Ixx2.., Iyy2.., a2.., g.
@@ -67,7 +67,7 @@ def _s(name):
     return symbols()[name]
 
 
-@lru_cache(maxsize=None)
+@cache
 def _cos_sin(digits: str):
     """(cos, sin) of θ_digits as polynomials in C_i, S_i (angle-sum formulas)."""
     first = digits[0]
@@ -160,7 +160,7 @@ def _trace_sum(left: dict, J: dict, d: dict, i: int, first: int):
     return sp.expand(sum((left[p] * J[p] * d[p, i].T).trace() for p in range(first, LINKS[-1] + 1)))
 
 
-@lru_cache(maxsize=None)
+@cache
 def mass_matrix(tensor: str = "eq7") -> sp.Matrix:
     """M_ij = Σ_{p >= max(i,j)} Tr(d_pj J_p d_piᵀ) (eq. 11), 3x3, pseudo-inertia ``tensor``."""
     J = {p: pseudo_inertia(p, tensor) for p in LINKS}
@@ -169,7 +169,7 @@ def mass_matrix(tensor: str = "eq7") -> sp.Matrix:
                                                      max(r, col) + 2))
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive() -> dict:
     """M, h (Christoffel and trace forms), H and G from the trace formulation (eq. 7 tensor).
 
@@ -309,7 +309,7 @@ def _monomial_text(exponents: tuple) -> str:
     return str(sp.Mul(*[g ** e for g, e in zip(_parameters(), exponents)]))
 
 
-@lru_cache(maxsize=None)
+@cache
 def _named_forms() -> tuple:
     """({trig exponents: coeff}, text) of cos and sin of the angle sums, for display."""
     forms = []
@@ -395,7 +395,7 @@ GROUPS = {
 }
 
 
-@lru_cache(maxsize=None)
+@cache
 def check() -> dict:
     """Compare every printed entry with the trace formulation.
 

@@ -1,1 +1,2 @@
-"""Reports: the Report object and its table/JSON/CSV rendering, the builders of each command's report, plots (plots only draw)."""
+"""Reports: the Report object and its table/JSON/CSV rendering, the builders of each command's report,
+plots (plots only draw)."""

@@ -15,7 +15,6 @@ CSV columns, appended after the torques (SI):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
 
 import numpy as np
 
@@ -36,7 +35,7 @@ class CycleActuators:
     pressures: dict
     working_pressure: dict
     findings: list
-    breakout_forces: Optional[np.ndarray] = None  # (3,) N at the breakout instant, between two samples
+    breakout_forces: np.ndarray | None = None  # (3,) N at the breakout instant, between two samples
     breakout_time: float = 0.0
 
     @property
@@ -88,7 +87,7 @@ def extend_rows(rows: list, act) -> list:
     return [rows[0] + header] + [row + [float(x) for x in extra] for row, extra in zip(rows[1:], values)]
 
 
-def summary(act, time) -> Optional[dict]:
+def summary(act, time) -> dict | None:
     """JSON: per cylinder the peak force (signed; over the samples and the breakout instant) and the peak
     loaded pressure over the working pressure (over the samples), with times."""
     if not isinstance(act, CycleActuators):
@@ -123,7 +122,7 @@ def table_text(act, time) -> str:
     return "\n".join(lines) + "\n"
 
 
-def plottable(act) -> Optional[CycleActuators]:
+def plottable(act) -> CycleActuators | None:
     """What the cycle plot draws: the cylinders, or nothing."""
     return act if isinstance(act, CycleActuators) else None
 

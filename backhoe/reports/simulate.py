@@ -77,7 +77,8 @@ def _cylinders(model, result, payload) -> dict:
 
     def peak(values):
         return None if values is None else float(np.max(values))
-    return {"cylinders": {name: {"force_peak_push_N": float(np.max(c.force)), "force_peak_pull_N": float(np.min(c.force)),
+    return {"cylinders": {name: {"force_peak_push_N": float(np.max(c.force)),
+                                 "force_peak_pull_N": float(np.min(c.force)),
                                  "pressure_head_peak_Pa": peak(c.pressure_head),
                                  "pressure_rod_peak_Pa": peak(c.pressure_rod)}
                           for name, c in state.cylinders.items()},
