@@ -6,36 +6,39 @@
 """
 
 from backhoe.actuation.api import (
-                                   ActuatorState,
-                                   CylinderState,
-                                   actuator_state,
-                                   cylinder_forces,
-                                   cylinder_lengths,
-                                   cylinder_moment_arms,
-                                   cylinder_velocities,
-                                   joint_angles_from_lengths,
-                                   joint_torque_limits,
-                                   stroke_findings,
+    ActuatorState,
+    CylinderState,
+    actuator_state,
+    cylinder_forces,
+    cylinder_lengths,
+    cylinder_moment_arms,
+    cylinder_velocities,
+    joint_angles_from_lengths,
+    joint_torque_limits,
+    stroke_findings,
 )
 from backhoe.actuation.tool_forces import ToolForces, tool_forces
 from backhoe.api import forward_dynamics, gravity, inverse_dynamics, mass_matrix, velocity_term
 from backhoe.dynamics import METHODS, available_methods
 from backhoe.exceptions import (
-                                   ActuatorPoseError,
-                                   BackhoeError,
-                                   NoActuatorsError,
-                                   ParameterError,
-                                   ParameterFileError,
-                                   StateError,
-                                   UnknownNameError,
-                                   UnphysicalModelError,
-                                   URDFError,
+    ActuatorPoseError,
+    BackhoeError,
+    NoActuatorsError,
+    ParameterError,
+    ParameterFileError,
+    ReferenceFileError,
+    ResultError,
+    StateError,
+    UnknownNameError,
+    UnphysicalModelError,
+    URDFError,
 )
 from backhoe.model.load import Model, load_model
 from backhoe.model.params import ParameterSet
 from backhoe.paper.eq14 import paper_load_vector
+from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V, PUBLISHED_TAU
 from backhoe.simulation import SimulationResult, simulate
-from backhoe.soil import soil_force
+from backhoe.soil import KOIVO_ETA, PAPER_LOAD, SoilLoad, soil_force, soil_force_at
 
 __all__ = [
     "load_model", "Model", "ParameterSet", "inverse_dynamics", "mass_matrix", "gravity",
@@ -46,5 +49,7 @@ __all__ = [
     "joint_angles_from_lengths", "joint_torque_limits", "stroke_findings", "actuator_state",
     "ActuatorState", "CylinderState", "tool_forces", "ToolForces", "NoActuatorsError", "ActuatorPoseError",
     "forward_dynamics", "simulate", "SimulationResult",
+    "SoilLoad", "PAPER_LOAD", "KOIVO_ETA", "soil_force_at", "PAPER_Q", "PAPER_V", "PAPER_A", "PUBLISHED_TAU",
+    "ResultError", "ReferenceFileError",
 ]
 __version__ = "0.1.0"  # the only place; pyproject.toml reads it (setuptools dynamic version)

@@ -21,6 +21,19 @@ def test_python_example_runs(capsys):
     assert "('swing', 'boom', 'arm', 'bucket')" in capsys.readouterr().out
 
 
+
+def test_python_examples_import_only_from_backhoe_itself():
+    """What the README's examples use is importable from ``backhoe`` itself (public names, not module paths)."""
+    import ast
+
+    import backhoe
+    for block in re.findall(r"```python\n(.*?)```", README, re.S):
+        for node in ast.walk(ast.parse(block)):
+            if isinstance(node, ast.ImportFrom) and node.module.startswith("backhoe"):
+                assert node.module == "backhoe", f"README imports from {node.module}"
+                assert {a.name for a in node.names} <= set(backhoe.__all__), node.names
+
+
 def test_ci_runs_the_readme_test_command():
     commands = re.findall(r"```sh\n(.*?)\n```", README, re.S)
     assert commands[0].endswith("backhoe compare --state paper --load paper")

@@ -9,19 +9,19 @@ gives the balance its inertial wrenches), :mod:`~backhoe.actuation.hydraulics`
 :mod:`~backhoe.actuation.api` (the public functions).
 """
 
-from backhoe.actuation.api import (  # noqa: E402
-                                   ActuatorState,
-                                   CylinderState,
-                                   actuator_state,
-                                   cylinder_forces,
-                                   cylinder_lengths,
-                                   cylinder_moment_arms,
-                                   cylinder_velocities,
-                                   joint_angles_from_lengths,
-                                   joint_torque_limits,
-                                   stroke_findings,
+from backhoe.actuation.api import (
+    ActuatorState,
+    CylinderState,
+    actuator_state,
+    cylinder_forces,
+    cylinder_lengths,
+    cylinder_moment_arms,
+    cylinder_velocities,
+    joint_angles_from_lengths,
+    joint_torque_limits,
+    stroke_findings,
 )
-from backhoe.actuation.tool_forces import ToolForces, tool_forces  # noqa: E402
+from backhoe.actuation.tool_forces import ToolForces, tool_forces
 
 __all__ = ["ActuatorState", "CylinderState", "actuator_state", "cylinder_forces", "cylinder_lengths",
            "cylinder_moment_arms", "cylinder_velocities", "joint_angles_from_lengths", "joint_torque_limits",
