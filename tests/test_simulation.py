@@ -63,6 +63,7 @@ def test_rk4_order_on_the_free_backhoe(bh):
     assert all(12.0 < r < 20.0 for r in ratios), (errors, ratios)
 
 
+@pytest.mark.slow  # seconds: closed loops over the cycle
 def test_energy_drift_with_zero_torque_follows_the_order(bh):
     # torque limits (0, 0) clip every command: the machine swings freely for 10 s about the hanging
     # pose (boom straight down), no soil
@@ -86,6 +87,7 @@ def test_energy_drift_with_zero_torque_follows_the_order(bh):
 # The closed loop
 
 
+@pytest.mark.slow  # seconds: closed loops over the cycle
 def test_computed_torque_tracks_exactly_without_disturbance(bh):
     # the model in the controller is the plant's: the error obeys e'' + Kd e' + Kp e = 0 from e = 0
     run = backhoe.simulate(bh, controller="computed-torque", method="paper", dt=0.01, soil="none",
@@ -100,6 +102,7 @@ def test_pd_with_gravity_holds_a_pose_without_error(bh):
     assert run.error_max.max() < 1e-10  # g(q) cancels gravity exactly: nothing moves
 
 
+@pytest.mark.slow  # seconds: closed loops over the cycle
 def test_methods_agree_over_the_whole_cycle(bh):
     # dt = 40 ms keeps the test short (ω dt = 1.2); `backhoe simulate --methods` measures it at 1 ms
     # no torque limits: the comparison is of the dynamics (the slow gains would saturate a cylinder)
@@ -130,6 +133,7 @@ def test_soil_force_follows_the_simulated_teeth(bh):
 # Batches and divergence
 
 
+@pytest.mark.slow  # seconds: closed loops over the cycle
 def test_batched_sweep_equals_one_by_one_runs(bh):
     reference = short_reference()
     omega = np.array([20.0, 40.0, 60.0])[:, None] * np.ones(4)
@@ -145,6 +149,7 @@ def test_batched_sweep_equals_one_by_one_runs(bh):
             assert np.allclose(getattr(batch, name)[k], getattr(one, name), rtol=1e-12, atol=1e-12), name
 
 
+@pytest.mark.slow  # seconds: closed loops over the cycle
 def test_payload_is_felt(bh):
     runs = backhoe.simulate(bh, short_reference(), controller="pd", method="newton_euler", dt=0.005,
                             payload=[0.0, 200.0], soil="none")
@@ -174,6 +179,7 @@ def test_a_diverging_trajectory_stops_alone(bh):
     assert np.allclose(runs.q[2], alone.q, rtol=1e-12, atol=1e-12)
 
 
+@pytest.mark.slow  # seconds: closed loops over the cycle
 def test_saturation_is_reported_when_and_where(bh):
     limits = np.array([[-1e9, -500.0, -1e9, -1e9], [1e9, 500.0, 1e9, 1e9]])  # the boom cannot hold the arm
     run = backhoe.simulate(bh, short_reference(), method="newton_euler", dt=0.005, soil="none",
@@ -294,6 +300,7 @@ def _cli(capsys, *argv):
     return code, out, err
 
 
+@pytest.mark.slow  # seconds: closed loops over the cycle
 def test_cli_json_csv_and_method_differences(capsys, tmp_path):
     import json
     csv_path = tmp_path / "sim.csv"
@@ -321,6 +328,7 @@ def test_cli_reports_a_divergence_and_exits_1(capsys):
     assert "divergence: the simulation diverged at t = " in out and " s: joint " in out
 
 
+@pytest.mark.slow  # seconds: closed loops over the cycle
 @pytest.mark.parametrize("name, controller, dt", [("patel2014", "pd", 0.01), ("ur5", "pd", 0.005),
                                                   ("patel2014", "computed-torque", 0.05)])
 def test_default_gains_are_stable_at_coarse_steps(name, controller, dt):
@@ -363,6 +371,7 @@ def test_cli_bad_reference_csv(capsys, tmp_path):
     assert "missing column(s) q_boom, q_arm, q_bucket" in err
 
 
+@pytest.mark.slow  # seconds: closed loops over the cycle
 def test_readme_simulation_example_runs(capsys):
     import re
     from pathlib import Path
@@ -376,6 +385,7 @@ def test_readme_simulation_example_runs(capsys):
     assert "('swing', 'boom', 'arm', 'bucket') (1308, 4)" in capsys.readouterr().out
 
 
+@pytest.mark.slow  # seconds: closed loops over the cycle
 def test_pose_dependent_limits_held_between_evaluations(bh):
     # boom limit shrinking with the boom angle, as a cylinder's moment arm does
     def by_pose(q):
