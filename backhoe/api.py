@@ -84,17 +84,20 @@ _QUANTITY = {"inverse_dynamics": "tau", "mass_matrix": "M", "gravity": "g", "vel
 
 
 def _call(method: str, model, function: str, *args):
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # overflow is reported below, once
+        return evaluator(method, model).evaluate(function, *args)
+
+
+def evaluator(method: str, model) -> "Evaluator":
+    """The :class:`Evaluator` of ``method`` on ``model``; UnknownNameError or BackhoeError if it cannot be had."""
     if not isinstance(method, str):
         dynamics.backend(method)  # raises UnknownNameError, listing the methods
-    backend, argument = _backend_for(method, model)
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # overflow is reported below, once
-        result = getattr(backend, function)(argument, *args)
-    return finite_result(result, _QUANTITY.get(function, function), method, args)
+    return _evaluator(method, model)
 
 
 @functools.lru_cache(maxsize=32)
-def _backend_for(method: str, model):
-    """The backend module of ``method`` and what it takes of ``model``, resolved once per (method, model).
+def _evaluator(method: str, model) -> "Evaluator":
+    """Resolved once per (method, model).
 
     Models are immutable and hashed by identity; a refusal (an unknown method,
     a model the method cannot evaluate) raises and is not cached.
@@ -102,7 +105,57 @@ def _backend_for(method: str, model):
     if not dynamics.supports(method, model):
         raise BackhoeError(f"method {method!r} cannot evaluate model {model.name!r}: "
                            f"{dynamics.backend(method).SUPPORTS_TEXT}")
-    return dynamics.backend(method), dynamics.model_argument(method, model)
+    return Evaluator(method, model)
+
+
+class Evaluator:
+    """One method's dynamics on one model, resolved once: the single path of the public functions.
+
+    The public functions validate and broadcast their inputs, then call this;
+    a loop that validated its inputs once (the closed-loop simulation) calls
+    it directly.  Its functions take float64 arrays of one batch shape
+    ``(..., nq)`` (the tip force ``(..., 3)`` or None), check their results
+    for overflow (:func:`finite_result`), and leave numpy's floating-point
+    error state to the caller.
+    """
+
+    def __init__(self, method: str, model):
+        self.method, self.model = method, model
+        self.backend = dynamics.backend(method)
+        self.argument = dynamics.model_argument(method, model)
+        self.joints = _evaluated_indices(self.backend, model)
+        self._aba = getattr(self.backend, "forward_dynamics", None)
+        self._mass_and_bias = getattr(self.backend, "mass_matrix_and_bias", None)
+
+    def evaluate(self, function: str, *args) -> np.ndarray:
+        """The backend's ``function`` of the model and ``args``, checked finite."""
+        result = getattr(self.backend, function)(self.argument, *args)
+        return finite_result(result, _QUANTITY.get(function, function), self.method, args)
+
+    def inverse_dynamics(self, q, v, a, tip_force=None) -> np.ndarray:
+        return self.evaluate("inverse_dynamics", q, v, a, tip_force)
+
+    def gravity(self, q) -> np.ndarray:
+        return self.evaluate("gravity", q)
+
+    def forward_dynamics(self, q, v, tau, tip_force=None) -> np.ndarray:
+        """Joint accelerations (..., nq), rad/s², see :func:`forward_dynamics`."""
+        if self._aba is not None:
+            return self.evaluate("forward_dynamics", q, v, tau, tip_force)
+        if self._mass_and_bias is not None:  # M and tau(q, v, 0, F) from one pass of the backend
+            mass, bias = self._mass_and_bias(self.argument, q, v, tip_force)
+            mass = finite_result(mass, "M", self.method, (q,))
+            bias = finite_result(bias, "tau", self.method, (q, v, tip_force))
+        else:
+            mass = self.evaluate("mass_matrix", q)
+            bias = self.evaluate("inverse_dynamics", q, v, np.zeros_like(v), tip_force)
+        rhs = tau - bias
+        joints = self.joints
+        if len(joints) == self.model.nq:
+            return _solve(mass, rhs, self.model, self.method)
+        out = np.zeros(rhs.shape)
+        out[..., joints] = _solve(mass[..., joints[:, None], joints], rhs[..., joints], self.model, self.method)
+        return out
 
 
 def finite_result(result: np.ndarray, quantity: str, method: str, inputs) -> np.ndarray:
@@ -173,17 +226,8 @@ def forward_dynamics(model, q, v, tau, method: str = FORWARD_DEFAULT_METHOD, tip
     """
     batch, (q, v, tau) = _broadcast({"q": q, "v": v, "tau": tau}, model.nq)
     force = _tip_force(tip_force, batch)
-    backend = dynamics.backend(method)
-    if hasattr(backend, "forward_dynamics"):
-        return _call(method, model, "forward_dynamics", q, v, tau, force)
-    mass = _call(method, model, "mass_matrix", q)
-    rhs = tau - _call(method, model, "inverse_dynamics", q, v, np.zeros_like(v), force)
-    joints = _evaluated_indices(backend, model)
-    if len(joints) == model.nq:
-        return _solve(mass, rhs, model, method)
-    out = np.zeros(rhs.shape)
-    out[..., joints] = _solve(mass[..., joints[:, None], joints], rhs[..., joints], model, method)
-    return out
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # overflow is reported, once
+        return evaluator(method, model).forward_dynamics(q, v, tau, force)
 
 
 def _evaluated_indices(backend, model) -> np.ndarray:

@@ -227,7 +227,7 @@ def cos_sin(q):
 def cross(a, b, out=None):
     """a × b for vectors (..., 3, N) that broadcast."""
     if out is None:
-        out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+        out = np.empty(a.shape if a.shape == b.shape else np.broadcast_shapes(a.shape, b.shape))
     for k, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):
         np.multiply(a[..., i, :], b[..., j, :], out=out[..., k, :])
         out[..., k, :] -= a[..., j, :] * b[..., i, :]
@@ -437,25 +437,43 @@ def _tip_columns(kin: _Kinematics):
 
 def _tau_chunk(consts, q, v, a, force):
     """Eq. (10) on one chunk, regrouped: Tr(Ŝ_i Δ_iᵀ) + G_i, less J_tipᵀ F when a force is given."""
-    kin = _Kinematics(consts, q)
+    return _tau_of(_Kinematics(consts, q), v, a, force).T
+
+
+def _tau_of(kin: _Kinematics, v, a, force):
+    """tau (n, N) of the chunk whose kinematics is ``kin``; ``a`` None for a = 0."""
     tau = trace_with_generator(_sums_seen_by_generators(kin, v, a), kin.u, kin.axis_moment)
     tau += _gravity_rows(kin)
     if force is not None:
         tau -= dot(_tip_columns(kin), np.ascontiguousarray(force.T))
-    return tau.T
+    return tau
 
 
 def _mass_matrix_chunk(consts, q):
     """M_ij = Tr(Δ_j Ĵb_k Δ_iᵀ), k = max(i, j), eq. (11) regrouped: (N, n, n)."""
-    kin = _Kinematics(consts, q)
+    return _mass_matrix_of(_Kinematics(consts, q)).transpose(2, 0, 1)
+
+
+def _mass_matrix_of(kin: _Kinematics, out=None):
+    """M (n, n, N) of the chunk whose kinematics is ``kin``, into ``out`` where given."""
     composite = suffix_sums(kin.pseudo_inertias())               # Ĵb_k = sum_{p>=k} Jb_p
-    n, N = q.shape[1], q.shape[0]
-    M = np.empty((n, n, N))
+    n, N = kin.T.shape[0], kin.T.shape[-1]
+    M = np.empty((n, n, N)) if out is None else out
     for k in range(n):
         part = generator_part(generator_times(kin.u[k], kin.axis_moment[k], composite[k]))  # of Δ_k Ĵb_k
         M[:k + 1, k] = trace_with_generator(part, kin.u[:k + 1], kin.axis_moment[:k + 1])
         M[k, :k] = M[:k, k]
-    return M.transpose(2, 0, 1)
+    return M
+
+
+def _mass_and_bias_chunk(consts, q, v, force):
+    """M and tau(q, v, 0, F) of one chunk from one kinematics: (N, n, n + 1), M in the first n columns."""
+    kin = _Kinematics(consts, q)
+    n, N = q.shape[1], q.shape[0]
+    both = np.empty((n, n + 1, N))
+    _mass_matrix_of(kin, out=both[:, :n])
+    both[:, n] = _tau_of(kin, v, None, force)
+    return both.transpose(2, 0, 1)
 
 
 def _velocity_chunk(consts, q, v):
@@ -591,6 +609,25 @@ def inverse_dynamics(chain, q, v, a, tip_force=None):
     """
     consts = _constants(chain)
     return _chunked(lambda *x: _tau_chunk(consts, *x), [q, v, a, tip_force], (chain.nq,))
+
+
+def mass_matrix_and_bias(chain, q, v, tip_force=None):
+    """M(q) and tau(q, v, 0, F) = h + G - J_tipᵀ F, from one pass of the kinematics per chunk.
+
+    What forward dynamics needs (``M a = tau - tau(q, v, 0, F)``): the same
+    numbers as :func:`mass_matrix` and :func:`inverse_dynamics` at a = 0.
+
+    Returns
+    -------
+    M : ndarray, shape (B..., nq, nq)
+        kg·m².
+    bias : ndarray, shape (B..., nq)
+        N·m.
+    """
+    consts = _constants(chain)
+    n = chain.nq
+    both = _chunked(lambda *x: _mass_and_bias_chunk(consts, *x), [q, v, tip_force], (n, n + 1))
+    return both[..., :n], both[..., n]
 
 
 def mass_matrix(chain, q):

@@ -87,9 +87,9 @@ class PDGravity:
         return frequency ** 2 * inertia, 2.0 * damping * frequency * inertia, float(frequency)
 
     @staticmethod
-    def torque(model, method, kp, kd, q, v, q_ref, v_ref, a_ref):
-        """Joint torques (N, nq), N·m."""
-        return kp * (q_ref - q) + kd * (v_ref - v) + api.gravity(model, q, method=method)
+    def torque(dynamics, kp, kd, q, v, q_ref, v_ref, a_ref):
+        """Joint torques (N, nq), N·m; ``dynamics`` the :class:`backhoe.api.Evaluator` of the plant."""
+        return kp * (q_ref - q) + kd * (v_ref - v) + dynamics.gravity(q)
 
 
 class ComputedTorque:
@@ -107,10 +107,10 @@ class ComputedTorque:
         return frequency ** 2 * ones, 2.0 * damping * frequency * ones, float(frequency)
 
     @staticmethod
-    def torque(model, method, kp, kd, q, v, q_ref, v_ref, a_ref):
-        """Joint torques (N, nq), N·m."""
+    def torque(dynamics, kp, kd, q, v, q_ref, v_ref, a_ref):
+        """Joint torques (N, nq), N·m; ``dynamics`` the :class:`backhoe.api.Evaluator` of the plant."""
         command = a_ref + kp * (q_ref - q) + kd * (v_ref - v)
-        return api.inverse_dynamics(model, q, v, command, method=method)
+        return dynamics.inverse_dynamics(q, v, command)
 
 
 CONTROLLERS = {c.name: c for c in (PDGravity, ComputedTorque)}

@@ -98,10 +98,15 @@ def _soil_for(model, reference, soil):
 
 
 class _Batch:
-    """The per-trajectory parameters of the rows still running, grouped by model."""
+    """The per-trajectory parameters of the rows still running, grouped by model.
 
-    def __init__(self, models, model_index, kp, kd):
+    ``groups`` holds (model, its :class:`backhoe.api.Evaluator` for the run's
+    method, rows) of every model with rows running.
+    """
+
+    def __init__(self, models, model_index, kp, kd, method):
         self.models, self.model_index, self.kp, self.kd = models, model_index, kp, kd
+        self.evaluators = [api.evaluator(method, m) for m in models]  # resolved once per run
         self.select(np.arange(len(model_index)))
 
     def select(self, rows):
@@ -109,10 +114,10 @@ class _Batch:
         self.kp_rows, self.kd_rows = self.kp[rows], self.kd[rows]
         index = self.model_index[rows]
         if len(self.models) == 1:
-            self.groups = [(self.models[0], slice(None))]
+            self.groups = [(self.models[0], self.evaluators[0], slice(None))]
         else:
-            self.groups = [(m, np.flatnonzero(index == k)) for k, m in enumerate(self.models)
-                           if np.any(index == k)]
+            self.groups = [(m, e, np.flatnonzero(index == k))
+                           for k, (m, e) in enumerate(zip(self.models, self.evaluators)) if np.any(index == k)]
 
 
 class _ClosedLoop:
@@ -148,8 +153,8 @@ class _ClosedLoop:
     def _by_group(self, function, *arrays):
         groups = self.batch.groups
         if len(groups) == 1:
-            return function(groups[0][0], *arrays)
-        parts = [(rows, function(m, *(None if x is None else x[rows] for x in arrays))) for m, rows in groups]
+            return function(groups[0][1], *arrays)
+        parts = [(rows, function(e, *(None if x is None else x[rows] for x in arrays))) for _, e, rows in groups]
         out = np.empty((len(arrays[0]),) + parts[0][1].shape[1:])
         for rows, part in parts:
             out[rows] = part
@@ -161,7 +166,7 @@ class _ClosedLoop:
         if len(groups) == 1:
             return self.limits(groups[0][0], q)
         lower, upper = np.empty(q.shape), np.empty(q.shape)
-        for m, rows in groups:
+        for m, _, rows in groups:
             lower[rows], upper[rows] = self.limits(m, q[rows])
         return lower, upper
 
@@ -169,13 +174,13 @@ class _ClosedLoop:
         nq = self.nq
         q, v = x[:, :nq], x[:, nq:2 * nq]
         self._check(stage, q, v)
-        control, method, kp, kd = self.control, self.method, self.batch.kp_rows, self.batch.kd_rows
+        control, kp, kd = self.control, self.batch.kp_rows, self.batch.kd_rows
         q_ref, v_ref, a_ref = self.q_ref[stage], self.v_ref[stage], self.a_ref[stage]
         if len(self.batch.groups) == 1:
-            command = control.torque(self.batch.groups[0][0], method, kp, kd, q, v, q_ref, v_ref, a_ref)
+            command = control.torque(self.batch.groups[0][1], kp, kd, q, v, q_ref, v_ref, a_ref)
         else:
-            command = self._by_group(lambda m, q, v, kp, kd: control.torque(m, method, kp, kd, q, v, q_ref, v_ref,
-                                                                             a_ref), q, v, kp, kd)
+            command = self._by_group(lambda e, q, v, kp, kd: control.torque(e, kp, kd, q, v, q_ref, v_ref, a_ref),
+                                     q, v, kp, kd)
         tau = command
         first_stage = self.first is None
         if self.limits is not None:
@@ -190,8 +195,7 @@ class _ClosedLoop:
         factor = self.soil_factor[stage]
         force = (None if factor == 0.0 or self.in_ground is None
                  else self.contact.force(self.model.chain, factor, q, self.in_ground))
-        a = self._by_group(lambda m, q, v, tau, force: api.forward_dynamics(
-            m, q, v, tau, method=method, tip_force=force), q, v, tau, force)
+        a = self._by_group(lambda e, q, v, tau, force: e.forward_dynamics(q, v, tau, force), q, v, tau, force)
         if self.first is None:
             self.first = (command, tau, a, force)
         return np.concatenate([v, a, np.einsum("ij,ij->i", tau, v)[:, None]], axis=1)
@@ -298,7 +302,8 @@ def simulate(model, reference=None, *, controller: str = "pd", method: str = api
     soil_text, contact = _soil_for(model, ref, soil)
     factor = np.zeros(2 * n_steps + 1) if contact is None else contact.factor(
         t0 + 0.5 * dt * np.arange(2 * n_steps + 1))
-    batch = _Batch(models, model_index.reshape(-1), rows_of(kp, model.nq).copy(), rows_of(kd, model.nq).copy())
+    batch = _Batch(models, model_index.reshape(-1), rows_of(kp, model.nq).copy(), rows_of(kd, model.nq).copy(),
+                   method)
     loop = _ClosedLoop(model, method, control, batch, (q_grid, v_grid, a_grid, factor), limits, contact)
     loop.max_speed = float(max_speed)
     if not (math.isfinite(float(limits_dt)) and limits_dt >= 0.0):
@@ -306,7 +311,8 @@ def simulate(model, reference=None, *, controller: str = "pd", method: str = api
     loop.limits_every = 0 if limits_dt == 0.0 else max(1, round(limits_dt / dt))
     recorder = Recorder(n, model.nq, n_steps, int(record_every), dt, t0, model.joint_names, batch_shape)
     x = np.concatenate([rows_of(q0, model.nq), rows_of(v0, model.nq), np.zeros((n, 1))], axis=1)
-    divergences = _run(loop, recorder, batch, x, n_steps, dt, t0, q_grid)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # a blow-up stops its trajectory
+        divergences = _run(loop, recorder, batch, x, n_steps, dt, t0, q_grid)
     result = _result(model, models, ref, control, method, dt, recorder, batch, batch_shape, q_grid, v_grid,
                      divergences, limits_text, soil_text, payload_rows)
     result.gain_frequency = None if (kp is not default_kp and kd is not default_kd) else omega
