@@ -133,6 +133,8 @@ class _ClosedLoop:
         self.nq = model.nq
         self.max_speed = DEFAULT_MAX_SPEED
         self.first = None  # (tau_command, tau, a, force) of a step's first stage, for the record
+        self._swing = None  # the swing angles (bytes) of the soil's full force held in _full_force
+        self._full_force = None
 
     def _check(self, stage, q, v):
         speed = np.abs(v)
@@ -170,6 +172,14 @@ class _ClosedLoop:
             lower[rows], upper[rows] = self.limits(m, q[rows])
         return lower, upper
 
+    def _soil_at_full(self, q):
+        """The soil's full force at the teeth (N, 3), N, evaluated again only when the swing angles change
+        (its direction depends on q[:, 0] alone; the digging cycle holds the swing still)."""
+        swing = q[:, 0].tobytes()
+        if swing != self._swing:
+            self._swing, self._full_force = swing, self.contact.full_force(self.model.chain, q)
+        return self._full_force
+
     def derivative(self, stage, x):
         nq = self.nq
         q, v = x[:, :nq], x[:, nq:2 * nq]
@@ -194,7 +204,7 @@ class _ClosedLoop:
             self.in_ground = self.contact.below(self.model.chain, q) if loaded else None
         factor = self.soil_factor[stage]
         force = (None if factor == 0.0 or self.in_ground is None
-                 else self.contact.force(self.model.chain, factor, q, self.in_ground))
+                 else self.contact.force(self.model.chain, factor, q, self.in_ground, self._soil_at_full(q)))
         a = self._by_group(lambda e, q, v, tau, force: e.forward_dynamics(q, v, tau, force), q, v, tau, force)
         if self.first is None:
             self.first = (command, tau, a, force)

@@ -47,10 +47,16 @@ class SoilContact:
         """Whether the teeth of states q (N, nq) are below the ground, (N,) bool."""
         return teeth_height(chain, q) < self.profile.ground_z
 
-    def force(self, chain, factor: float, q, below) -> np.ndarray:
+    def force(self, chain, factor: float, q, below, full=None) -> np.ndarray:
         """World force on the bucket at the teeth, (N, 3) N, for states q (N, nq) at a time of factor s,
-        where ``below`` (N,) says which teeth are in the ground."""
-        return np.where(below, factor, 0.0)[:, None] * soil_force_at(chain, q, self.profile.load)
+        where ``below`` (N,) says which teeth are in the ground; ``full`` the :meth:`full_force` of q,
+        where the caller has it."""
+        full = self.full_force(chain, q) if full is None else full
+        return np.where(below, factor, 0.0)[:, None] * full
+
+    def full_force(self, chain, q) -> np.ndarray:
+        """The load at s = 1, (N, 3) N: a function of the first body's frame only, i.e. of q[:, 0]."""
+        return soil_force_at(chain, q, self.profile.load)
 
 
 def teeth_height(chain, q) -> np.ndarray:
