@@ -8,13 +8,10 @@ that it does not come from any dynamics backend.
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from backhoe import api
-from backhoe.model.chain import translation
-from backhoe.geometry import frame_positions
+from backhoe.geometry import body_frames
 
 
 def kinetic_energy(model, q, v, method: str) -> np.ndarray:
@@ -27,8 +24,9 @@ def potential_energy(chain, q) -> np.ndarray:
     """V(q) = -Σ m_i gᵀ c_i(q), shape (...,), J (zero at the base frame's origin)."""
     q = np.asarray(q, dtype=float)
     total = np.zeros(q.shape[:-1])
-    for i, body in enumerate(chain.bodies):
+    frames = body_frames(chain, q)  # once for all bodies: the costly part over a whole run's samples
+    for body, (rot, pos) in zip(chain.bodies, frames):
         if body.mass > 0.0:
-            at_com = dataclasses.replace(chain, tip_body=i, tip_origin=translation(body.com))
-            total -= body.mass * (frame_positions(at_com, q)[..., -1, :] @ chain.gravity)
+            com = pos + np.einsum("...ij,j->...i", rot, np.asarray(body.com, dtype=float))
+            total -= body.mass * (com @ chain.gravity)
     return total
