@@ -88,7 +88,7 @@ def _call(method: str, model, function: str, *args):
         return evaluator(method, model).evaluate(function, *args)
 
 
-def evaluator(method: str, model) -> "Evaluator":
+def evaluator(method: str, model) -> Evaluator:
     """The :class:`Evaluator` of ``method`` on ``model``; UnknownNameError or BackhoeError if it cannot be had."""
     if not isinstance(method, str):
         dynamics.backend(method)  # raises UnknownNameError, listing the methods
@@ -96,7 +96,7 @@ def evaluator(method: str, model) -> "Evaluator":
 
 
 @functools.lru_cache(maxsize=32)
-def _evaluator(method: str, model) -> "Evaluator":
+def _evaluator(method: str, model) -> Evaluator:
     """Resolved once per (method, model).
 
     Models are immutable and hashed by identity; a refusal (an unknown method,

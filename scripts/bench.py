@@ -52,9 +52,9 @@ import numpy as np
 
 import backhoe  # the installed package: method paper's compiled loop is built by pip where it can be
 from backhoe import dynamics
+from backhoe.dynamics import paper
 from backhoe.reports.compare import default_methods
 from backhoe.sampling import random_states
-from backhoe.dynamics import paper
 
 ERD = {"double_pendulum": "double_pendulum_description/urdf/double_pendulum.urdf",
        "ur5": "ur_description/urdf/ur5_robot.urdf",
@@ -254,7 +254,7 @@ def growth_table(rows) -> str:
     robots = sorted({(r["nq"], r["robot"]) for r in rows if r["N"] == n_max})
     methods = list(dict.fromkeys(r["method"] for r in rows))
     cell = {(r["method"], r["robot"]): r["tau_us"] for r in rows if r["N"] == n_max}
-    header = ["tau µs/state, N = %d" % n_max] + [f"{robot} ({nq})" for nq, robot in robots]
+    header = [f"tau µs/state, N = {n_max}"] + [f"{robot} ({nq})" for nq, robot in robots]
     body = [[m] + [cell.get((m, robot), "-") for _, robot in robots] for m in methods]
     return render(header, body, "{:.3g}")
 

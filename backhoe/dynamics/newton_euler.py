@@ -129,7 +129,6 @@ once per chain.
 from __future__ import annotations
 
 import functools
-
 from dataclasses import dataclass
 
 import numpy as np
@@ -269,7 +268,8 @@ def _moved(first_moment, inertia, R0, p):
     """Linear part of moving (σ, I) about {i}'s origin into {i-1}: R0 σ; R0 I R0ᵀ - (σ pᵀ + p σᵀ) + 2 (p·σ) 1."""
     first_moment = R0 @ first_moment
     moved = R0 @ inertia @ R0.T
-    return first_moment, moved - (np.outer(first_moment, p) + np.outer(p, first_moment)) + 2.0 * (p @ first_moment) * np.eye(3)
+    shift = np.outer(first_moment, p) + np.outer(p, first_moment)
+    return first_moment, moved - shift + 2.0 * (p @ first_moment) * np.eye(3)
 
 
 def _build_constants(chain: Chain) -> _RecursionMaps:

@@ -21,7 +21,6 @@ import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
 
 import numpy as np
 
@@ -37,7 +36,7 @@ class Reference:
 
     trajectory: Trajectory
     name: str
-    cycle: Optional[Cycle] = None
+    cycle: Cycle | None = None
 
 
 def reference_for(model, reference=None) -> Reference:

@@ -10,7 +10,6 @@ after the instant it stopped; its measures cover the steps it completed.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional
 
 import numpy as np
 
@@ -118,8 +117,8 @@ class SimulationResult:
     divergences: list = field(default_factory=list)
     torque_limits: str = "none"
     soil: str = "none"
-    cylinder_forces: Optional[np.ndarray] = None
-    gain_frequency: Optional[float] = None  # rad/s of the default gains in use; None when both were given
+    cylinder_forces: np.ndarray | None = None
+    gain_frequency: float | None = None  # rad/s of the default gains in use; None when both were given
 
     @property
     def batch_shape(self) -> tuple:
