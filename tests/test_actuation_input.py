@@ -7,6 +7,7 @@ import json
 
 import numpy as np
 import pytest
+from conftest import DELETE, set_field
 
 import backhoe
 from backhoe.cli import main
@@ -19,16 +20,8 @@ def _data(preset: str = "patel2014") -> dict:
 
 
 def _with(path: str, value, preset: str = "patel2014") -> dict:
-    data = _data(preset)
-    *parents, last = path.split(".")
-    node = data
-    for key in parents:
-        node = node[key]
-    if value is KeyError:
-        del node[last]
-    else:
-        node[last] = value
-    return data
+    """The preset's data with one field set, or removed where ``value`` is KeyError."""
+    return set_field(_data(preset), path, DELETE if value is KeyError else value)
 
 
 BAD = [
