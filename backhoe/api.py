@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from backhoe import dynamics
+from backhoe import dynamics, linear
 from backhoe.exceptions import BackhoeError, ResultError, StateError
 
 DEFAULT_METHOD = "newton_euler"
@@ -124,8 +124,8 @@ class Evaluator:
         self.backend = dynamics.backend(method)
         self.argument = dynamics.model_argument(method, model)
         self.joints = _evaluated_indices(self.backend, model)
-        self._aba = getattr(self.backend, "forward_dynamics", None)
-        self._mass_and_bias = getattr(self.backend, "mass_matrix_and_bias", None)
+        self.has_own_forward_dynamics = hasattr(self.backend, "forward_dynamics")  # Pinocchio's ABA
+        self._fused = getattr(self.backend, "mass_matrix_and_inverse_dynamics", None)
 
     def evaluate(self, function: str, *args) -> np.ndarray:
         """The backend's ``function`` of the model and ``args``, checked finite."""
@@ -138,24 +138,50 @@ class Evaluator:
     def gravity(self, q) -> np.ndarray:
         return self.evaluate("gravity", q)
 
+    def mass_and_inverse_dynamics(self, q, v, a, tip_force=None):
+        """M(q) and the inverse dynamics of K motions at the same configurations q.
+
+        What a closed-loop stage needs at once: the controller's model torque
+        and the plant's bias are two motions at one q.  Backends with
+        ``mass_matrix_and_inverse_dynamics`` share their per-configuration
+        work (the kinematics); the others get M from ``mass_matrix`` and the
+        K motions as one ``inverse_dynamics`` call on the stacked states.
+
+        Parameters
+        ----------
+        q : ndarray, shape (B..., nq)
+        v, a : ndarray, shape (K, B..., nq)
+        tip_force : ndarray, shape (K, B..., 3), or None
+
+        Returns
+        -------
+        (M (B..., nq, nq) kg·m², tau (K, B..., nq) N·m)
+        """
+        if self._fused is not None:
+            mass, tau = self._fused(self.argument, q, v, a, tip_force)
+        else:
+            mass = self.backend.mass_matrix(self.argument, q)
+            tau = self.backend.inverse_dynamics(self.argument, np.broadcast_to(q, v.shape), v, a, tip_force)
+        return (finite_result(mass, "M", self.method, (q,)),
+                finite_result(tau, "tau", self.method, (q, v, a, tip_force)))
+
+    def accelerations(self, mass, rhs) -> np.ndarray:
+        """a with M a = rhs, (B..., nq), rad/s²; M (B..., nq, nq); 0 for joints the method does not evaluate."""
+        joints = self.joints
+        if joints is None:
+            return _solve(mass, rhs, self.model, self.method)
+        block = (joints, joints) if isinstance(joints, slice) else (joints[:, None], joints)
+        out = np.zeros(rhs.shape)
+        out[..., joints] = _solve(mass[(..., *block)], rhs[..., joints], self.model, self.method)
+        return out
+
     def forward_dynamics(self, q, v, tau, tip_force=None) -> np.ndarray:
         """Joint accelerations (..., nq), rad/s², see :func:`forward_dynamics`."""
-        if self._aba is not None:
+        if self.has_own_forward_dynamics:
             return self.evaluate("forward_dynamics", q, v, tau, tip_force)
-        if self._mass_and_bias is not None:  # M and tau(q, v, 0, F) from one pass of the backend
-            mass, bias = self._mass_and_bias(self.argument, q, v, tip_force)
-            mass = finite_result(mass, "M", self.method, (q,))
-            bias = finite_result(bias, "tau", self.method, (q, v, tip_force))
-        else:
-            mass = self.evaluate("mass_matrix", q)
-            bias = self.evaluate("inverse_dynamics", q, v, np.zeros_like(v), tip_force)
-        rhs = tau - bias
-        joints = self.joints
-        if len(joints) == self.model.nq:
-            return _solve(mass, rhs, self.model, self.method)
-        out = np.zeros(rhs.shape)
-        out[..., joints] = _solve(mass[..., joints[:, None], joints], rhs[..., joints], self.model, self.method)
-        return out
+        mass, bias = self.mass_and_inverse_dynamics(q, v[None], np.zeros((1,) + v.shape),
+                                                    None if tip_force is None else tip_force[None])
+        return self.accelerations(mass, tau - bias[0])
 
 
 def finite_result(result: np.ndarray, quantity: str, method: str, inputs) -> np.ndarray:
@@ -230,17 +256,21 @@ def forward_dynamics(model, q, v, tau, method: str = FORWARD_DEFAULT_METHOD, tip
         return evaluator(method, model).forward_dynamics(q, v, tau, force)
 
 
-def _evaluated_indices(backend, model) -> np.ndarray:
-    """Indices of the joints a backend evaluates (all, unless it declares EVALUATED_JOINTS)."""
+def _evaluated_indices(backend, model):
+    """The joints a backend evaluates: None for all (unless it declares EVALUATED_JOINTS), else a slice of
+    them where they are consecutive (a view of M's block, no copy), else their index array."""
     names = getattr(backend, "EVALUATED_JOINTS", None)
     if names is None:
-        return np.arange(model.nq)
-    return np.array([model.joint_names.index(n) for n in names])
+        return None
+    index = np.array([model.joint_names.index(n) for n in names])
+    if np.array_equal(index, np.arange(index[0], index[0] + len(index))):
+        return slice(int(index[0]), int(index[0]) + len(index))
+    return index
 
 
 def _solve(mass, rhs, model, method):
     try:
-        return np.linalg.solve(mass, rhs[..., None])[..., 0]
+        return linear.solve(mass, rhs)
     except np.linalg.LinAlgError:
         raise BackhoeError(f"forward dynamics of model {model.name!r} by {method}: the mass matrix is "
                            f"singular at some state (a joint moves no mass), expected a positive definite M") from None

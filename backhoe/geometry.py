@@ -10,6 +10,8 @@ measures.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 
@@ -43,6 +45,20 @@ def parallel_axis(mass: float, offset) -> np.ndarray:
     return mass * (np.dot(r, r) * np.eye(3) - np.outer(r, r))
 
 
+@functools.lru_cache(maxsize=16)
+def _joint_terms(chain) -> tuple:
+    """Per joint, (R0, R0 K, R0 K², p0): its origin's rotation and translation and K = [axis]x, so that
+    the joint's R0 Rot(axis, q) = R0 + sin q R0 K + (1 - cos q) R0 K² (Rodrigues).  Built once per chain
+    (chains are immutable, hashed by identity)."""
+    terms = []
+    for joint in chain.joints:
+        origin_rotation = np.asarray(joint.origin, dtype=float)[:3, :3]
+        k = skew(joint.axis)
+        terms.append((origin_rotation, origin_rotation @ k, origin_rotation @ k @ k,
+                      np.asarray(joint.origin, dtype=float)[:3, 3].copy()))
+    return tuple(terms)
+
+
 def body_frames(chain, q, bodies: int = None) -> list:
     """World (rotation, origin) of the first ``bodies`` bodies of a chain (all by default).
 
@@ -60,13 +76,15 @@ def body_frames(chain, q, bodies: int = None) -> list:
         Body i's frame is joint i's frame turned by q[..., i]; origins in m.
     """
     q = np.asarray(q, dtype=float)
-    batch = q.shape[:-1]
-    rot = np.broadcast_to(np.eye(3), batch + (3, 3))
-    pos = np.zeros(batch + (3,))
+    sin, one_minus_cos = np.sin(q)[..., None, None], 1.0 - np.cos(q)[..., None, None]
+    rot, pos = None, np.zeros(q.shape[:-1] + (3,))
     frames = []
-    for i, joint in enumerate(chain.joints[:bodies]):
-        pos = pos + np.einsum("...ij,j->...i", rot, joint.origin[:3, 3])
-        rot = rot @ joint.origin[:3, :3] @ rotation(joint.axis, q[..., i])
+    for i, (origin_rotation, rk, rk2, origin) in enumerate(_joint_terms(chain)[:bodies]):
+        turned = origin_rotation + sin[..., i, :, :] * rk + one_minus_cos[..., i, :, :] * rk2
+        if rot is None:  # the base: identity
+            pos, rot = pos + origin, turned
+        else:
+            pos, rot = pos + rot @ origin, rot @ turned
         frames.append((rot, pos))
     return frames
 

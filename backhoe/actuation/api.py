@@ -129,8 +129,8 @@ def joint_torque_limits(model, q) -> tuple:
         pull, push = hydraulics.force_range(actuators.cylinders[name])
         if not np.isfinite(push):
             continue
-        ends = np.stack([pull * arms[..., k], push * arms[..., k]])
-        lower[..., joint], upper[..., joint] = ends.min(axis=0), ends.max(axis=0)
+        pulling, pushing = pull * arms[..., k], push * arms[..., k]
+        lower[..., joint], upper[..., joint] = np.minimum(pulling, pushing), np.maximum(pulling, pushing)
     return lower, upper
 
 

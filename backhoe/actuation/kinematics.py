@@ -229,7 +229,7 @@ def lengths_and_moment_arms(geometry, actuators: Actuators, q, joint_names=("swi
     Raises ActuatorPoseError where the four-bar cannot close.
     """
     q = np.asarray(q, dtype=float)
-    angles = np.stack([q[..., i] for i in geometry.joint_index], axis=-1).reshape(-1, 3)
+    angles = q[..., list(geometry.joint_index)].reshape(-1, 3)
     lengths, arms = np.empty_like(angles), np.empty_like(angles)
     closes = np.empty(angles.shape[0], dtype=bool)
     with np.errstate(divide="ignore", invalid="ignore"):  # where the four-bar cannot close: raised below

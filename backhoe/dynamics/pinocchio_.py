@@ -97,12 +97,13 @@ def inverse_dynamics(model, q, v, a, tip_force=None):
     pm = model._pinocchio
     configs, vs, accs = pm.configs(_as_rows(q)), _as_rows(v), _as_rows(a)
     mdl, data, rnea = pm.model, pm.data, pin.rnea
+    out = np.empty((configs.shape[0], q.shape[-1]))
     if tip_force is None:
-        out = np.array([rnea(mdl, data, config, vk, ak) for config, vk, ak in zip(configs, vs, accs)])
+        for k, (config, vk, ak) in enumerate(zip(configs, vs, accs)):
+            out[k] = rnea(mdl, data, config, vk, ak)
     else:
         fext, joint, tip, oMi = pm.fext, pm.tip_joint, pm.tip_in_joint, data.oMi
         kinematics, force_at = pin.forwardKinematics, pin.Force
-        out = np.empty((configs.shape[0], q.shape[-1]))
         for k, (config, vk, ak, force) in enumerate(zip(configs, vs, accs, _as_rows(tip_force))):
             kinematics(mdl, data, config)
             fext[joint] = tip.act(force_at(force @ oMi[joint].rotation, _NO_MOMENT))  # (Rᵀ F, r × Rᵀ F)
@@ -253,16 +254,15 @@ def forward_dynamics(model, q, v, tau, tip_force=None):
     nq = q.shape[-1]
     configs, vs, taus = pm.configs(q.reshape(-1, nq)), v.reshape(-1, nq), tau.reshape(-1, nq)
     mdl, data, aba = pm.model, pm.data, pin.aba
+    out = np.empty(configs.shape[:1] + (nq,))
     if tip_force is None:
-        out = np.array([aba(mdl, data, config, vk, tk) for config, vk, tk in zip(configs, vs, taus)])
+        for k, (config, vk, tk) in enumerate(zip(configs, vs, taus)):
+            out[k] = aba(mdl, data, config, vk, tk)
     else:
-        fext = pin.StdVec_Force()
-        for _ in range(mdl.njoints):
-            fext.append(pin.Force.Zero())
-        joint, tip, oMi = pm.tip_joint, pm.tip_in_joint, data.oMi
-        out = np.empty(configs.shape[:1] + (nq,))
+        fext, joint, tip, oMi = pm.fext, pm.tip_joint, pm.tip_in_joint, data.oMi
+        kinematics, force_at = pin.forwardKinematics, pin.Force
         for k, (config, vk, tk, force) in enumerate(zip(configs, vs, taus, tip_force.reshape(-1, 3))):
-            pin.forwardKinematics(mdl, data, config)
-            fext[joint] = tip.act(pin.Force(force @ oMi[joint].rotation, _NO_MOMENT))  # (Rᵀ F, r × Rᵀ F)
+            kinematics(mdl, data, config)
+            fext[joint] = tip.act(force_at(force @ oMi[joint].rotation, _NO_MOMENT))  # (Rᵀ F, r × Rᵀ F)
             out[k] = aba(mdl, data, config, vk, tk, fext)
     return out.reshape(q.shape)

@@ -2,10 +2,16 @@
 
 A controller maps the measured state (q, v) and the reference (q_r, v_r,
 a_r) at one instant to joint torques, for a batch of N trajectories, each
-with its own gains.  Its model terms (g, or M, h and g) come from the same
-method as the plant it drives, so that a closed loop is one method through
-and through and the cross-method check compares whole loops.  Neither
-controller knows the soil force: it is the disturbance they reject.
+with its own gains.  Every torque law here has the form
+``tau = feedback + ID(q, v_m, a_m)``: a feedback term plus the inverse
+dynamics of a *model motion* at the measured configuration (PD: g(q) =
+ID(q, 0, 0); computed torque: ID(q, v, a_c)).  :meth:`command` returns
+the two parts, and the simulation evaluates the model motion together with
+the plant's own terms at the same q (one pass of the backend per stage).
+The model terms come from the same method as the plant it drives, so that a
+closed loop is one method through and through and the cross-method check
+compares whole loops.  Neither controller knows the soil force: it is the
+disturbance they reject.
 
 * **PD with gravity compensation**: ``tau = Kp (q_r - q) + Kd (v_r - v) + g(q)``,
   Kp in N·m/rad, Kd in N·m·s/rad.
@@ -69,6 +75,7 @@ class PDGravity:
 
     name = "pd"
     gain_units = ("N·m/rad", "N·m·s/rad")
+    moves_at_measured_velocity = False  # the model motion is at rest: v_m = 0
 
     @staticmethod
     def default_gains(model, method, reference_q, frequency=None, dt=None, damping=DEFAULT_DAMPING):
@@ -87,9 +94,10 @@ class PDGravity:
         return frequency ** 2 * inertia, 2.0 * damping * frequency * inertia, float(frequency)
 
     @staticmethod
-    def torque(dynamics, kp, kd, q, v, q_ref, v_ref, a_ref):
-        """Joint torques (N, nq), N·m; ``dynamics`` the :class:`backhoe.api.Evaluator` of the plant."""
-        return kp * (q_ref - q) + kd * (v_ref - v) + dynamics.gravity(q)
+    def command(kp, kd, q, v, q_ref, v_ref, a_ref):
+        """(feedback (N, nq) N·m, the model motion (v, a) whose inverse dynamics is added: g(q) = ID(q, 0, 0))."""
+        zeros = np.zeros(q.shape)
+        return kp * (q_ref - q) + kd * (v_ref - v), zeros, zeros
 
 
 class ComputedTorque:
@@ -97,6 +105,7 @@ class ComputedTorque:
 
     name = "computed-torque"
     gain_units = ("1/s²", "1/s")
+    moves_at_measured_velocity = True  # v_m = v: ID(q, v, a_c) - M a_c is the plant's bias without soil
 
     @staticmethod
     def default_gains(model, method, reference_q, frequency=None, dt=None, damping=DEFAULT_DAMPING):
@@ -107,10 +116,9 @@ class ComputedTorque:
         return frequency ** 2 * ones, 2.0 * damping * frequency * ones, float(frequency)
 
     @staticmethod
-    def torque(dynamics, kp, kd, q, v, q_ref, v_ref, a_ref):
-        """Joint torques (N, nq), N·m; ``dynamics`` the :class:`backhoe.api.Evaluator` of the plant."""
-        command = a_ref + kp * (q_ref - q) + kd * (v_ref - v)
-        return dynamics.inverse_dynamics(q, v, command)
+    def command(kp, kd, q, v, q_ref, v_ref, a_ref):
+        """(no feedback torque: None, the model motion (v, commanded acceleration (N, nq) rad/s²))."""
+        return None, v, a_ref + kp * (q_ref - q) + kd * (v_ref - v)
 
 
 CONTROLLERS = {c.name: c for c in (PDGravity, ComputedTorque)}

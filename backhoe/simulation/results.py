@@ -151,6 +151,7 @@ class Recorder:
         self.samples = np.zeros(n_rows)
         self.steps = np.zeros(n_rows, dtype=int)
         self.saturated = np.zeros((n_rows, nq), dtype=bool)
+        self.any_saturated = False
         self.open_events = {}  # (row, joint) -> [start, peak excess, returns]
         self.events = []
         self.last_closed = {}  # (row, joint) -> index in events of its latest interval
@@ -178,6 +179,8 @@ class Recorder:
 
     def _saturation(self, step, rows, command, tau):
         now = command != tau
+        if not now.any() and not self.any_saturated:  # nothing saturates, nothing did: no interval changes
+            return
         rows = np.arange(len(self.steps))[rows]
         changed = now != self.saturated[rows]
         excess = np.abs(command - tau)
@@ -192,6 +195,7 @@ class Recorder:
             else:
                 self._close(key, self.t0 + step * self.dt)
         self.saturated[rows] = now
+        self.any_saturated = bool(self.saturated.any())
 
     def _open(self, key, start, excess):
         index = self.last_closed.get(key)

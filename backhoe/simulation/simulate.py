@@ -2,9 +2,18 @@
 
 Each RK4 step (:mod:`backhoe.simulation.integrators`) evaluates, at each of
 its four stages and for the whole batch at once: the reference (precomputed
-on the grid of half steps), the controller's torque, the actuator limits
-(a clip), the soil force at the simulated teeth, and one call of
-:func:`backhoe.forward_dynamics`.  The state of a trajectory is
+on the grid of half steps), the soil force at the simulated teeth, the
+controller's torque, the actuator limits (a clip), and the forward dynamics.
+The controller's model torque (the inverse dynamics of its model motion,
+:mod:`backhoe.simulation.controllers`) and the plant's terms are taken at
+the same configuration in one call of the backend: M(q) and the inverse
+dynamics of two motions, the controller's and the plant's bias
+``ID(q, v, 0, F)``, then ``M a = tau - bias`` is solved
+(:meth:`backhoe.api.Evaluator.mass_and_inverse_dynamics`).  Computed
+torque's model motion has the measured velocity, so where no soil pushes
+one motion serves both: ``bias = ID(q, v, a_c) - M a_c``.  A method with
+its own forward dynamics (Pinocchio's ABA) is called for the controller's
+torque and for the plant separately: ABA is cheaper than M and a solve.  The state of a trajectory is
 ``(q, v, W)`` with ``W = ∫ tauᵀ v dt`` the actuators' work, integrated with
 the same order as the motion.
 
@@ -152,16 +161,6 @@ class _ClosedLoop:
                 reasons.append((joint, f"spins at {speed[row, joint]:.4g} rad/s, beyond {self.max_speed:g} rad/s"))
         raise _Diverged(np.flatnonzero(bad), stage, reasons)
 
-    def _by_group(self, function, *arrays):
-        groups = self.batch.groups
-        if len(groups) == 1:
-            return function(groups[0][1], *arrays)
-        parts = [(rows, function(e, *(None if x is None else x[rows] for x in arrays))) for _, e, rows in groups]
-        out = np.empty((len(arrays[0]),) + parts[0][1].shape[1:])
-        for rows, part in parts:
-            out[rows] = part
-        return out
-
     def _limits(self, q):
         """(lower, upper), each (N, nq), N·m, from each group's model."""
         groups = self.batch.groups
@@ -180,35 +179,80 @@ class _ClosedLoop:
             self._swing, self._full_force = swing, self.contact.full_force(self.model.chain, q)
         return self._full_force
 
+    def _soil(self, stage, q):
+        """The soil force at the simulated teeth (N, 3) N, or None where no tooth is loaded."""
+        if self.first is None and self.contact is not None:  # the contact, tested once per step
+            loaded = self.soil_factor[stage:stage + 3].any()
+            self.in_ground = self.contact.below(self.model.chain, q) if loaded else None
+        factor = self.soil_factor[stage]
+        if factor == 0.0 or self.in_ground is None:
+            return None
+        return self.contact.force(self.model.chain, factor, q, self.in_ground, self._soil_at_full(q))
+
+    def _model_torque(self, evaluator, q, v, force, model_v, model_a):
+        """The controller's ID(q, v_m, a_m) (n, nq) and the plant's (M, bias) at the same q, or None for a
+        method with its own forward dynamics (ABA); bias = ID(q, v, 0, F)."""
+        if evaluator.has_own_forward_dynamics:
+            return evaluator.inverse_dynamics(q, model_v, model_a), None
+        if force is None and self.control.moves_at_measured_velocity:  # one motion: ID(q, v, a) = M a + ID(q, v, 0)
+            mass, tau = evaluator.mass_and_inverse_dynamics(q, model_v[None], model_a[None])
+            return tau[0], (mass, tau[0] - np.einsum("nij,nj->ni", mass, model_a))
+        velocities, accelerations = np.empty((2,) + q.shape), np.zeros((2,) + q.shape)
+        velocities[0], velocities[1], accelerations[0] = model_v, v, model_a
+        forces = None
+        if force is not None:
+            forces = np.zeros((2,) + force.shape)
+            forces[1] = force
+        mass, tau = evaluator.mass_and_inverse_dynamics(q, velocities, accelerations, forces)
+        return tau[0], (mass, tau[1])
+
     def derivative(self, stage, x):
         nq = self.nq
         q, v = x[:, :nq], x[:, nq:2 * nq]
         self._check(stage, q, v)
-        control, kp, kd = self.control, self.batch.kp_rows, self.batch.kd_rows
-        q_ref, v_ref, a_ref = self.q_ref[stage], self.v_ref[stage], self.a_ref[stage]
-        if len(self.batch.groups) == 1:
-            command = control.torque(self.batch.groups[0][1], kp, kd, q, v, q_ref, v_ref, a_ref)
-        else:
-            command = self._by_group(lambda e, q, v, kp, kd: control.torque(e, kp, kd, q, v, q_ref, v_ref, a_ref),
-                                     q, v, kp, kd)
-        tau = command
         first_stage = self.first is None
+        force = self._soil(stage, q)
+        feedback, model_v, model_a = self.control.command(self.batch.kp_rows, self.batch.kd_rows, q, v,
+                                                          self.q_ref[stage], self.v_ref[stage], self.a_ref[stage])
+        groups = self.batch.groups
+        if len(groups) == 1:
+            model_tau, plant = self._model_torque(groups[0][1], q, v, force, model_v, model_a)
+            plants = [plant]
+        else:
+            model_tau, plants = np.empty(q.shape), []
+            for _, evaluator, rows in groups:
+                model_tau[rows], plant = self._model_torque(evaluator, q[rows], v[rows],
+                                                            None if force is None else force[rows],
+                                                            model_v[rows], model_a[rows])
+                plants.append(plant)
+        command = model_tau if feedback is None else feedback + model_tau
+        tau = command
         if self.limits is not None:
             if (self.limits_every == 0 or self.held is None
                     or (first_stage and (stage // 2) % self.limits_every == 0)):
                 self.held = self._limits(q)
             lower, upper = self.held
             tau = np.minimum(np.maximum(command, lower), upper)
-        if first_stage and self.contact is not None:  # the contact, tested once per step
-            loaded = self.soil_factor[stage:stage + 3].any()
-            self.in_ground = self.contact.below(self.model.chain, q) if loaded else None
-        factor = self.soil_factor[stage]
-        force = (None if factor == 0.0 or self.in_ground is None
-                 else self.contact.force(self.model.chain, factor, q, self.in_ground, self._soil_at_full(q)))
-        a = self._by_group(lambda e, q, v, tau, force: e.forward_dynamics(q, v, tau, force), q, v, tau, force)
-        if self.first is None:
+        if len(groups) == 1:
+            a = self._accelerations(groups[0][1], plants[0], q, v, tau, force)
+        else:
+            a = np.empty(q.shape)
+            for (_, evaluator, rows), plant in zip(groups, plants):
+                a[rows] = self._accelerations(evaluator, plant, q[rows], v[rows], tau[rows],
+                                              None if force is None else force[rows])
+        if first_stage:
             self.first = (command, tau, a, force)
-        return np.concatenate([v, a, np.einsum("ij,ij->i", tau, v)[:, None]], axis=1)
+        rate = np.empty(x.shape)  # d/dt (q, v, W)
+        rate[:, :nq], rate[:, nq:2 * nq] = v, a
+        np.einsum("ij,ij->i", tau, v, out=rate[:, -1])
+        return rate
+
+    @staticmethod
+    def _accelerations(evaluator, plant, q, v, tau, force):
+        if plant is None:
+            return evaluator.forward_dynamics(q, v, tau, force)
+        mass, bias = plant
+        return evaluator.accelerations(mass, tau - bias)
 
 
 def _broadcast_batch(kp, kd, payload, q0, v0):
@@ -374,7 +418,7 @@ def _result(model, models, ref, control, method, dt, recorder, batch, batch_shap
     s = recorder.series
     kinetic = np.full(s["work"].shape, np.nan)
     potential = np.full(s["work"].shape, np.nan)
-    cylinder = _cylinder_forces(model, models, batch.model_index, s, method)
+    cylinder = _cylinder_forces(model, s)
     for k, m in enumerate(models):
         rows = np.flatnonzero(batch.model_index == k)
         q, v = s["q"][:, rows], s["v"][:, rows]
@@ -399,21 +443,20 @@ def _result(model, models, ref, control, method, dt, recorder, batch, batch_shap
         limits_text, soil_text, None if cylinder is None else shaped(cylinder))
 
 
-def _cylinder_forces(model, models, model_index, series, method):
-    """Cylinder forces (T, N, 3) N at the recorded samples, where the model has cylinders; else None."""
+def _cylinder_forces(model, series):
+    """Cylinder forces (T, N, 3) N at the recorded samples, where the model has cylinders; else None.
+
+    Virtual work on the applied joint torques (the torques the cylinders
+    deliver, after the limits): ``F_c = tau_c / (dl_c/dq_c)``.  The moment
+    arms depend on the linkage only, not on a payload.  NaN after a
+    trajectory stops.
+    """
     if getattr(model, "actuators", None) is None:
         return None
-    import backhoe
-    forces_of = getattr(backhoe, "cylinder_forces", None)  # the actuation layer, where installed
-    if forces_of is None:
-        return None
-    q, v, a, force = series["q"], series["v"], series["a"], series["force"]
+    from backhoe.actuation.api import cylinder_moment_arms, linkage
+    from backhoe.actuation.virtual_work import forces_from_torques
+    q, tau = series["q"], series["tau"]
+    done = np.isfinite(q).all(axis=-1)  # (T, N): samples before any stop
     out = np.full(q.shape[:2] + (3,), np.nan)
-    for k, m in enumerate(models):
-        rows = np.flatnonzero(model_index == k)
-        done = np.isfinite(q[:, rows]).all(axis=-1)  # (T, R): samples before any stop
-        part = np.full(done.shape + (3,), np.nan)
-        part[done] = forces_of(m, q[:, rows][done], v[:, rows][done], a[:, rows][done],
-                               tip_force=force[:, rows][done], method=method)
-        out[:, rows] = part
+    out[done] = forces_from_torques(tau[done], cylinder_moment_arms(model, q[done]), linkage(model)[0].joint_index)
     return out
