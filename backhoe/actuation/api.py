@@ -121,6 +121,11 @@ def joint_torque_limits(model, q) -> tuple:
     cylinder (the swing) and for cylinders declared without a bore.
     """
     _, (q,) = _states(model, q=q)
+    return torque_limits_of_valid(model, q)
+
+
+def torque_limits_of_valid(model, q) -> tuple:
+    """:func:`joint_torque_limits` of float64 states q (..., nq) already validated (a simulation's)."""
     geometry, actuators = linkage(model)
     arms = _lengths_and_arms(model, q)[1]
     lower = np.full(q.shape, -np.inf)

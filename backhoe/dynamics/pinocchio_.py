@@ -99,15 +99,16 @@ def inverse_dynamics(model, q, v, a, tip_force=None):
     mdl, data, rnea = pm.model, pm.data, pin.rnea
     out = np.empty((configs.shape[0], q.shape[-1]))
     if tip_force is None:
-        for k, (config, vk, ak) in enumerate(zip(configs, vs, accs)):
-            out[k] = rnea(mdl, data, config, vk, ak)
+        for k in range(configs.shape[0]):
+            out[k] = rnea(mdl, data, configs[k], vs[k], accs[k])
     else:
         fext, joint, tip, oMi = pm.fext, pm.tip_joint, pm.tip_in_joint, data.oMi
         kinematics, force_at = pin.forwardKinematics, pin.Force
-        for k, (config, vk, ak, force) in enumerate(zip(configs, vs, accs, _as_rows(tip_force))):
-            kinematics(mdl, data, config)
-            fext[joint] = tip.act(force_at(force @ oMi[joint].rotation, _NO_MOMENT))  # (Rᵀ F, r × Rᵀ F)
-            out[k] = rnea(mdl, data, config, vk, ak, fext)
+        forces = _as_rows(tip_force)
+        for k in range(configs.shape[0]):
+            kinematics(mdl, data, configs[k])
+            fext[joint] = tip.act(force_at(forces[k] @ oMi[joint].rotation, _NO_MOMENT))  # (Rᵀ F, r × Rᵀ F)
+            out[k] = rnea(mdl, data, configs[k], vs[k], accs[k], fext)
     return out.reshape(q.shape)
 
 
@@ -256,13 +257,14 @@ def forward_dynamics(model, q, v, tau, tip_force=None):
     mdl, data, aba = pm.model, pm.data, pin.aba
     out = np.empty(configs.shape[:1] + (nq,))
     if tip_force is None:
-        for k, (config, vk, tk) in enumerate(zip(configs, vs, taus)):
-            out[k] = aba(mdl, data, config, vk, tk)
+        for k in range(configs.shape[0]):
+            out[k] = aba(mdl, data, configs[k], vs[k], taus[k])
     else:
         fext, joint, tip, oMi = pm.fext, pm.tip_joint, pm.tip_in_joint, data.oMi
         kinematics, force_at = pin.forwardKinematics, pin.Force
-        for k, (config, vk, tk, force) in enumerate(zip(configs, vs, taus, tip_force.reshape(-1, 3))):
-            kinematics(mdl, data, config)
-            fext[joint] = tip.act(force_at(force @ oMi[joint].rotation, _NO_MOMENT))  # (Rᵀ F, r × Rᵀ F)
-            out[k] = aba(mdl, data, config, vk, tk, fext)
+        forces = tip_force.reshape(-1, 3)
+        for k in range(configs.shape[0]):
+            kinematics(mdl, data, configs[k])
+            fext[joint] = tip.act(force_at(forces[k] @ oMi[joint].rotation, _NO_MOMENT))  # (Rᵀ F, r × Rᵀ F)
+            out[k] = aba(mdl, data, configs[k], vs[k], taus[k], fext)
     return out.reshape(q.shape)

@@ -164,10 +164,10 @@ class Recorder:
         command, tau, a, force = last
         q = x[:, :nq]
         error = q_ref - q
-        self.error_max[rows] = np.maximum(self.error_max[rows], np.abs(error))
-        self.error_sq[rows] += error * error
-        self.samples[rows] += 1
-        self.tau_peak[rows] = np.maximum(self.tau_peak[rows], np.abs(tau))
+        _fold(np.maximum, self.error_max, rows, np.abs(error))
+        _fold(np.add, self.error_sq, rows, error * error)
+        _fold(np.add, self.samples, rows, 1.0)
+        _fold(np.maximum, self.tau_peak, rows, np.abs(tau))
         if tau is not command:
             self._saturation(step, rows, command, tau)
         if step % self.every == 0 or step == self.steps_recorded[-1]:
@@ -216,6 +216,15 @@ class Recorder:
     def close_all(self, rows, end):
         for key in [k for k in self.open_events if k[0] in set(int(r) for r in rows)]:
             self._close(key, end)
+
+
+def _fold(ufunc, target, rows, values):
+    """target[rows] = ufunc(target[rows], values): in place where ``rows`` is a slice (a view of the rows)."""
+    if isinstance(rows, slice):
+        view = target[rows]
+        ufunc(view, values, out=view)
+    else:
+        target[rows] = ufunc(target[rows], values)
 
 
 def max_trajectory_difference(results) -> dict:

@@ -77,8 +77,8 @@ def _limits_function(model, torque_limits):
     if isinstance(torque_limits, str) and torque_limits == "cylinders":
         if getattr(model, "actuators", None) is None:
             return "none (the model declares no cylinders)", None
-        from backhoe.actuation import joint_torque_limits
-        return "cylinders at working pressure", joint_torque_limits
+        from backhoe.actuation.api import torque_limits_of_valid  # the loop's states are checked at every stage
+        return "cylinders at working pressure", torque_limits_of_valid
     if torque_limits is None:
         return "none", None
     if callable(torque_limits):
