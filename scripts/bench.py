@@ -181,37 +181,45 @@ SIM_DT = 1e-3  # s: the simulation rows run the 13.07 s digging cycle at 1 ms
 SIM_TARGETS_S = {"default": 2.0, "every method": 20.0, "batch": 60.0}
 
 
-def simulation_rows(batch: int = 1000) -> list:
+def simulation_rows(batch: int = 1000, repeat: int = 3) -> list:
     """Wall time of closed-loop runs of the digging cycle, with ratios to a bare ``pin.aba`` loop
-    over as many states as the run has RK4 stages (52,280), timed in the same run."""
+    over as many states as the run has RK4 stages (52,280), timed in the same run.
+
+    Each single-trajectory figure is the best of ``repeat`` runs (after one warm-up run at dt = 10 ms that
+    builds the per-chain caches), the batch of ``batch`` trajectories is run once.
+    """
     import pinocchio as pin
     model = backhoe.load_model("patel2014")
     mdl, data = model.pin_model, model.pin_data  # what the loader gives a user
     stages = 4 * round(13.07 / SIM_DT)
     q, v, a, _ = random_states(model, stages, seed=1, swing_at_rest=True)
     configs = np.ascontiguousarray(model._pinocchio.configs(q))  # (cos, sin) for continuous joints
-    start = time.perf_counter()
-    for qk, vk, ak in zip(configs, v, a):
-        pin.aba(mdl, data, qk, vk, ak)
-    bare = time.perf_counter() - start
 
-    def timed(label, target, **kwargs):
-        start = time.perf_counter()
-        run = backhoe.simulate(model, dt=SIM_DT, **kwargs)
-        wall = time.perf_counter() - start
-        print(f"  simulate {label}: {wall:.2f} s", file=sys.stderr)
-        return {"run": label, "trajectories": int(np.prod(run.steps.shape, dtype=int)), "wall_s": wall,
-                "vs_bare_aba": wall / bare, "target_s": target, "diverged": len(run.divergences)}
+    def bare_loop():
+        for qk, vk, ak in zip(configs, v, a):
+            pin.aba(mdl, data, qk, vk, ak)
+    bare = best_time(bare_loop, repeat)
 
-    rows = [timed("default (pinocchio, pd)", SIM_TARGETS_S["default"])]
+    def timed(label, target, runs, **kwargs):
+        backhoe.simulate(model, dt=10 * SIM_DT, **kwargs)
+        walls = []
+        for _ in range(runs):
+            start = time.perf_counter()
+            run = backhoe.simulate(model, dt=SIM_DT, **kwargs)
+            walls.append(time.perf_counter() - start)
+        print(f"  simulate {label}: {min(walls):.2f} s (best of {runs})", file=sys.stderr)
+        return {"run": label, "trajectories": int(np.prod(run.steps.shape, dtype=int)), "wall_s": min(walls),
+                "runs": runs, "vs_bare_aba": min(walls) / bare, "target_s": target, "diverged": len(run.divergences)}
+
+    rows = [timed("default (pinocchio, pd)", SIM_TARGETS_S["default"], repeat)]
     for method in dynamics.available_methods():
-        rows.append(timed(f"{method}, pd", None, method=method))
-    rows.append({"run": "every method, pd (sum)", "trajectories": 1,
+        rows.append(timed(f"{method}, pd", None, repeat, method=method))
+    rows.append({"run": "every method, pd (sum)", "trajectories": 1, "runs": repeat,
                  "wall_s": sum(r["wall_s"] for r in rows[1:]), "target_s": SIM_TARGETS_S["every method"],
                  "vs_bare_aba": sum(r["wall_s"] for r in rows[1:]) / bare, "diverged": 0})
     omega = np.linspace(60.0, 140.0, batch)[:, None] * np.ones(model.nq)  # a sweep of computed-torque gains
     rows.append(timed(f"{batch} trajectories, newton_euler, computed-torque gain sweep", SIM_TARGETS_S["batch"],
-                      method="newton_euler", controller="computed-torque", kp=omega ** 2, kd=2 * omega))
+                      1, method="newton_euler", controller="computed-torque", kp=omega ** 2, kd=2 * omega))
     for row in rows:
         row["bare_aba_s"] = bare
     return rows
@@ -309,7 +317,7 @@ def main(argv=None) -> int:
                         help="only the closed-loop simulation rows (digging cycle at dt = 1 ms)")
     args = parser.parse_args(argv)
     if args.simulation:
-        rows = simulation_rows()
+        rows = simulation_rows(repeat=args.repeat)
         print(json.dumps({"machine": machine(), "simulation": rows}, indent=2) if args.json
               else f"machine: {machine()}\n" + simulation_table(rows), end="\n" if args.json else "")
         return 0
