@@ -124,3 +124,29 @@ def test_a_singular_mass_matrix_is_an_error_not_nan(tmp_path):
     model = backhoe.load_model(urdf=str(urdf))
     with pytest.raises(backhoe.BackhoeError, match="mass matrix is singular"):
         backhoe.forward_dynamics(model, [0.1], [0.0], [1.0], method="newton_euler")
+
+
+@pytest.mark.parametrize("motions", [1, 2, 3])
+@pytest.mark.parametrize("batch", [(), (5,), (2, 3)])
+def test_mass_and_inverse_dynamics_of_several_motions_at_one_configuration(model, motions, batch):
+    """What a closed-loop stage asks for: M(q) and K motions at q, equal to the separate public functions.
+
+    Every method, whether its backend shares the configuration's work across the motions
+    (``mass_matrix_and_inverse_dynamics``) or the evaluator stacks the motions for one call.
+    """
+    from backhoe import api
+    rng = np.random.default_rng(motions * 7 + len(batch))
+    q = rng.uniform(-np.pi, np.pi, batch + (model.nq,))
+    v, a = rng.normal(size=(2, motions) + batch + (model.nq,))
+    force = 3e3 * rng.normal(size=(motions,) + batch + (3,))
+    force[0] = 0.0  # a motion without force beside ones with it
+    for method in _methods(model):
+        evaluator = api.evaluator(method, model)
+        for tip_force in (None, force):
+            mass, tau = evaluator.mass_and_inverse_dynamics(q, v, a, tip_force)
+            assert mass.shape == batch + (model.nq, model.nq) and tau.shape == (motions,) + batch + (model.nq,)
+            assert rel_diff(mass, backhoe.mass_matrix(model, q, method=method)) < 1e-12, (model.name, method)
+            for k in range(motions):
+                expected = backhoe.inverse_dynamics(model, q, v[k], a[k], method=method,
+                                                    tip_force=None if tip_force is None else tip_force[k])
+                assert rel_diff(tau[k], expected) < 1e-12, (model.name, method, k, rel_diff(tau[k], expected))

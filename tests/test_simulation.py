@@ -8,6 +8,7 @@ from conftest import load_named
 
 import backhoe
 from backhoe.motion.trajectory import paper_cycle, point_to_point
+from backhoe.simulation.controllers import PDGravity
 from backhoe.simulation.energy import kinetic_energy, potential_energy
 from backhoe.simulation.integrators import rk4_step
 from backhoe.simulation.reference import hermite_path, read_reference_csv
@@ -103,10 +104,17 @@ def test_pd_with_gravity_holds_a_pose_without_error(bh):
 
 
 @pytest.mark.slow  # seconds: closed loops over the cycle
-def test_methods_agree_over_the_whole_cycle(bh):
+@pytest.mark.parametrize("controller", ["computed-torque", "pd"])
+def test_methods_agree_over_the_whole_cycle(bh, controller):
     # dt = 40 ms keeps the test short (ω dt = 1.2); `backhoe simulate --methods` measures it at 1 ms
-    # no torque limits: the comparison is of the dynamics (the slow gains would saturate a cylinder)
-    runs = [backhoe.simulate(bh, controller="computed-torque", method=m, dt=0.04, torque_limits=None, **SLOW_GAINS)
+    # no torque limits: the comparison is of the dynamics (the slow gains would saturate a cylinder).
+    # Computed torque takes the one-motion stage where no soil pushes and the two-motion one where it does;
+    # PD always two (g and the bias); Pinocchio uses ABA
+    gains = SLOW_GAINS
+    if controller == "pd":  # one set of gains for every method: pinocchio's defaults, lowered for dt = 40 ms
+        kp, kd, _ = PDGravity.default_gains(bh, "pinocchio", paper_cycle().trajectory.sample(100)[1], dt=0.04)
+        gains = dict(kp=kp, kd=kd)
+    runs = [backhoe.simulate(bh, controller=controller, method=m, dt=0.04, torque_limits=None, **gains)
             for m in backhoe.METHODS]
     reference = runs[0]
     assert reference.force.any()  # the soil does push: the comparison includes it
@@ -117,7 +125,6 @@ def test_methods_agree_over_the_whole_cycle(bh):
 
 def test_soil_force_follows_the_simulated_teeth(bh):
     # PD at 30 rad/s lags the reference: the teeth enter and leave the ground at other times than its
-    from backhoe.simulation.controllers import PDGravity
     from backhoe.simulation.soil_contact import cycle_contact
     cycle = paper_cycle()
     kp, kd, _ = PDGravity.default_gains(bh, "pinocchio", cycle.trajectory.sample(100)[1], frequency=30.0)
