@@ -124,7 +124,8 @@ def test_methods_agree_over_the_whole_cycle(bh, controller):
 
 
 def test_soil_force_follows_the_simulated_teeth(bh):
-    # PD at 30 rad/s lags the reference: the teeth enter and leave the ground at other times than its
+    # PD at 30 rad/s lags the reference: the teeth enter and leave the ground at other times than the
+    # reference teeth do, and the force must follow the simulated ones
     from backhoe.simulation.soil_contact import cycle_contact
     cycle = paper_cycle()
     kp, kd, _ = PDGravity.default_gains(bh, "pinocchio", cycle.trajectory.sample(100)[1], frequency=30.0)
