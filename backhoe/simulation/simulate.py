@@ -144,6 +144,7 @@ class _ClosedLoop:
         self.first = None  # (tau_command, tau, a, force) of a step's first stage, for the record
         self._swing = None  # the swing angles (bytes) of the soil's full force held in _full_force
         self._full_force = None
+        self._buffers = None  # see _motion_buffers
 
     def _check(self, stage, q, v):
         speed = np.abs(v)
@@ -197,14 +198,20 @@ class _ClosedLoop:
         if force is None and self.control.moves_at_measured_velocity:  # one motion: ID(q, v, a) = M a + ID(q, v, 0)
             mass, tau = evaluator.mass_and_inverse_dynamics(q, model_v[None], model_a[None])
             return tau[0], (mass, tau[0] - np.einsum("nij,nj->ni", mass, model_a))
-        velocities, accelerations = np.empty((2,) + q.shape), np.zeros((2,) + q.shape)
-        velocities[0], velocities[1], accelerations[0] = model_v, v, model_a
-        forces = None
+        velocities, accelerations, forces = self._motion_buffers(len(q))
+        velocities[0], velocities[1], accelerations[0] = model_v, v, model_a  # accelerations[1] stays 0
         if force is not None:
-            forces = np.zeros((2,) + force.shape)
-            forces[1] = force
-        mass, tau = evaluator.mass_and_inverse_dynamics(q, velocities, accelerations, forces)
+            forces[1] = force                                                 # forces[0] stays 0
+        mass, tau = evaluator.mass_and_inverse_dynamics(q, velocities, accelerations,
+                                                        None if force is None else forces)
         return tau[0], (mass, tau[1])
+
+    def _motion_buffers(self, n):
+        """(v, a, F) of the two motions of n states, (2, n, nq), (2, n, nq), (2, n, 3): reused stage after
+        stage (the backend reads them and keeps nothing); a's and F's rows 1 and 0 stay zero."""
+        if self._buffers is None or self._buffers[0].shape[1] != n:
+            self._buffers = (np.empty((2, n, self.nq)), np.zeros((2, n, self.nq)), np.zeros((2, n, 3)))
+        return self._buffers
 
     def derivative(self, stage, x):
         nq = self.nq
