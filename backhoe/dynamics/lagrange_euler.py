@@ -197,6 +197,12 @@ class _AlignedChain:
         self.tip_body = chain.tip_body
         self.tip = frames[chain.tip_body + 1].T @ np.asarray(chain.tip_origin, dtype=float)[:, 3]
         self.gravity = np.asarray(chain.gravity, dtype=float)
+        # the same, as the evaluation uses them
+        self.origins_t = np.ascontiguousarray(self.origins.transpose(0, 2, 1))   # for origin_p's BLAS product
+        self.first_origin = self.origins[0][:3].T[:, :, None].copy()            # 0T_0 before Rz, (4, 3, 1)
+        self.mass_com = np.ascontiguousarray(self.pseudo[:, None, :, 3])        # m_p r_p, (n, 1, 4)
+        self.gravity_skew = skew(self.gravity)
+        self.minus_mass_gravity = -self.masses[:, None, None] * self.gravity[:, None]  # (n, 3, 1)
 
 
 @functools.lru_cache(maxsize=8)
@@ -209,7 +215,8 @@ def _constants(chain) -> _AlignedChain:
 # Batched algebra.  A vector is (..., 3, N): components second to last, N states
 # last.  A 4x4 matrix is (..., 4, r, N) in column layout: X[..., b, :, :] is its
 # column b (r = 3: last row (0, 0, 0, 1) for transforms, 0 for generators and
-# accelerations, not stored).  A leading axis, where there is one, is the body.
+# accelerations, not stored).  Leading axes, where there are any, are the
+# motion (K) and the body (n), in that order.
 
 
 def cos_sin(q):
@@ -234,262 +241,235 @@ def cross(a, b, out=None):
     return out
 
 
-def dot(a, b):
-    """a · b for vectors (..., 3, N) that broadcast -> (..., N)."""
-    out = a[..., 0, :] * b[..., 0, :]
-    out += a[..., 1, :] * b[..., 1, :]
-    out += a[..., 2, :] * b[..., 2, :]
-    return out
-
-
-def times_constant(X, C, out=None):
-    """X C for matrices X (..., 4, 3, N) and constants C (..., 4, 4): column b is sum_c X[c] C[c, b].
-
-    One BLAS product (per body); the top rows only, which is all of it when
-    X's last row is 0 or (0, 0, 0, 1) and C's is (0, 0, 0, 1).
-    """
-    flat = X.reshape(X.shape[:-3] + (4, -1))
-    if out is None:
-        return np.matmul(np.swapaxes(C, -1, -2), flat).reshape(X.shape)
-    np.matmul(np.swapaxes(C, -1, -2), flat, out=out.reshape(flat.shape))
-    return out
-
-
-def times_transform(A, T, out):
-    """out = A T for A (4, 3, N) with last row 0 and a transform T (4, 3, N).
-
-    Column b is sum_{c<3} A[c] T_cb, plus A[3] for b = 3 (T's last row is e_4).
-    """
-    np.multiply(A[0][None], T[:, 0, None], out=out)
-    for c in (1, 2):
-        out += A[c][None] * T[:, c, None]
-    out[3] += A[3]
-    return out
-
-
-def add_generator_product(X, u1, u2, moment2):
-    """X += Δ1 Δ2 for Δ_k = [[skew(u_k), ℓ_k], [0, 0]]: [[skew(u1) skew(u2), u1 × ℓ2], [0, 0]].
-
-    X (4, 3, N); u1, u2, ``moment2`` = ℓ2 (3, N).  skew(u1) skew(u2) = u2 u1ᵀ - (u1 · u2) 1:
-    its column k is u2 u1_k - (u1 · u2) e_k.
-    """
-    X[:3] += u1[:, None] * u2[None]
-    diagonal = X[:3].reshape(9, -1)[::4]              # X[0, 0], X[1, 1], X[2, 2] (X is C-contiguous)
-    diagonal -= (u1 * u2).sum(axis=0)
-    X[3] += cross(u1, moment2)
-
-
-def add_generator(X, u, moment):
-    """X += [[skew(u), ℓ], [0, 0]] in place; X (4, 3, N), u, ``moment`` = ℓ (3, N)."""
-    X[0, 1] += u[2]
-    X[0, 2] -= u[1]
-    X[1, 0] -= u[2]
-    X[1, 2] += u[0]
-    X[2, 0] += u[1]
-    X[2, 1] -= u[0]
-    X[3] += moment
-
-
 def generator_times(u, moment, X):
     """Δ X for Δ = [[skew(u), ℓ], [0, 0]] and X (..., 4, 4, N): column b is u × X[b, :3] + ℓ X[b, 3]."""
-    return cross(u[..., None, :, :], X[..., :, :3, :]) + moment[..., None, :, :] * X[..., :, 3, None, :]
+    out = cross(u[..., None, :, :], X[..., :, :3, :])
+    out += moment[..., None, :, :] * X[..., :, 3, None, :]
+    return out
 
 
-def generator_part(P, out=None):
+def generator_part(P):
     """The six numbers (ρ, τ) of P (..., 4, 3, N) that Tr(P Δᵀ) sees, (..., 2, 3, N).
 
     For Δ = [[skew(u), ℓ], [0, 0]], Tr(P Δᵀ) = sum_ab P_ab Δ_ab = u · ρ + ℓ · τ
     with ρ = (P_21 - P_12, P_02 - P_20, P_10 - P_01) (P's 3x3 block less its
-    transpose, as a vector) and τ = P[:3, 3].
+    transpose, as a vector) and τ = P[:3, 3].  The six are read as two flat
+    index lists of P's 12 entries (column b, row r at 3b + r).
     """
-    if out is None:
-        out = np.empty(P.shape[:-3] + (2, 3, P.shape[-1]))
-    np.subtract(P[..., 1, 2, :], P[..., 2, 1, :], out=out[..., 0, 0, :])
-    np.subtract(P[..., 2, 0, :], P[..., 0, 2, :], out=out[..., 0, 1, :])
-    np.subtract(P[..., 0, 1, :], P[..., 1, 0, :], out=out[..., 0, 2, :])
-    out[..., 1, :, :] = P[..., 3, :, :]
-    return out
+    flat = P.reshape(P.shape[:-3] + (12, P.shape[-1]))
+    part = np.take(flat, _PART_PLUS, axis=-2)
+    part[..., :3, :] -= np.take(flat, _PART_MINUS, axis=-2)
+    return part.reshape(P.shape[:-3] + (2, 3, P.shape[-1]))
 
 
-def trace_with_generator(part, u, moment):
-    """Tr(P Δᵀ) = u · ρ + ℓ · τ from ``part`` = (ρ, τ) of P (:func:`generator_part`), ``moment`` = ℓ."""
-    return dot(u, part[..., 0, :, :]) + dot(moment, part[..., 1, :, :])
+# P_21, P_02, P_10, then the last column P_03, P_13, P_23 (3b + r for entry (r, b))
+_PART_PLUS = np.array([5, 6, 1, 9, 10, 11])
+_PART_MINUS = np.array([7, 2, 3])            # P_12, P_20, P_01
 
 
-def suffix_sums(X):
-    """X[k] <- sum_{p >= k} X[p] for every k, in place along axis 0."""
-    for k in reversed(range(X.shape[0] - 1)):
-        X[k] += X[k + 1]
-    return X
+def trace_with_generator(part, screw):
+    """Tr(P Δᵀ) = u · ρ + ℓ · τ, (..., N), from ``part`` = (ρ, τ) of P and ``screw`` = (u, ℓ), both (..., 2, 3, N)."""
+    product = part * screw
+    return product.reshape(product.shape[:-3] + (6, product.shape[-1])).sum(axis=-2)
+
+
+def suffix_sums(X, axis=0):
+    """X[k] <- sum_{p >= k} X[p] along ``axis`` (a new array; the sums are added from the last body)."""
+    backwards = [slice(None)] * X.ndim
+    backwards[axis] = slice(None, None, -1)
+    backwards = tuple(backwards)
+    return np.cumsum(X[backwards], axis=axis)[backwards]
+
+
+# skew(x) in column layout, flattened (column b, row r at 3b + r), as a map of x: _SKEW @ x
+_SKEW = np.zeros((9, 3))
+for _b, _r, _k, _sign in ((0, 1, 2, 1.0), (0, 2, 1, -1.0), (1, 0, 2, -1.0),
+                          (1, 2, 0, 1.0), (2, 0, 1, 1.0), (2, 1, 0, -1.0)):
+    _SKEW[3 * _b + _r, _k] = _sign
 
 
 # --------------------------------------------------------------------------
-# The regrouped sums on one chunk of N states
+# The regrouped sums on one chunk of N configurations
 
 
 class _Kinematics:
-    """0T_p and Δ_p = [[skew(u_p), ℓ_p], [0, 0]] of every body for a chunk of states (N, n).
+    """0T_p, Δ_p and Jb_p of every body for a chunk of configurations q (n, N), rad.
 
-    ``T`` (n, 4, 3, N): 0T_p in column layout; ``u`` (n, 3, N): joint p's axis
-    (column z of 0T_p); ``axis_moment`` (n, 3, N): ℓ_p = o_p × u_p, the moment of joint p's
-    axis line about the base origin, o_p the origin of 0T_p.
+    ``T`` (n, 4, 3, N): 0T_p in column layout.  ``screw`` (n, 2, 3, N): the
+    two 3-vectors of Δ_p = [[skew(u_p), ℓ_p], [0, 0]]: u_p, joint p's axis
+    (column z of 0T_p), and ℓ_p = o_p × u_p, the moment of joint p's axis line
+    about the base origin, o_p the origin of 0T_p.
     """
 
     def __init__(self, consts: _AlignedChain, q):
-        n, N = q.shape[1], q.shape[0]
-        c, s = cos_sin(np.ascontiguousarray(q.T))
+        n, N = q.shape
+        c, s = cos_sin(q)
+        turn = s[:, None, None] * _TURN_SIGNS               # (n, 2, 1, N): (s, -s)
         T = np.empty((n, 4, 3, N))
-        previous = np.zeros((4, 3, N))  # 0T_{-1} = 1
-        previous[0, 0] = previous[1, 1] = previous[2, 2] = 1.0
+        T[0] = consts.first_origin
         for p in range(n):
-            # 0T_p = 0T_{p-1} origin_p Rz(q_p); Rz(q) mixes columns x and y only
-            times_constant(previous, consts.origins[p], out=T[p])
-            x, y = T[p, 0], T[p, 1]
-            s_x = s[p] * x
-            x *= c[p]
-            x += s[p] * y
-            y *= c[p]
-            y -= s_x
-            previous = T[p]
+            if p:  # 0T_{p-1} origin_p: one BLAS product
+                np.matmul(consts.origins_t[p], T[p - 1].reshape(4, -1), out=T[p].reshape(4, -1))
+            # ... Rz(q_p) mixes columns x and y only: (x, y) <- c (x, y) + s (y, -x)
+            xy = T[p, :2]
+            turned = xy[::-1] * turn[p]
+            xy *= c[p]
+            xy += turned
         self.consts = consts
         self.T = T
-        self.u = T[:, 2]
-        self.axis_moment = cross(T[:, 3], self.u)
+        self.screw = np.empty((n, 2, 3, N))
+        self.screw[:, 0] = T[:, 2]
+        cross(T[:, 3], T[:, 2], out=self.screw[:, 1])
 
+    @functools.cached_property
+    def first_moments(self):
+        """y_p = m_p 0T_p r_p (n, 3, N), kg·m: the last column of Jb_p, without forming Jb_p."""
+        T = self.T
+        return np.matmul(self.consts.mass_com, T.reshape(T.shape[:2] + (-1,))).reshape(T.shape[:1] + T.shape[2:])
+
+    @functools.cached_property
     def pseudo_inertias(self):
         """Jb_p = 0T_p J_p 0T_pᵀ, (n, 4, 4, N): the 3x3 block is sum_c (T J)[:, c] ⊗ T[:, c]."""
         T = self.T
-        pseudo_base = np.empty(T.shape[:1] + (4, 4) + T.shape[-1:])
-        for p in range(T.shape[0]):
-            TJ = times_constant(T[p], self.consts.pseudo[p])
-            block = pseudo_base[p, :3, :3]
-            np.multiply(TJ[0, :, None], T[p, 0, None], out=block)
-            for c in range(1, 4):
-                block += TJ[c, :, None] * T[p, c, None]
-            pseudo_base[p, 3, :3] = pseudo_base[p, :3, 3] = TJ[3]  # (T J)[:3, 3]: T's last row is e_4
-        pseudo_base[:, 3, 3] = self.consts.masses[:, None]
-        return pseudo_base
-
-    def first_moments(self):
-        """m_p 0T_p r_p (n, 3, N): the last column of Jb_p, without forming Jb_p."""
-        n, N = self.T.shape[0], self.T.shape[-1]
-        out = np.empty((n, 3, N))
-        for p in range(n):
-            np.matmul(self.consts.pseudo[p][:, 3], self.T[p].reshape(4, -1), out=out[p].reshape(-1))
+        TJ = np.matmul(self.consts.pseudo, T.reshape(T.shape[:2] + (-1,))).reshape(T.shape)  # J_p symmetric
+        out = np.empty(T.shape[:1] + (4, 4) + T.shape[-1:])
+        block = out[:, :3, :3]
+        np.multiply(TJ[:, 0, :, None], T[:, 0, None], out=block)
+        for c in range(1, 4):
+            block += TJ[:, c, :, None] * T[:, c, None]
+        out[:, 3, :3] = out[:, :3, 3] = TJ[:, 3]             # (T J)[:3, 3]: T's last row is e_4
+        out[:, 3, 3] = self.consts.masses[:, None]
         return out
 
+    def gravity_parts(self):
+        """(ρ, τ) of Γ_p = -g (m_p 0T_p r_p)ᵀ, (n, 2, 3, N): -gᵀ Δ_i w = Tr(-g wᵀ Δ_iᵀ), so G_i reads
+        sum_{p>=i} Γ_p as Ŝ_i is read: ρ = g × y_p, τ = -m_p g."""
+        y = self.first_moments
+        out = np.empty(y.shape[:1] + (2,) + y.shape[1:])
+        np.matmul(self.consts.gravity_skew, y, out=out[:, 0])
+        out[:, 1] = self.consts.minus_mass_gravity
+        return out
 
-def _sums_seen_by_generators(kin: _Kinematics, v, a):
-    """(ρ, τ) of Ŝ_i = sum_{p>=i} T̈_p J_p 0T_pᵀ for every i, (n, 2, 3, N): all Tr(Ŝ_i Δ_iᵀ) needs.
+    def tip_point(self):
+        """0T_tip r_tip, the tip in the base frame, (3, N), m."""
+        consts = self.consts
+        return (consts.tip @ self.T[consts.tip_body].reshape(4, -1)).reshape(3, -1)
 
-    ``v``, ``a``: (N, n); ``a`` may be None (h alone).  Body by body:
+
+def _motion_parts(kin: _Kinematics, v, a):
+    """(ρ, τ) of T̈_p J_p 0T_pᵀ = A_p Jb_p for every body p and motion, (K, n, 2, 3, N).
+
+    ``v``, ``a``: (K, n, N), rad/s, rad/s²; ``a`` may be None (h alone).
     T̈_p = A_p 0T_p with A_p = sum_{j<=p} Δ_j a_j + sum_{j,k<=p} v_j v_k
     Δ_min(j,k) Δ_max(j,k) (eqs. 15, 16); with Ω_p = sum_{j<=p} v_j Δ_j, body p
-    adds a_p Δ_p and the pairs with max(j, k) = p, (Ω_{p-1} + Ω_p) v_p Δ_p.
-    Of Y_p = T̈_p J_p 0T_pᵀ = X 0T_pᵀ = sum_c x_c t_cᵀ (X = T̈_p J_p; x_c, t_c
-    the columns of X and 0T_p): ρ = sum_c t_c × x_c, τ = x_3.
+    adds to A_{p-1} the term a_p Δ_p and the pairs with max(j, k) = p,
+    (Ω_{p-1} + Ω_p) v_p Δ_p: the A_p are prefix sums of these additions.
     """
-    T, u, moment, pseudo = kin.T, kin.u, kin.axis_moment, kin.consts.pseudo
-    n, N = T.shape[0], T.shape[-1]
-    v = np.ascontiguousarray(v.T)
-    a = None if a is None else np.ascontiguousarray(a.T)
-    parts = np.empty((n, 2, 3, N))
-    A = np.zeros((4, 3, N))
-    omega_u = np.zeros((3, N))                        # Ω_{p-1}: its skew block, as a vector
-    T_dd, X, t_x = np.empty((4, 3, N)), np.empty((4, 3, N)), np.empty((4, 3, N))
-    for p in range(n):
-        v_u, v_moment = u[p] * v[p], moment[p] * v[p]  # v_p Δ_p
-        both = 2.0 * omega_u
-        both += v_u                                   # Ω_{p-1} + Ω_p
-        add_generator_product(A, both, v_u, v_moment)
-        omega_u += v_u                                # Ω_p
-        if a is not None:
-            add_generator(A, u[p] * a[p], moment[p] * a[p])
-        times_transform(A, T[p], out=T_dd)           # T̈_p = A_p 0T_p
-        times_constant(T_dd, pseudo[p], out=X)        # T̈_p J_p
-        cross(T[p], X, out=t_x)
-        rho = parts[p, 0]
-        np.add(t_x[0], t_x[1], out=rho)
-        rho += t_x[2]
-        rho += t_x[3]
-        parts[p, 1] = X[3]
-    return suffix_sums(parts)
+    u, moment = kin.screw[:, 0], kin.screw[:, 1]
+    K, n, N = v.shape
+    v_u, v_moment = v[:, :, None] * u, v[:, :, None] * moment     # v_p Δ_p
+    omega = np.cumsum(v_u, axis=1)                                 # Ω_p, its skew block as a vector
+    both = 2.0 * omega
+    both -= v_u                                                    # Ω_{p-1} + Ω_p
+    # Δ1 Δ2 = [[skew(w1) skew(w2), w1 × ℓ2], [0, 0]]; skew(w1) skew(w2) = w2 w1ᵀ - (w1 · w2) 1
+    added = np.empty((K, n, 4, 3, N))
+    np.multiply(both[:, :, :, None], v_u[:, :, None], out=added[:, :, :3])
+    flat = added.reshape(K, n, 12, N)
+    flat[:, :, 0:9:4] -= (both * v_u).sum(axis=2)[:, :, None]   # the diagonal, entries 0, 4, 8
+    cross(both, v_moment, out=added[:, :, 3])
+    if a is not None:
+        a_u = a[:, :, None] * u
+        flat[:, :, :9] += np.matmul(_SKEW, a_u)                    # a_p skew(u_p)
+        added[:, :, 3] += a[:, :, None] * moment                   # a_p ℓ_p
+    A = np.cumsum(added, axis=1)
+    # A_p Jb_p: column b is sum_c A[c] Jb[c, b] (Jb symmetric; A's last row is 0)
+    pseudo = kin.pseudo_inertias
+    P = A[:, :, 0, None] * pseudo[:, :, 0, None]
+    for c in range(1, 4):
+        P += A[:, :, c, None] * pseudo[:, :, c, None]
+    return generator_part(P)
 
 
-def _gravity_rows(kin: _Kinematics):
-    """G_i = -gᵀ Δ_i ŵ_i, ŵ_i = (y_i, μ_i) = sum_{p>=i} m_p 0T_p r_p: (n, N)."""
-    first_moment = suffix_sums(kin.first_moments())   # y_i
-    mass_beyond = suffix_sums(kin.consts.masses.copy())  # μ_i, the mass of bodies i..
-    delta_w = cross(kin.u, first_moment)               # Δ_i ŵ_i = u_i × y_i + ℓ_i μ_i
-    delta_w += kin.axis_moment * mass_beyond[:, None, None]
-    return -dot(kin.consts.gravity[:, None], delta_w)
+def _tau_of(kin: _Kinematics, v, a, force, gravity=True):
+    """tau (K, n, N) of K motions at the chunk whose kinematics is ``kin``; ``a`` None for a = 0.
+
+    Every term is a trace with Δ_i of a sum over the bodies p >= i (eq. 10
+    regrouped): tau_i = Tr((Ŝ_i + Γ̂_i - Φ_i) Δ_iᵀ), Ŝ_i of the motion,
+    Γ̂_i of gravity (:meth:`_Kinematics.gravity_parts`), Φ_i = F̃ p̃ᵀ of the
+    tip force F̃ = (F, 0) at the tip p̃ = (p, 1) for i <= tip body:
+    (J_tipᵀ F)_i = (Δ_i p̃) · F̃ = Tr(F̃ p̃ᵀ Δ_iᵀ), with (ρ, τ) = (p × F, F).
+    ``force``: (K, 3, N), N, or None.
+    """
+    parts = _motion_parts(kin, v, a)
+    if gravity:
+        parts += kin.gravity_parts()
+    if force is not None:
+        load = parts[:, kin.consts.tip_body]
+        load[:, 0] -= cross(kin.tip_point(), force)
+        load[:, 1] -= force
+    return trace_with_generator(suffix_sums(parts, axis=1), kin.screw)
+
+
+def _mass_matrix_of(kin: _Kinematics):
+    """M_ij = Tr(Δ_j Ĵb_k Δ_iᵀ), k = max(i, j), eq. (11) regrouped: (n, n, N).
+
+    For i <= j it is Δ_i's trace of Δ_j Ĵb_j: one (ρ, τ) per column j, read
+    by every row; the lower triangle is the upper one mirrored.
+    """
+    u, moment = kin.screw[:, 0], kin.screw[:, 1]
+    column_parts = generator_part(generator_times(u, moment, suffix_sums(kin.pseudo_inertias)))
+    n = u.shape[0]
+    upper = trace_with_generator(column_parts[None], kin.screw[:, None])   # [i, j] = Tr(Δ_j Ĵb_j Δ_iᵀ)
+    return np.where(np.tri(n, dtype=bool).T[:, :, None], upper, upper.swapaxes(0, 1))
+
+
+_TURN_SIGNS = np.array([1.0, -1.0])[:, None, None]
 
 
 def _tip_columns(kin: _Kinematics):
     """J_tip[:, j] = Δ_j 0T_tip r_tip = u_j × p + ℓ_j (j <= tip body, else 0), (n, 3, N)."""
-    consts = kin.consts
-    point = (consts.tip @ kin.T[consts.tip_body].reshape(4, -1)).reshape(3, -1)  # 0T_tip r_tip
-    columns = cross(kin.u, point)
-    columns += kin.axis_moment
-    columns[consts.tip_body + 1:] = 0.0
+    columns = cross(kin.screw[:, 0], kin.tip_point())
+    columns += kin.screw[:, 1]
+    columns[kin.consts.tip_body + 1:] = 0.0
     return columns
 
 
+def _motions(*arrays):
+    """(K, N, n) motion arrays as (K, n, N) views; None stays None."""
+    return [None if x is None else x.swapaxes(1, 2) for x in arrays]
+
+
+def _fused_chunk(consts, q, v, a, force):
+    """M (N, n, n) and tau (K, N, n) of one chunk from one kinematics."""
+    kin = _Kinematics(consts, q.T)
+    v, a, force = _motions(v, a, force)
+    return _mass_matrix_of(kin).transpose(2, 0, 1), _tau_of(kin, v, a, force).swapaxes(1, 2)
+
+
 def _tau_chunk(consts, q, v, a, force):
-    """Eq. (10) on one chunk, regrouped: Tr(Ŝ_i Δ_iᵀ) + G_i, less J_tipᵀ F when a force is given."""
-    return _tau_of(_Kinematics(consts, q), v, a, force).T
-
-
-def _tau_of(kin: _Kinematics, v, a, force):
-    """tau (n, N) of the chunk whose kinematics is ``kin``; ``a`` None for a = 0."""
-    tau = trace_with_generator(_sums_seen_by_generators(kin, v, a), kin.u, kin.axis_moment)
-    tau += _gravity_rows(kin)
-    if force is not None:
-        tau -= dot(_tip_columns(kin), np.ascontiguousarray(force.T))
-    return tau
+    """Eq. (10) on one chunk: tau (1, N, n) of the motion v, a (1, N, n)."""
+    return _tau_of(_Kinematics(consts, q.T), *_motions(v, a, force)).swapaxes(1, 2)
 
 
 def _mass_matrix_chunk(consts, q):
-    """M_ij = Tr(Δ_j Ĵb_k Δ_iᵀ), k = max(i, j), eq. (11) regrouped: (N, n, n)."""
-    return _mass_matrix_of(_Kinematics(consts, q)).transpose(2, 0, 1)
-
-
-def _mass_matrix_of(kin: _Kinematics, out=None):
-    """M (n, n, N) of the chunk whose kinematics is ``kin``, into ``out`` where given."""
-    composite = suffix_sums(kin.pseudo_inertias())               # Ĵb_k = sum_{p>=k} Jb_p
-    n, N = kin.T.shape[0], kin.T.shape[-1]
-    M = np.empty((n, n, N)) if out is None else out
-    for k in range(n):
-        part = generator_part(generator_times(kin.u[k], kin.axis_moment[k], composite[k]))  # of Δ_k Ĵb_k
-        M[:k + 1, k] = trace_with_generator(part, kin.u[:k + 1], kin.axis_moment[:k + 1])
-        M[k, :k] = M[:k, k]
-    return M
-
-
-def _mass_and_bias_chunk(consts, q, v, force):
-    """M and tau(q, v, 0, F) of one chunk from one kinematics: (N, n, n + 1), M in the first n columns."""
-    kin = _Kinematics(consts, q)
-    n, N = q.shape[1], q.shape[0]
-    both = np.empty((n, n + 1, N))
-    _mass_matrix_of(kin, out=both[:, :n])
-    both[:, n] = _tau_of(kin, v, None, force)
-    return both.transpose(2, 0, 1)
+    """M (N, n, n)."""
+    return _mass_matrix_of(_Kinematics(consts, q.T)).transpose(2, 0, 1)
 
 
 def _velocity_chunk(consts, q, v):
-    """h_i = Tr(Ŝ_i Δ_iᵀ) with the velocity part of A_p only, eqs. (12), (16) regrouped: (N, n)."""
-    kin = _Kinematics(consts, q)
-    return trace_with_generator(_sums_seen_by_generators(kin, v, None), kin.u, kin.axis_moment).T
+    """h_i = Tr(Ŝ_i Δ_iᵀ) with the velocity part of A_p only, eqs. (12), (16) regrouped: (1, N, n)."""
+    return _tau_of(_Kinematics(consts, q.T), *_motions(v), None, None, gravity=False).swapaxes(1, 2)
 
 
 def _gravity_chunk(consts, q):
-    """G_i = -gᵀ Δ_i ŵ_i, eq. (13) regrouped (sign of eq. 8): (N, n)."""
-    return _gravity_rows(_Kinematics(consts, q)).T
+    """G_i = -gᵀ Δ_i ŵ_i = Tr(Γ̂_i Δ_iᵀ), eq. (13) regrouped (sign of eq. 8): (N, n)."""
+    kin = _Kinematics(consts, q.T)
+    return trace_with_generator(suffix_sums(kin.gravity_parts()), kin.screw).T
 
 
 def _tip_jacobian_chunk(consts, q):
     """J_tip, (N, 3, n)."""
-    return _tip_columns(_Kinematics(consts, q)).transpose(2, 1, 0)
+    return _tip_columns(_Kinematics(consts, q.T)).transpose(2, 1, 0)
 
 
 # --------------------------------------------------------------------------
@@ -589,16 +569,30 @@ def literal_terms(chain, q, v):
 # Batch handling and the backend functions
 
 
-def _chunked(function, arrays, out_tail):
-    """Apply ``function`` to (N, ...) chunks of arrays with batch shape B; (B..., *out_tail)."""
-    batch = arrays[0].shape[:-1]
-    flat = [None if x is None else x.reshape((-1,) + x.shape[len(batch):]) for x in arrays]
-    count = flat[0].shape[0]
-    out = np.empty((count,) + out_tail)
+def _chunked(function, q, motions, outputs):
+    """``function`` on chunks of :data:`CHUNK` configurations: the results for q of batch shape B.
+
+    ``q`` (B..., nq); ``motions``: arrays (K, B..., d) or None, K motions at
+    each configuration.  ``function(q (N, nq), *motions (K, N, d))`` returns
+    one array per entry (lead, tail) of ``outputs``, shaped lead + (N,) +
+    tail; they come back shaped lead + B + tail.
+    """
+    batch = q.shape[:-1]
+    flat_q = q.reshape(-1, q.shape[-1])
+    flat_motions = [None if x is None else x.reshape(x.shape[:1] + (-1,) + x.shape[-1:]) for x in motions]
+    count = flat_q.shape[0]
+    results = [np.empty(lead + (count,) + tail) for lead, tail in outputs]
     for start in range(0, count, CHUNK):
         part = slice(start, start + CHUNK)
-        out[part] = function(*(None if x is None else x[part] for x in flat))
-    return out.reshape(batch + out_tail)
+        chunk = function(flat_q[part], *(None if x is None else x[:, part] for x in flat_motions))
+        for out, (lead, _), value in zip(results, outputs, chunk):
+            out[(slice(None),) * len(lead) + (part,)] = value
+    return [out.reshape(lead + batch + tail) for out, (lead, tail) in zip(results, outputs)]
+
+
+def _one_motion(x):
+    """(B..., d) as one motion (1, B..., d); None stays None."""
+    return None if x is None else x[None]
 
 
 def inverse_dynamics(chain, q, v, a, tip_force=None):
@@ -608,47 +602,61 @@ def inverse_dynamics(chain, q, v, a, tip_force=None):
     the tip frame origin; None for no load.
     """
     consts = _constants(chain)
-    return _chunked(lambda *x: _tau_chunk(consts, *x), [q, v, a, tip_force], (chain.nq,))
+    (tau,) = _chunked(lambda *x: (_tau_chunk(consts, *x),), q, [_one_motion(x) for x in (v, a, tip_force)],
+                      [((1,), (chain.nq,))])
+    return tau[0]
 
 
-def mass_matrix_and_bias(chain, q, v, tip_force=None):
-    """M(q) and tau(q, v, 0, F) = h + G - J_tipᵀ F, from one pass of the kinematics per chunk.
+def mass_matrix_and_inverse_dynamics(chain, q, v, a, tip_force=None):
+    """M(q) and the inverse dynamics of K motions at each q, from one kinematics per chunk.
 
-    What forward dynamics needs (``M a = tau - tau(q, v, 0, F)``): the same
-    numbers as :func:`mass_matrix` and :func:`inverse_dynamics` at a = 0.
+    The same numbers as :func:`mass_matrix` and :func:`inverse_dynamics`; what
+    a simulation stage asks for (forward dynamics ``M a = tau - tau(q, v, 0, F)``,
+    a controller's ``tau(q, 0, 0)`` or ``tau(q, v, u)``).
+
+    Parameters
+    ----------
+    q : ndarray, shape (B..., nq)
+        rad.
+    v, a : ndarray, shape (K, B..., nq)
+        rad/s, rad/s²: K motions at each configuration.
+    tip_force : ndarray, shape (K, B..., 3), or None
+        N, world axes, at the tip frame origin; zero rows for motions without a load.
 
     Returns
     -------
     M : ndarray, shape (B..., nq, nq)
         kg·m².
-    bias : ndarray, shape (B..., nq)
+    tau : ndarray, shape (K, B..., nq)
         N·m.
     """
     consts = _constants(chain)
     n = chain.nq
-    both = _chunked(lambda *x: _mass_and_bias_chunk(consts, *x), [q, v, tip_force], (n, n + 1))
-    return both[..., :n], both[..., n]
+    M, tau = _chunked(lambda *x: _fused_chunk(consts, *x), q, [v, a, tip_force],
+                      [((), (n, n)), ((v.shape[0],), (n,))])
+    return M, tau
 
 
 def mass_matrix(chain, q):
     """M(q), eq. (11), shape (B..., nq, nq), kg·m²."""
     consts = _constants(chain)
-    return _chunked(lambda qs: _mass_matrix_chunk(consts, qs), [q], (chain.nq, chain.nq))
+    return _chunked(lambda qs: (_mass_matrix_chunk(consts, qs),), q, [], [((), (chain.nq, chain.nq))])[0]
 
 
 def gravity(chain, q):
     """G(q) = dP_E/dq, eq. (13) with the sign of eq. (8), shape (B..., nq), N·m."""
     consts = _constants(chain)
-    return _chunked(lambda qs: _gravity_chunk(consts, qs), [q], (chain.nq,))
+    return _chunked(lambda qs: (_gravity_chunk(consts, qs),), q, [], [((), (chain.nq,))])[0]
 
 
 def velocity_term(chain, q, v):
     """h(q, v) = C(q, v) v = sum_jk h_ijk v_j v_k, eqs. (12), (16), shape (B..., nq), N·m."""
     consts = _constants(chain)
-    return _chunked(lambda qs, vs: _velocity_chunk(consts, qs, vs), [q, v], (chain.nq,))
+    return _chunked(lambda qs, vs: (_velocity_chunk(consts, qs, vs),), q, [_one_motion(v)],
+                    [((1,), (chain.nq,))])[0][0]
 
 
 def tip_jacobian(chain, q):
     """Linear Jacobian of the tip frame origin in world axes, shape (B..., 3, nq), m/rad."""
     consts = _constants(chain)
-    return _chunked(lambda qs: _tip_jacobian_chunk(consts, qs), [q], (3, chain.nq))
+    return _chunked(lambda qs: (_tip_jacobian_chunk(consts, qs),), q, [], [((), (3, chain.nq))])[0]
