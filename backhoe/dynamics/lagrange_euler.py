@@ -122,7 +122,7 @@ import numpy as np
 TAKES = "chain"
 # States per chunk: numpy's per-call overhead (a few hundred calls per chunk)
 # spread over many states, against the cache.
-CHUNK = 4096
+CHUNK = 1024
 
 
 # --------------------------------------------------------------------------
@@ -232,13 +232,12 @@ def cos_sin(q):
 
 
 def cross(a, b, out=None):
-    """a × b for vectors (..., 3, N) that broadcast."""
-    if out is None:
-        out = np.empty(a.shape if a.shape == b.shape else np.broadcast_shapes(a.shape, b.shape))
-    for k, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):
-        np.multiply(a[..., i, :], b[..., j, :], out=out[..., k, :])
-        out[..., k, :] -= a[..., j, :] * b[..., i, :]
-    return out
+    """a × b for vectors (..., 3, N) that broadcast: (a_1 b_2, a_2 b_0, a_0 b_1) - (a_2 b_1, a_0 b_2, a_1 b_0)."""
+    products = np.take(a, _CROSS_LEFT, axis=-2) * np.take(b, _CROSS_RIGHT, axis=-2)
+    return np.subtract(products[..., :3, :], products[..., 3:, :], out=out)
+
+
+_CROSS_LEFT, _CROSS_RIGHT = np.array([1, 2, 0, 2, 0, 1]), np.array([2, 0, 1, 1, 2, 0])
 
 
 def generator_times(u, moment, X):
@@ -269,16 +268,27 @@ _PART_MINUS = np.array([7, 2, 3])            # P_12, P_20, P_01
 
 def trace_with_generator(part, screw):
     """Tr(P Δᵀ) = u · ρ + ℓ · τ, (..., N), from ``part`` = (ρ, τ) of P and ``screw`` = (u, ℓ), both (..., 2, 3, N)."""
-    product = part * screw
-    return product.reshape(product.shape[:-3] + (6, product.shape[-1])).sum(axis=-2)
+    return np.einsum("...ckn,...ckn->...n", part, screw)
+
+
+def prefix_sums(X, axis=0):
+    """X[k] <- sum_{p <= k} X[p] along ``axis``, in place; returns X.
+
+    A loop of n - 1 additions: numpy's ``cumsum`` over a leading axis runs
+    several times slower than these whole-array additions.
+    """
+    at = (slice(None),) * (axis % X.ndim)
+    for k in range(1, X.shape[axis]):
+        X[at + (k,)] += X[at + (k - 1,)]
+    return X
 
 
 def suffix_sums(X, axis=0):
-    """X[k] <- sum_{p >= k} X[p] along ``axis`` (a new array; the sums are added from the last body)."""
-    backwards = [slice(None)] * X.ndim
-    backwards[axis] = slice(None, None, -1)
-    backwards = tuple(backwards)
-    return np.cumsum(X[backwards], axis=axis)[backwards]
+    """X[k] <- sum_{p >= k} X[p] along ``axis``, in place; returns X."""
+    at = (slice(None),) * (axis % X.ndim)
+    for k in reversed(range(X.shape[axis] - 1)):
+        X[at + (k,)] += X[at + (k + 1,)]
+    return X
 
 
 # skew(x) in column layout, flattened (column b, row r at 3b + r), as a map of x: _SKEW @ x
@@ -333,10 +343,7 @@ class _Kinematics:
         T = self.T
         TJ = np.matmul(self.consts.pseudo, T.reshape(T.shape[:2] + (-1,))).reshape(T.shape)  # J_p symmetric
         out = np.empty(T.shape[:1] + (4, 4) + T.shape[-1:])
-        block = out[:, :3, :3]
-        np.multiply(TJ[:, 0, :, None], T[:, 0, None], out=block)
-        for c in range(1, 4):
-            block += TJ[:, c, :, None] * T[:, c, None]
+        np.einsum("pcin,pcjn->pijn", TJ, T, out=out[:, :3, :3])
         out[:, 3, :3] = out[:, :3, 3] = TJ[:, 3]             # (T J)[:3, 3]: T's last row is e_4
         out[:, 3, 3] = self.consts.masses[:, None]
         return out
@@ -368,26 +375,22 @@ def _motion_parts(kin: _Kinematics, v, a):
     u, moment = kin.screw[:, 0], kin.screw[:, 1]
     K, n, N = v.shape
     v_u, v_moment = v[:, :, None] * u, v[:, :, None] * moment     # v_p Δ_p
-    omega = np.cumsum(v_u, axis=1)                                 # Ω_p, its skew block as a vector
+    omega = prefix_sums(v_u.copy(), axis=1)   # Ω_p, its skew block as a vector
     both = 2.0 * omega
     both -= v_u                                                    # Ω_{p-1} + Ω_p
     # Δ1 Δ2 = [[skew(w1) skew(w2), w1 × ℓ2], [0, 0]]; skew(w1) skew(w2) = w2 w1ᵀ - (w1 · w2) 1
     added = np.empty((K, n, 4, 3, N))
     np.multiply(both[:, :, :, None], v_u[:, :, None], out=added[:, :, :3])
     flat = added.reshape(K, n, 12, N)
-    flat[:, :, 0:9:4] -= (both * v_u).sum(axis=2)[:, :, None]   # the diagonal, entries 0, 4, 8
+    flat[:, :, 0:9:4] -= np.einsum("kpin,kpin->kpn", both, v_u)[:, :, None]   # the diagonal, entries 0, 4, 8
     cross(both, v_moment, out=added[:, :, 3])
     if a is not None:
         a_u = a[:, :, None] * u
         flat[:, :, :9] += np.matmul(_SKEW, a_u)                    # a_p skew(u_p)
         added[:, :, 3] += a[:, :, None] * moment                   # a_p ℓ_p
-    A = np.cumsum(added, axis=1)
+    A = prefix_sums(added, axis=1)
     # A_p Jb_p: column b is sum_c A[c] Jb[c, b] (Jb symmetric; A's last row is 0)
-    pseudo = kin.pseudo_inertias
-    P = A[:, :, 0, None] * pseudo[:, :, 0, None]
-    for c in range(1, 4):
-        P += A[:, :, c, None] * pseudo[:, :, c, None]
-    return generator_part(P)
+    return generator_part(np.einsum("kpcrn,pbcn->kpbrn", A, kin.pseudo_inertias))
 
 
 def _tau_of(kin: _Kinematics, v, a, force, gravity=True):
@@ -417,9 +420,9 @@ def _mass_matrix_of(kin: _Kinematics):
     by every row; the lower triangle is the upper one mirrored.
     """
     u, moment = kin.screw[:, 0], kin.screw[:, 1]
-    column_parts = generator_part(generator_times(u, moment, suffix_sums(kin.pseudo_inertias)))
+    column_parts = generator_part(generator_times(u, moment, suffix_sums(kin.pseudo_inertias.copy())))
     n = u.shape[0]
-    upper = trace_with_generator(column_parts[None], kin.screw[:, None])   # [i, j] = Tr(Δ_j Ĵb_j Δ_iᵀ)
+    upper = np.einsum("ickn,jckn->ijn", kin.screw, column_parts)   # [i, j] = Tr(Δ_j Ĵb_j Δ_iᵀ)
     return np.where(np.tri(n, dtype=bool).T[:, :, None], upper, upper.swapaxes(0, 1))
 
 
