@@ -198,12 +198,22 @@ class _AlignedChain:
         self.tip = frames[chain.tip_body + 1].T @ np.asarray(chain.tip_origin, dtype=float)[:, 3]
         self.gravity = np.asarray(chain.gravity, dtype=float)
         # the same, as the evaluation uses them
-        self.origins_t = np.ascontiguousarray(self.origins.transpose(0, 2, 1))   # for origin_p's BLAS product
-        self.first_origin = self.origins[0][:3].T[:, :, None].copy()            # 0T_0 before Rz, (4, 3, 1)
-        self.mass_com = np.ascontiguousarray(self.pseudo[:, None, :, 3])        # m_p r_p, (n, 1, 4)
-        self.gravity_skew = skew(self.gravity)
+        n = len(chain.joints)
+        columns = self.origins.transpose(0, 2, 1)                    # column layout: [p, b] is column b
+        self.local_map = np.zeros((n, 4, 4, 3))                      # origin_p Rz(q) = local_map @ (cos, sin, 1)
+        self.local_map[:, 0, :, 0], self.local_map[:, 0, :, 1] = columns[:, 0], columns[:, 1]    # c x + s y
+        self.local_map[:, 1, :, 0], self.local_map[:, 1, :, 1] = columns[:, 1], -columns[:, 0]   # c y - s x
+        self.local_map[:, 2:, :, 2] = columns[:, 2:]
+        self.local_map = self.local_map.reshape(n, 16, 3)
+        self.prefix = np.tri(n)                                      # [k, p] = 1 for p <= k
+        self.suffix = np.ascontiguousarray(self.prefix.T)
+        self.both_sides = 2.0 * np.tri(n, k=-1) + np.eye(n)          # Ω_{p-1} + Ω_p from the v_p u_p
+        self.upper = self.suffix.astype(bool)[:, :, None]            # i <= j
+        first_moment = np.zeros((n, 3, 12))                          # y_p = m_p 0T_p r_p of 0T_p's 12 entries
+        for c in range(4):
+            first_moment[:, :, 3 * c:3 * c + 3] = self.pseudo[:, c, 3, None, None] * np.eye(3)
+        self.gravity_map = skew(self.gravity) @ first_moment         # g × y_p
         self.minus_mass_gravity = -self.masses[:, None, None] * self.gravity[:, None]  # (n, 3, 1)
-
 
 @functools.lru_cache(maxsize=8)
 def _constants(chain) -> _AlignedChain:
@@ -219,8 +229,10 @@ def _constants(chain) -> _AlignedChain:
 # motion (K) and the body (n), in that order.
 
 
-def cos_sin(q):
+def cos_sin(q, out=None):
     """cos q and sin q, from t = tan(q/2): cos = (1 - t²)/(1 + t²), sin = 2t/(1 + t²).
+
+    ``out``: a pair of arrays the shape of q to write them into, or None.
 
     numpy evaluates ``tan`` with SIMD code and ``sin``, ``cos`` one element at
     a time (about 1.5 against 5-15 ns per angle here); the result is within
@@ -228,7 +240,11 @@ def cos_sin(q):
     """
     t = np.tan(0.5 * q)
     u = 2.0 / (1.0 + t * t)
-    return u - 1.0, t * u
+    if out is None:
+        return u - 1.0, t * u
+    np.subtract(u, 1.0, out=out[0])
+    np.multiply(t, u, out=out[1])
+    return out
 
 
 def cross(a, b, out=None):
@@ -240,30 +256,29 @@ def cross(a, b, out=None):
 _CROSS_LEFT, _CROSS_RIGHT = np.array([1, 2, 0, 2, 0, 1]), np.array([2, 0, 1, 1, 2, 0])
 
 
-def generator_times(u, moment, X):
-    """Δ X for Δ = [[skew(u), ℓ], [0, 0]] and X (..., 4, 4, N): column b is u × X[b, :3] + ℓ X[b, 3]."""
-    out = cross(u[..., None, :, :], X[..., :, :3, :])
-    out += moment[..., None, :, :] * X[..., :, 3, None, :]
-    return out
-
-
 def generator_part(P):
     """The six numbers (ρ, τ) of P (..., 4, 3, N) that Tr(P Δᵀ) sees, (..., 2, 3, N).
 
     For Δ = [[skew(u), ℓ], [0, 0]], Tr(P Δᵀ) = sum_ab P_ab Δ_ab = u · ρ + ℓ · τ
     with ρ = (P_21 - P_12, P_02 - P_20, P_10 - P_01) (P's 3x3 block less its
-    transpose, as a vector) and τ = P[:3, 3].  The six are read as two flat
-    index lists of P's 12 entries (column b, row r at 3b + r).
+    transpose, as a vector) and τ = P[:3, 3]: a constant ±1 map of P's 12
+    entries (:data:`_PART`), one BLAS product.
     """
     flat = P.reshape(P.shape[:-3] + (12, P.shape[-1]))
-    part = np.take(flat, _PART_PLUS, axis=-2)
-    part[..., :3, :] -= np.take(flat, _PART_MINUS, axis=-2)
-    return part.reshape(P.shape[:-3] + (2, 3, P.shape[-1]))
+    return np.matmul(_PART, flat).reshape(P.shape[:-3] + (2, 3, P.shape[-1]))
 
 
-# P_21, P_02, P_10, then the last column P_03, P_13, P_23 (3b + r for entry (r, b))
-_PART_PLUS = np.array([5, 6, 1, 9, 10, 11])
-_PART_MINUS = np.array([7, 2, 3])            # P_12, P_20, P_01
+def _entry(r, b):
+    """Index of entry (row r, column b) of a 4x4 matrix in column layout, its last row dropped: 3b + r."""
+    return 3 * b + r
+
+
+# (ρ, τ) of P: P_21 - P_12, P_02 - P_20, P_10 - P_01, then the last column P_03, P_13, P_23
+_PART = np.zeros((6, 12))
+for _k in range(3):
+    _i, _j = (_k + 1) % 3, (_k + 2) % 3
+    _PART[_k, _entry(_j, _i)], _PART[_k, _entry(_i, _j)] = 1.0, -1.0
+    _PART[3 + _k, _entry(_k, 3)] = 1.0
 
 
 def trace_with_generator(part, screw):
@@ -271,31 +286,33 @@ def trace_with_generator(part, screw):
     return np.einsum("...ckn,...ckn->...n", part, screw)
 
 
-def prefix_sums(X, axis=0):
-    """X[k] <- sum_{p <= k} X[p] along ``axis``, in place; returns X.
+def over_bodies(matrix, X, axis):
+    """sum_p matrix[k, p] X[p] along the body ``axis`` (0 or 1) of X: one BLAS product, a new array.
 
-    A loop of n - 1 additions: numpy's ``cumsum`` over a leading axis runs
-    several times slower than these whole-array additions.
+    With the chain's lower triangle of ones (:attr:`_AlignedChain.prefix`) these
+    are the prefix sums sum_{p <= k} X[p], with its transpose the suffix sums.
     """
-    at = (slice(None),) * (axis % X.ndim)
-    for k in range(1, X.shape[axis]):
-        X[at + (k,)] += X[at + (k - 1,)]
-    return X
+    return np.matmul(matrix, X.reshape(X.shape[:axis + 1] + (-1,))).reshape(X.shape)
 
 
-def suffix_sums(X, axis=0):
-    """X[k] <- sum_{p >= k} X[p] along ``axis``, in place; returns X."""
-    at = (slice(None),) * (axis % X.ndim)
-    for k in reversed(range(X.shape[axis] - 1)):
-        X[at + (k,)] += X[at + (k + 1,)]
-    return X
+# Δ = [[skew(u), ℓ], [0, 0]] in column layout (12 entries) as a map of (u, ℓ): _GENERATOR @ (u, ℓ)
+_GENERATOR = np.zeros((12, 6))
+for _k in range(3):
+    _i, _j = (_k + 1) % 3, (_k + 2) % 3
+    _GENERATOR[_entry(_j, _i), _k], _GENERATOR[_entry(_i, _j), _k] = 1.0, -1.0   # skew(u)_ji = u_k
+    _GENERATOR[_entry(_k, 3), 3 + _k] = 1.0
 
-
-# skew(x) in column layout, flattened (column b, row r at 3b + r), as a map of x: _SKEW @ x
-_SKEW = np.zeros((9, 3))
-for _b, _r, _k, _sign in ((0, 1, 2, 1.0), (0, 2, 1, -1.0), (1, 0, 2, -1.0),
-                          (1, 2, 0, 1.0), (2, 0, 1, 1.0), (2, 1, 0, -1.0)):
-    _SKEW[3 * _b + _r, _k] = _sign
+# Δ1 Δ2 = [[skew(w1) skew(w2), w1 × ℓ2], [0, 0]], skew(w1) skew(w2) = w2 w1ᵀ - (w1 · w2) 1, as a map
+# of the products w1_i (w2, ℓ2)_m (at 6i + m): _GENERATOR_PRODUCT @ (w1 ⊗ (w2, ℓ2))
+_GENERATOR_PRODUCT = np.zeros((12, 18))
+for _r in range(3):
+    for _b in range(3):
+        _GENERATOR_PRODUCT[_entry(_r, _b), 6 * _b + _r] += 1.0
+    for _i in range(3):
+        _GENERATOR_PRODUCT[_entry(_r, _r), 6 * _i + _i] -= 1.0
+    _i, _j = (_r + 1) % 3, (_r + 2) % 3
+    _GENERATOR_PRODUCT[_entry(_r, 3), 6 * _i + 3 + _j] += 1.0
+    _GENERATOR_PRODUCT[_entry(_r, 3), 6 * _j + 3 + _i] -= 1.0
 
 
 # --------------------------------------------------------------------------
@@ -313,29 +330,20 @@ class _Kinematics:
 
     def __init__(self, consts: _AlignedChain, q):
         n, N = q.shape
-        c, s = cos_sin(q)
-        turn = s[:, None, None] * _TURN_SIGNS               # (n, 2, 1, N): (s, -s)
+        cos_sin_one = np.ones((n, 3, N))                      # (cos q_p, sin q_p, 1)
+        cos_sin(q, out=(cos_sin_one[:, 0], cos_sin_one[:, 1]))
+        # origin_p Rz(q_p) for every body at once, linear in (cos, sin, 1): Rz mixes columns x and y only
+        local = np.matmul(consts.local_map, cos_sin_one).reshape(n, 4, 4, N)
+        # 0T_p = 0T_{p-1} (origin_p Rz(q_p)): column b is sum_c 0T_{p-1}[c] local[c, b]
         T = np.empty((n, 4, 3, N))
-        T[0] = consts.first_origin
-        for p in range(n):
-            if p:  # 0T_{p-1} origin_p: one BLAS product
-                np.matmul(consts.origins_t[p], T[p - 1].reshape(4, -1), out=T[p].reshape(4, -1))
-            # ... Rz(q_p) mixes columns x and y only: (x, y) <- c (x, y) + s (y, -x)
-            xy = T[p, :2]
-            turned = xy[::-1] * turn[p]
-            xy *= c[p]
-            xy += turned
+        T[0] = local[0, :, :3]
+        for p in range(1, n):
+            np.einsum("crn,bcn->brn", T[p - 1], local[p], out=T[p])
         self.consts = consts
         self.T = T
         self.screw = np.empty((n, 2, 3, N))
         self.screw[:, 0] = T[:, 2]
         cross(T[:, 3], T[:, 2], out=self.screw[:, 1])
-
-    @functools.cached_property
-    def first_moments(self):
-        """y_p = m_p 0T_p r_p (n, 3, N), kg·m: the last column of Jb_p, without forming Jb_p."""
-        T = self.T
-        return np.matmul(self.consts.mass_com, T.reshape(T.shape[:2] + (-1,))).reshape(T.shape[:1] + T.shape[2:])
 
     @functools.cached_property
     def pseudo_inertias(self):
@@ -350,10 +358,10 @@ class _Kinematics:
 
     def gravity_parts(self):
         """(ρ, τ) of Γ_p = -g (m_p 0T_p r_p)ᵀ, (n, 2, 3, N): -gᵀ Δ_i w = Tr(-g wᵀ Δ_iᵀ), so G_i reads
-        sum_{p>=i} Γ_p as Ŝ_i is read: ρ = g × y_p, τ = -m_p g."""
-        y = self.first_moments
-        out = np.empty(y.shape[:1] + (2,) + y.shape[1:])
-        np.matmul(self.consts.gravity_skew, y, out=out[:, 0])
+        sum_{p>=i} Γ_p as Ŝ_i is read: ρ = g × y_p, τ = -m_p g, y_p = m_p 0T_p r_p linear in 0T_p."""
+        T = self.T
+        out = np.empty(T.shape[:1] + (2, 3) + T.shape[-1:])
+        np.matmul(self.consts.gravity_map, T.reshape(T.shape[0], 12, -1), out=out[:, 0])
         out[:, 1] = self.consts.minus_mass_gravity
         return out
 
@@ -372,23 +380,17 @@ def _motion_parts(kin: _Kinematics, v, a):
     adds to A_{p-1} the term a_p Δ_p and the pairs with max(j, k) = p,
     (Ω_{p-1} + Ω_p) v_p Δ_p: the A_p are prefix sums of these additions.
     """
-    u, moment = kin.screw[:, 0], kin.screw[:, 1]
     K, n, N = v.shape
-    v_u, v_moment = v[:, :, None] * u, v[:, :, None] * moment     # v_p Δ_p
-    omega = prefix_sums(v_u.copy(), axis=1)   # Ω_p, its skew block as a vector
-    both = 2.0 * omega
-    both -= v_u                                                    # Ω_{p-1} + Ω_p
-    # Δ1 Δ2 = [[skew(w1) skew(w2), w1 × ℓ2], [0, 0]]; skew(w1) skew(w2) = w2 w1ᵀ - (w1 · w2) 1
-    added = np.empty((K, n, 4, 3, N))
-    np.multiply(both[:, :, :, None], v_u[:, :, None], out=added[:, :, :3])
-    flat = added.reshape(K, n, 12, N)
-    flat[:, :, 0:9:4] -= np.einsum("kpin,kpin->kpn", both, v_u)[:, :, None]   # the diagonal, entries 0, 4, 8
-    cross(both, v_moment, out=added[:, :, 3])
+    consts = kin.consts
+    v_screw = v[:, :, None, None] * kin.screw                    # v_p Δ_p, (K, n, 2, 3, N)
+    both = over_bodies(consts.both_sides, v_screw[:, :, 0], axis=1)   # Ω_{p-1} + Ω_p, its skew block as a vector
+    # (Ω_{p-1} + Ω_p) v_p Δ_p from the products w1 ⊗ (w2, ℓ2); then a_p Δ_p.  (Two BLAS products: no
+    # entry of either sums more than two nonzero terms, so the result does not depend on BLAS's order.)
+    products = both[:, :, :, None] * v_screw.reshape(K, n, 1, 6, N)
+    added = np.matmul(_GENERATOR_PRODUCT, products.reshape(K, n, 18, N))
     if a is not None:
-        a_u = a[:, :, None] * u
-        flat[:, :, :9] += np.matmul(_SKEW, a_u)                    # a_p skew(u_p)
-        added[:, :, 3] += a[:, :, None] * moment                   # a_p ℓ_p
-    A = prefix_sums(added, axis=1)
+        added += np.matmul(_GENERATOR, (a[:, :, None, None] * kin.screw).reshape(K, n, 6, N))
+    A = over_bodies(consts.prefix, added, axis=1).reshape(K, n, 4, 3, N)
     # A_p Jb_p: column b is sum_c A[c] Jb[c, b] (Jb symmetric; A's last row is 0)
     return generator_part(np.einsum("kpcrn,pbcn->kpbrn", A, kin.pseudo_inertias))
 
@@ -410,7 +412,7 @@ def _tau_of(kin: _Kinematics, v, a, force, gravity=True):
         load = parts[:, kin.consts.tip_body]
         load[:, 0] -= cross(kin.tip_point(), force)
         load[:, 1] -= force
-    return trace_with_generator(suffix_sums(parts, axis=1), kin.screw)
+    return trace_with_generator(over_bodies(kin.consts.suffix, parts, axis=1), kin.screw)
 
 
 def _mass_matrix_of(kin: _Kinematics):
@@ -419,14 +421,12 @@ def _mass_matrix_of(kin: _Kinematics):
     For i <= j it is Δ_i's trace of Δ_j Ĵb_j: one (ρ, τ) per column j, read
     by every row; the lower triangle is the upper one mirrored.
     """
-    u, moment = kin.screw[:, 0], kin.screw[:, 1]
-    column_parts = generator_part(generator_times(u, moment, suffix_sums(kin.pseudo_inertias.copy())))
-    n = u.shape[0]
+    n, N = kin.T.shape[0], kin.T.shape[-1]
+    composite = over_bodies(kin.consts.suffix, kin.pseudo_inertias, axis=0)   # Ĵb_k = sum_{p>=k} Jb_p
+    deltas = np.matmul(_GENERATOR, kin.screw.reshape(n, 6, N)).reshape(n, 4, 3, N)
+    column_parts = generator_part(np.einsum("pcrn,pbcn->pbrn", deltas, composite))   # of Δ_j Ĵb_j
     upper = np.einsum("ickn,jckn->ijn", kin.screw, column_parts)   # [i, j] = Tr(Δ_j Ĵb_j Δ_iᵀ)
-    return np.where(np.tri(n, dtype=bool).T[:, :, None], upper, upper.swapaxes(0, 1))
-
-
-_TURN_SIGNS = np.array([1.0, -1.0])[:, None, None]
+    return np.where(kin.consts.upper, upper, upper.swapaxes(0, 1))
 
 
 def _tip_columns(kin: _Kinematics):
@@ -467,7 +467,7 @@ def _velocity_chunk(consts, q, v):
 def _gravity_chunk(consts, q):
     """G_i = -gᵀ Δ_i ŵ_i = Tr(Γ̂_i Δ_iᵀ), eq. (13) regrouped (sign of eq. 8): (N, n)."""
     kin = _Kinematics(consts, q.T)
-    return trace_with_generator(suffix_sums(kin.gravity_parts()), kin.screw).T
+    return trace_with_generator(over_bodies(kin.consts.suffix, kin.gravity_parts(), axis=0), kin.screw).T
 
 
 def _tip_jacobian_chunk(consts, q):
