@@ -185,6 +185,64 @@ def test_public_api_single_state_and_broadcast_force():
 
 
 # --------------------------------------------------------------------------
+# M and the inverse dynamics of K motions from one kinematics
+
+
+def _motions(nq, batch, K, seed):
+    """q (B..., nq); v, a (K, B..., nq); forces (K, B..., 3)."""
+    count = int(np.prod(batch, dtype=int))
+    q, _, _ = random_states(nq, count, seed)
+    _, v, a = random_states(nq, K * count, seed + 1)
+    force = random_forces(K * count, seed + 2)
+    return (q.reshape(batch + (nq,)), v.reshape((K,) + batch + (nq,)), a.reshape((K,) + batch + (nq,)),
+            force.reshape((K,) + batch + (3,)))
+
+
+@pytest.mark.parametrize("batch", [(), (5,), (2, 3)])
+@pytest.mark.parametrize("K", [1, 2, 3])
+@pytest.mark.parametrize("loaded", [False, True])
+def test_fused_equals_mass_matrix_and_inverse_dynamics(any_model, batch, K, loaded):
+    chain = any_model.chain
+    q, v, a, force = _motions(chain.nq, batch, K, seed=40)
+    force = force if loaded else None
+    M, tau = le.mass_matrix_and_inverse_dynamics(chain, q, v, a, force)
+    assert M.shape == batch + (chain.nq, chain.nq) and tau.shape == (K,) + batch + (chain.nq,)
+    assert rel_diff(M, le.mass_matrix(chain, q)) < 1e-15
+    for k in range(K):
+        alone = le.inverse_dynamics(chain, q, v[k], a[k], None if force is None else force[k])
+        assert rel_diff(tau[k], alone) < 1e-15, k
+
+
+def test_fused_zero_force_rows_are_no_load_and_motions_are_independent():
+    """The PD controller's gravity tau(q, 0, 0) beside the plant's bias tau(q, v, 0, F)."""
+    chain = load_named("patel2014").chain
+    q, v, a, force = _motions(chain.nq, (6,), 2, seed=43)
+    v[0], a[0], force[0] = 0.0, 0.0, 0.0
+    a[1] = 0.0
+    _, tau = le.mass_matrix_and_inverse_dynamics(chain, q, v, a, force)
+    assert rel_diff(tau[0], le.gravity(chain, q)) < 1e-13
+    assert rel_diff(tau[0], le.inverse_dynamics(chain, q, v[0], a[0], None)) < 1e-15
+    assert rel_diff(tau[1], le.inverse_dynamics(chain, q, v[1], a[1], force[1])) < 1e-15
+
+
+def test_fused_chunking_does_not_change_results(monkeypatch):
+    chain = load_named("patel2014").chain
+    q, v, a, force = _motions(chain.nq, (11,), 2, seed=46)
+    whole = le.mass_matrix_and_inverse_dynamics(chain, q, v, a, force)
+    monkeypatch.setattr(le, "CHUNK", 4)  # 11 configurations: chunks of 4, 4, 3
+    chunked = le.mass_matrix_and_inverse_dynamics(chain, q, v, a, force)
+    for x, y in zip(chunked, whole):
+        np.testing.assert_array_equal(x, y)
+
+
+def test_fused_empty_batch():
+    chain = load_named("patel2014").chain
+    q, v = np.zeros((0, chain.nq)), np.zeros((2, 0, chain.nq))
+    M, tau = le.mass_matrix_and_inverse_dynamics(chain, q, v, v, None)
+    assert M.shape == (0, chain.nq, chain.nq) and tau.shape == (2, 0, chain.nq)
+
+
+# --------------------------------------------------------------------------
 # Independent of Pinocchio: statics by hand
 
 

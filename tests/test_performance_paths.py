@@ -104,6 +104,21 @@ def test_chunk_size_does_not_change_results(monkeypatch, name, method, chunk):
         assert rel_diff(value, whole[key]) < 1e-14, key
 
 
+@pytest.mark.parametrize("chunk", [1, 3, 7])
+@pytest.mark.parametrize("name", ["patel2014", "ur5", "skewed_chain"])
+def test_lagrange_euler_fused_chunk_size_does_not_change_results(monkeypatch, name, chunk):
+    """M and K = 2 motions from one kinematics per chunk, chunks that do not divide the batch."""
+    chain = load_named(name).chain
+    q, v, a = random_states(chain.nq, 17, seed=30)
+    _, v2, a2 = random_states(chain.nq, 17, seed=31)
+    v, a = np.stack([v, v2]), np.stack([a, a2])
+    force = np.stack([random_forces(17, seed=32), np.zeros((17, 3))])
+    whole = le.mass_matrix_and_inverse_dynamics(chain, q, v, a, force)
+    monkeypatch.setattr(le, "CHUNK", chunk)
+    for x, y in zip(le.mass_matrix_and_inverse_dynamics(chain, q, v, a, force), whole):
+        assert rel_diff(x, y) < 1e-14
+
+
 # --------------------------------------------------------------------------
 # Building blocks
 
