@@ -98,15 +98,37 @@ How it is evaluated
   pseudo-inertias J_p are expressed in these frames once per chain.
 * A trace with a generator, Tr(P Δᵀ), reads six numbers of P: its 3x3 block
   less the transpose (as a vector ρ) and its last column τ
-  (:func:`generator_part`); so of A_p Jb_p = T̈_p J_p 0T_pᵀ only those six are
-  formed, body by body, and summed into Ŝ_i.
-* A batch of 4x4 matrices is an array (4, r, N): its four columns, each r
-  rows of N states (r = 3 when the last row is (0, 0, 0, 1) or 0, which is
-  not stored).  Products with a constant matrix (origin transforms, J_p, the
-  tip point) are one BLAS product (:func:`times_constant`); A_p 0T_p is a sum
-  of outer products of columns (:func:`times_transform`); products with Δ_j
-  use its two 3-vectors.
+  (:func:`generator_part`); so of A_p Jb_p = T̈_p J_p 0T_pᵀ and Δ_j Ĵb_j only
+  those six are kept, and the sums over bodies are sums of these six.
+  Gravity and the load are traces with Δ_i as well: -gᵀ Δ_i ŵ_i =
+  Tr(-g ŵ_iᵀ Δ_iᵀ) and (J_tipᵀ F)_i = Tr(F̃ p̃ᵀ Δ_iᵀ) (F̃ = (F, 0), p̃ = (p, 1)
+  the tip point), so tau_i is one trace of the sum of the three
+  (:func:`_tau_of`).
+* Every body is evaluated at once: the body is a leading axis of every
+  array, and only 0T_p = 0T_{p-1} (origin_p Rz(q_p)) runs body by body (one
+  product per body; the local transforms, linear in (cos q_p, sin q_p, 1),
+  are one BLAS product for all bodies).  The sums over bodies k <= p
+  (Ω_p, A_p) and p >= k (Ĵb_k, Ŝ_i, ŵ_i) are products with a triangle of ones
+  (:func:`over_bodies`).  M is the n x n table of traces of Δ_i against the
+  six numbers of Δ_j Ĵb_j, its upper triangle (i <= j, where max(i, j) = j)
+  mirrored.
+* A batch of 4x4 matrices is an array (..., 4, r, N): its four columns, each
+  r rows of N states (r = 3 when the last row is (0, 0, 0, 1) or 0, which is
+  not stored), after a motion axis K and the body axis.  Products of two
+  varying matrices are ``einsum`` contractions; maps that are linear in the
+  numbers of an array with constant coefficients (Δ from (u, ℓ), Δ1 Δ2 from
+  the products of their vectors, the six numbers of a trace, m_p 0T_p r_p,
+  J_p) are one BLAS product.  BLAS may round a product of one column and of
+  many differently, by an ulp; with 16 or more terms it may also add them in
+  another order for another number of columns, so no map here sums more than
+  two nonzero terms of that length (:func:`_motion_parts`) and the results do
+  not depend on the chunk size.
+* K motions at each configuration (:func:`mass_matrix_and_inverse_dynamics`)
+  share one kinematics and one Jb_p per chunk: the motion axis K broadcasts
+  against the kinematics, at no cost in numpy calls.
 * ``cos q`` and ``sin q`` come from ``tan(q/2)`` (:func:`cos_sin`).
+* At one state the cost is the number of numpy calls (about 0.5-1 µs each):
+  none of them runs per body except the transform product.
 
 Batch shape B is flattened to N states, processed in chunks of
 :data:`CHUNK`.  This module imports numpy only; it reads the chain's joints,
@@ -120,8 +142,8 @@ import functools
 import numpy as np
 
 TAKES = "chain"
-# States per chunk: numpy's per-call overhead (a few hundred calls per chunk)
-# spread over many states, against the cache.
+# States per chunk: numpy's per-call overhead (about a hundred calls per chunk)
+# spread over many states, against the cache (every array holds all bodies).
 CHUNK = 1024
 
 
@@ -578,15 +600,17 @@ def _chunked(function, q, motions, outputs):
     ``q`` (B..., nq); ``motions``: arrays (K, B..., d) or None, K motions at
     each configuration.  ``function(q (N, nq), *motions (K, N, d))`` returns
     one array per entry (lead, tail) of ``outputs``, shaped lead + (N,) +
-    tail; they come back shaped lead + B + tail.
+    tail; they come back shaped lead + B + tail.  A chunk holds CHUNK // K configurations, CHUNK
+    motion states.
     """
     batch = q.shape[:-1]
     flat_q = q.reshape(-1, q.shape[-1])
     flat_motions = [None if x is None else x.reshape(x.shape[:1] + (-1,) + x.shape[-1:]) for x in motions]
     count = flat_q.shape[0]
+    step = max(1, CHUNK // max([1] + [x.shape[0] for x in flat_motions if x is not None]))
     results = [np.empty(lead + (count,) + tail) for lead, tail in outputs]
-    for start in range(0, count, CHUNK):
-        part = slice(start, start + CHUNK)
+    for start in range(0, count, step):
+        part = slice(start, start + step)
         chunk = function(flat_q[part], *(None if x is None else x[:, part] for x in flat_motions))
         for out, (lead, _), value in zip(results, outputs, chunk):
             out[(slice(None),) * len(lead) + (part,)] = value
