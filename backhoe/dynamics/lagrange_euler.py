@@ -600,17 +600,15 @@ def _chunked(function, q, motions, outputs):
     ``q`` (B..., nq); ``motions``: arrays (K, B..., d) or None, K motions at
     each configuration.  ``function(q (N, nq), *motions (K, N, d))`` returns
     one array per entry (lead, tail) of ``outputs``, shaped lead + (N,) +
-    tail; they come back shaped lead + B + tail.  A chunk holds CHUNK // K configurations, CHUNK
-    motion states.
+    tail; they come back shaped lead + B + tail.
     """
     batch = q.shape[:-1]
     flat_q = q.reshape(-1, q.shape[-1])
     flat_motions = [None if x is None else x.reshape(x.shape[:1] + (-1,) + x.shape[-1:]) for x in motions]
     count = flat_q.shape[0]
-    step = max(1, CHUNK // max([1] + [x.shape[0] for x in flat_motions if x is not None]))
     results = [np.empty(lead + (count,) + tail) for lead, tail in outputs]
-    for start in range(0, count, step):
-        part = slice(start, start + step)
+    for start in range(0, count, CHUNK):
+        part = slice(start, start + CHUNK)
         chunk = function(flat_q[part], *(None if x is None else x[:, part] for x in flat_motions))
         for out, (lead, _), value in zip(results, outputs, chunk):
             out[(slice(None),) * len(lead) + (part,)] = value
