@@ -373,7 +373,7 @@ class _Kinematics:
         T = self.T
         TJ = np.matmul(self.consts.pseudo, T.reshape(T.shape[:2] + (-1,))).reshape(T.shape)  # J_p symmetric
         out = np.empty(T.shape[:1] + (4, 4) + T.shape[-1:])
-        np.einsum("pcin,pcjn->pijn", TJ, T, out=out[:, :3, :3])
+        out[:, :3, :3] = np.einsum("pcin,pcjn->pijn", TJ, T)   # (einsum into a strided view is slower)
         out[:, 3, :3] = out[:, :3, 3] = TJ[:, 3]             # (T J)[:3, 3]: T's last row is e_4
         out[:, 3, 3] = self.consts.masses[:, None]
         return out
