@@ -9,7 +9,10 @@ less per system in large batches and more for a few systems (measured on
 about 250, 2.5x for one).  :func:`solve` takes the cheaper one for the batch
 size.  A matrix that is not positive definite (a pivot <= 0) is left to
 ``numpy.linalg.solve``, so that both paths give the same answer or the
-same error.
+same error.  Small batches call the LAPACK gufunc behind
+``numpy.linalg.solve`` directly (its Python checks cost 4 µs per call, five
+times the solve of one 4x4 system); a result that is not finite is computed
+again by ``numpy.linalg.solve``, which raises for a singular M.
 """
 
 from __future__ import annotations
@@ -21,6 +24,12 @@ import numpy as np
 CHOLESKY_FROM = 256  # systems per call from which the batched Cholesky is the cheaper
 
 
+try:  # the gufunc behind numpy.linalg.solve: the same LAPACK call without ~4 µs of Python checks per call
+    from numpy.linalg._umath_linalg import solve1 as _lapack_solve
+except ImportError:  # a numpy without it: the public function alone
+    _lapack_solve = None
+
+
 def solve(mass, rhs) -> np.ndarray:
     """x with M x = b; M (..., n, n), b (..., n) -> (..., n).  Raises numpy.linalg.LinAlgError if M is singular."""
     count = math.prod(rhs.shape[:-1])
@@ -28,6 +37,10 @@ def solve(mass, rhs) -> np.ndarray:
         x = _cholesky_solve(mass.reshape(count, *mass.shape[-2:]), rhs.reshape(count, rhs.shape[-1]))
         if x is not None:
             return x.reshape(rhs.shape)
+    elif _lapack_solve is not None:
+        x = _lapack_solve(mass, rhs)  # a singular M gives NaN here (numpy's wrapper turns that into the error)
+        if math.isfinite(x.sum()):
+            return x
     return np.linalg.solve(mass, rhs[..., None])[..., 0]
 
 

@@ -42,10 +42,11 @@ def test_indefinite_matrix_goes_to_numpy_with_the_same_answer():
     np.testing.assert_allclose(linear.solve(mass, rhs), np.linalg.solve(mass, rhs[..., None])[..., 0], rtol=1e-12)
 
 
-def test_singular_matrix_raises_like_numpy():
-    mass = np.tile(np.diag([1.0, 0.0, 1.0]), (400, 1, 1))
-    with pytest.raises(np.linalg.LinAlgError):
-        linear.solve(mass, np.ones((400, 3)))
+@pytest.mark.parametrize("count", [1, 5, 400])
+def test_singular_matrix_raises_like_numpy(count):
+    mass = np.tile(np.diag([1.0, 0.0, 1.0]), (count, 1, 1))
+    with pytest.raises(np.linalg.LinAlgError), np.errstate(invalid="ignore", divide="ignore"):
+        linear.solve(mass, np.ones((count, 3)))
 
 
 @pytest.mark.parametrize("n", [1, 4])
