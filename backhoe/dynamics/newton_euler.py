@@ -141,15 +141,31 @@ TAKES = "chain"
 # states, small enough for the bodies' rows to stay in cache.
 CHUNK = 4096
 
-# Rows of a body's stack (one row per scalar, N states along the row).
-F_ROWS = slice(0, 3)         # F_i, the tip force in {i} (carried up to the tip body)
-W_ROWS = slice(3, 6)         # w_i
-DW_ROWS = slice(6, 9)        # dw_i
-DV_ROWS = slice(9, 12)       # dv_i (gravity folded in)
-PRODUCT_ROWS = slice(12, 18)  # (wx², wy², wz², wx wy, wy wz, wz wx), the velocity products of w_i
-CHILD_ROWS = slice(18, 24)   # Rz(q_{i+1}) (f_{i+1}, n_{i+1}), the child's load before R0 and p
-STACK_ROWS = 24
+# Rows of a body's stack (one row per scalar, N states along the row).  The vectors carried outward,
+# (F, w, dw, dv), are stored by component: one block of four rows (one per vector) for x, one for y,
+# one for z.  The x and y blocks are adjacent, so that Rz(q) turns all four vectors in one
+# operation on one block, and R0ᵀ acts on the component axis of a (component, vector) view.  A
+# fourth block, in front, holds the child joint's (0, qd, qdd, 0) as if it were a component: then
+# R0ᵀ (F, w, dw) + z (0, qd, qdd) is one (3, 4) product.
+RATE_ROWS = slice(0, 4)       # (0, qd, qdd, 0) of the child joint (joint i + 1 in body i's stack)
+X_ROWS = slice(4, 8)          # (Fx, wx, dwx, dvx)
+Y_ROWS = slice(8, 12)         # (Fy, wy, dwy, dvy)
+Z_ROWS = slice(12, 16)        # (Fz, wz, dwz, dvz)
+PRODUCT_ROWS = slice(16, 22)  # (wx², wy², wz², wx wy, wy wz, wz wx), the velocity products of w
+CHILD_ROWS = slice(22, 28)    # Rz(q_{i+1}) (f_{i+1}, n_{i+1}) as (fx, nx, fy, ny, fz, nz), before R0 and p
+STACK_ROWS = 28
+F, W, DW, DV = range(4)       # a vector's row within a component block
+LOAD_ORDER = [0, 3, 1, 4, 2, 5]  # (fx, nx, fy, ny, fz, nz) from (fx, fy, fz, nx, ny, nz)
 
+
+def vector_rows(k):
+    """Stack rows of the (x, y, z) components of vector k (F, W, DW or DV)."""
+    return [X_ROWS.start + k, Y_ROWS.start + k, Z_ROWS.start + k]
+
+
+def load_rows(start):
+    """Rows of (fx, fy, fz, nx, ny, nz) in a load stored as (fx, nx, fy, ny, fz, nz) from row ``start``."""
+    return [start + r for r in np.argsort(LOAD_ORDER)]
 
 # --------------------------------------------------------------------------
 # Small helpers
@@ -203,18 +219,20 @@ def aligning_rotation(axis):
     return np.column_stack([x, np.cross(z, x), z])
 
 
-def _turn(pairs, cos, signed_sin, swapped=None, scratch=None):
+
+
+def _turn(pairs, swapped, cos, signed_sin, scratch):
     """Turn (x, y) pairs about z in place: (x, y) <- cos (x, y) + signed_sin (y, x).
 
-    ``pairs`` holds x and y components along one axis, ``swapped`` is the same
-    view with x and y exchanged (default ``pairs[::-1]``: x, y along axis 0);
-    ``cos`` and ``signed_sin`` broadcast against them.  With ``signed_sin`` =
-    (sin q, -sin q) along the pair axis this is Rz(q)ᵀ, with (-sin q, sin q) Rz(q).
+    ``pairs`` holds x and y components along its first axis, ``swapped`` is the
+    same view with x and y exchanged (``pairs[::-1]``); ``cos`` and
+    ``signed_sin`` broadcast against them.  With ``signed_sin`` = (sin q, -sin q)
+    along the pair axis this is Rz(q)ᵀ, with (-sin q, sin q) Rz(q).
     ``scratch``, of the shape of ``pairs``, takes the one intermediate result.
     """
-    swapped = np.multiply(pairs[::-1] if swapped is None else swapped, signed_sin, out=scratch)
-    pairs *= cos
-    pairs += swapped
+    np.multiply(swapped, signed_sin, out=scratch)
+    np.multiply(pairs, cos, out=pairs)
+    np.add(pairs, scratch, out=pairs)
 
 
 # --------------------------------------------------------------------------
@@ -223,31 +241,32 @@ def _turn(pairs, cos, signed_sin, swapped=None, scratch=None):
 
 @dataclass(frozen=True)
 class _JointMaps:
-    """The constant linear maps of joint i and body i (module docstring), in aligned frames."""
+    """The constant linear maps of joint i and body i (module docstring), in aligned frames, on stack rows."""
 
-    R0T: np.ndarray         # (3, 3) R0ᵀ, {i-1} -> {i} at q = 0; None when the identity
-    outward_dv: np.ndarray  # (3, 12) on (dw, dv, products) of body i-1: R0ᵀ (dv + dw × p + w × (w × p))
-    inward: np.ndarray      # (6, 12 [+ 6]) on (dw, dv, products [, child]): (f_i, n_i) without the tip force
-    inward_tip: np.ndarray  # (6, 18 [+ 6]) on (F, w, dw, dv, products [, child]): with it (tip body only)
-    to_parent: np.ndarray   # (6, 6): (f, n) -> (R0 f, R0 n + p × R0 f), a load in {i} into {i-1}
-    composite_step: np.ndarray  # (10, 10): composite of bodies i.. (turned by Rz(q_i)) -> that of bodies i-1.. in {i-1}
+    R0T: np.ndarray         # (3, 3) R0ᵀ, {i-1} -> {i} at q = 0; None when the identity (then exactly 1 below)
+    outward_frame: np.ndarray  # (3, 4) [z | R0ᵀ] on (rate, x, y, z) components of the parent's (F, w, dw)
+    outward_dv: np.ndarray  # (3, 18) on the parent's rows 4..21: R0ᵀ (dv + dw × p + w × (w × p))
+    inward: np.ndarray      # (6, 24), (6, 18) for the last body, on rows 4..: (f_i, n_i) in load order
+    to_parent: np.ndarray   # (6, 6) on loads in load order: (f, n) -> (R0 f, R0 n + p × R0 f)
+    composite_step: np.ndarray  # (16, 10): composite of bodies i.. (turned by Rz(q_i)) -> that of bodies
+    #                             i-1.. in {i-1} (10 rows), and the load of a unit acceleration of joint i-1
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _RecursionMaps:
     """What the recursions need of a chain: one :class:`_JointMaps` per joint."""
 
     joints: tuple
-    tip_body: int
-    last_composite: np.ndarray  # (10,) the last body's composite inertia (encode_composite), 1 appended
-    unit_load: np.ndarray       # (6, 10): composite -> the load (f, n) a unit acceleration of its joint needs
+    last_column: np.ndarray     # (16,) the last body's composite (encode_composite, 1 appended) and unit load
+    workspaces: dict            # {(kind, N): workspace} not in use, see _take
+
+
 
 
 # The composite inertia of a group of bodies about the origin of a frame, as 9
 # numbers: its first moment of mass σ = sum m c and its inertia I about the
 # origin, arranged so that under Rz(q) . Rz(q)ᵀ rows 0-2 and 3-5 are x, y pairs
 # turning by (q, q, 2q): (σx, σy), (Ixz, Iyz), ((Ixx - Iyy)/2, Ixy); the rest stays.
-
 
 def encode_composite(first_moment, inertia):
     """(σx, Ixz, (Ixx - Iyy)/2, σy, Iyz, Ixy, σz, (Ixx + Iyy)/2, Izz), shape (9,)."""
@@ -272,6 +291,13 @@ def _moved(first_moment, inertia, R0, p):
     return first_moment, moved - shift + 2.0 * (p @ first_moment) * np.eye(3)
 
 
+def _on_rows(matrix, rows, first, width):
+    """``matrix``'s columns placed at stack rows ``rows``, as a (m, width) map on rows first..first+width."""
+    out = np.zeros((matrix.shape[0], width))
+    out[:, np.asarray(rows) - first] = matrix
+    return out
+
+
 def _build_constants(chain: Chain) -> _RecursionMaps:
     n = chain.nq
     aligned = [aligning_rotation(joint.axis) for joint in chain.joints]
@@ -279,7 +305,8 @@ def _build_constants(chain: Chain) -> _RecursionMaps:
     for i, (joint, body) in enumerate(zip(chain.joints, chain.bodies)):
         A_parent = aligned[i - 1] if i > 0 else np.eye(3)
         origin = np.asarray(joint.origin, dtype=float)
-        R0s.append(A_parent.T @ origin[:3, :3] @ aligned[i])
+        R0 = A_parent.T @ origin[:3, :3] @ aligned[i]
+        R0s.append(np.eye(3) if np.allclose(R0, np.eye(3), rtol=0.0, atol=1e-15) else R0)
         ps.append(A_parent.T @ origin[:3, 3])
         mass = float(body.mass)
         com = aligned[i].T @ np.asarray(body.com, dtype=float)
@@ -290,6 +317,10 @@ def _build_constants(chain: Chain) -> _RecursionMaps:
     r_tip = aligned[chain.tip_body].T @ np.asarray(chain.tip_origin, dtype=float)[:3, 3]
 
     own = [encode_composite(m * c, I_O) for m, c, I_O in zip(masses, coms, inertias_origin)]
+    unit_load = np.zeros((6, 10))  # f = z × σ = (-σy, σx, 0), n = I z = (Ixz, Iyz, Izz), load order
+    unit_load[0, 3], unit_load[2, 0] = -1.0, 1.0
+    unit_load[1, 1], unit_load[3, 4], unit_load[5, 8] = 1.0, 1.0, 1.0
+    motion_rows = vector_rows(DW) + vector_rows(DV) + list(range(PRODUCT_ROWS.start, PRODUCT_ROWS.stop))
     joints = []
     for i in range(n):
         R0, p, m, c, I_O = R0s[i], ps[i], masses[i], coms[i], inertias_origin[i]
@@ -297,8 +328,13 @@ def _build_constants(chain: Chain) -> _RecursionMaps:
         body = np.vstack([
             np.hstack([-m * skew(c), m * np.eye(3), m * quadratic_map(lambda w: np.cross(w, np.cross(w, c)))]),
             np.hstack([I_O, m * skew(c), quadratic_map(lambda w: np.cross(w, I_O @ w))])])
-        tip = np.vstack([-np.eye(3), -skew(r_tip)])                # the soil pushes: (-F, -r_tip × F)
-        child = [] if i + 1 == n else [_to_parent_of(R0s[i + 1], ps[i + 1])]
+        width = PRODUCT_ROWS.stop - X_ROWS.start if i + 1 == n else STACK_ROWS - X_ROWS.start
+        inward = _on_rows(body, motion_rows, X_ROWS.start, width)
+        if i == chain.tip_body:                                    # the soil pushes: (-F, -r_tip × F)
+            inward += _on_rows(np.vstack([-np.eye(3), -skew(r_tip)]), vector_rows(F), X_ROWS.start, width)
+        if i + 1 < n:                                              # the child's load, moved into {i}
+            inward += _on_rows(_to_parent_of(R0s[i + 1], ps[i + 1]), load_rows(CHILD_ROWS.start),
+                               X_ROWS.start, width)
         composite_step = np.zeros((10, 10))                       # last column: the parent's own terms
         composite_step[:9, :9] = np.column_stack([encode_composite(*_moved(*decode_composite(e), R0, p))
                                                   for e in np.eye(9)])
@@ -307,15 +343,16 @@ def _build_constants(chain: Chain) -> _RecursionMaps:
             composite_step[:9, 9] = own[i - 1] + encode_composite(
                 mass_beyond * p, mass_beyond * ((p @ p) * np.eye(3) - np.outer(p, p)))
         composite_step[9, 9] = 1.0
-        joints.append(_JointMaps(R0T=None if np.allclose(R0, np.eye(3), rtol=0.0, atol=1e-15) else R0.T,
-                                 outward_dv=outward_dv, inward=np.hstack([body] + child),
-                                 inward_tip=np.hstack([tip, np.zeros((6, 3)), body] + child),
-                                 to_parent=_to_parent_of(R0, p), composite_step=composite_step))
-    unit_load = np.zeros((6, 10))  # f = z × σ = (-σy, σx, 0), n = I z = (Ixz, Iyz, Izz)
-    unit_load[0, 3], unit_load[1, 0] = -1.0, 1.0
-    unit_load[3, 1], unit_load[4, 4], unit_load[5, 8] = 1.0, 1.0, 1.0
-    return _RecursionMaps(joints=tuple(joints), tip_body=chain.tip_body,
-                          last_composite=np.append(own[-1], 1.0), unit_load=unit_load)
+        in_load_order = np.ix_(LOAD_ORDER, LOAD_ORDER)
+        joints.append(_JointMaps(R0T=None if np.array_equal(R0, np.eye(3)) else R0.T,
+                                 outward_frame=np.column_stack([[0.0, 0.0, 1.0], R0.T]),
+                                 outward_dv=_on_rows(outward_dv, motion_rows, X_ROWS.start, 18),
+                                 inward=inward[LOAD_ORDER],
+                                 to_parent=_to_parent_of(R0, p)[in_load_order],
+                                 composite_step=np.vstack([composite_step, unit_load @ composite_step])))
+    last = np.append(own[-1], 1.0)
+    return _RecursionMaps(joints=tuple(joints), last_column=np.concatenate([last, unit_load @ last]),
+                          workspaces={})
 
 
 def _to_parent_of(R0, p):
@@ -330,142 +367,247 @@ def _constants(chain: Chain) -> _RecursionMaps:
 
 
 # --------------------------------------------------------------------------
+# Workspaces: the arrays one chunk of N states works in, and every view of them the recursions read
+# and write, made once per chain, thread and N, and reused call after call (fresh arrays of a few
+# hundred kB per chunk would cost page faults; fresh views would cost as much as the arithmetic on
+# one state).
+
+
+def _take(maps: _RecursionMaps, kind, N: int):
+    """A ``kind`` (:class:`_TorqueWork` or :class:`_MassWork`) for N states of this chain, for one call.
+
+    It is taken out of the chain's cache while in use (a call in another thread makes its own) and
+    handed back with :func:`_hand_back`.
+    """
+    work = maps.workspaces.pop((kind, N), None)
+    return kind(len(maps.joints), N) if work is None else work
+
+
+def _hand_back(maps: _RecursionMaps, work):
+    if len(maps.workspaces) < 8:                          # a few sizes at a time: the chunk and the rest
+        maps.workspaces[(type(work), work.N)] = work
+
+
+def _merged(view, shape):
+    """``view`` reshaped to ``shape`` without a copy (the recursions write through it)."""
+    merged = view.reshape(shape)
+    assert np.shares_memory(merged, view)
+    return merged
+
+
+SIGNS = np.array([[1.0], [-1.0]])
+
+
+class _Views(tuple):
+    """Views, in the order of the subclass's annotated names: the loops unpack them, the cheapest access."""
+
+    @classmethod
+    def named(cls, **views):
+        assert views.keys() == cls.__annotations__.keys()
+        return cls(views[name] for name in cls.__annotations__)
+
+
+class _TorqueWork:
+    """What :func:`_rnea` works in for N states: every body's stack and the per-joint views into them."""
+
+    def __init__(self, nq: int, N: int):
+        self.N = N
+        stacks = self.stacks = np.zeros((nq + 1, STACK_ROWS, N))   # the base, then body by body
+        self.turns = np.empty((3, nq, N))                           # cos q, sin q, -sin q
+        self.signed_rates = np.empty((nq, 2, N))                    # (qd, -qd)
+        parents = stacks[:nq]                                       # joint i's rates go in its parent's stack
+        self.rates = (parents[:, RATE_ROWS.start + W], parents[:, RATE_ROWS.start + DW])
+        self.base_force = stacks[0, X_ROWS.start + F:Z_ROWS.stop:4]  # F in world axes (w = dw = 0 at the base)
+        self.base_dv = stacks[0, X_ROWS.start + DV:Z_ROWS.stop:4]   # -g
+        self.torques = parents[:, CHILD_ROWS.stop - 1]              # n_z of each joint's load (Rz keeps it)
+        self.scratch = np.empty((2, 4, N))
+        self.cross = np.empty((2, N))
+        cos, sin_back, sin_forward = self.turns[0], self.turns[1:3, :, None], self.turns[2:0:-1, :, None]
+        self.outward = tuple(_OutwardViews.of(stacks[i], stacks[i + 1], cos[i], sin_back[:, i],
+                                              self.signed_rates[i]) for i in range(nq))
+        self.inward = tuple(_InwardViews.of(stacks[i], stacks[i + 1], cos[i], sin_forward[:, i], last=i + 1 == nq)
+                            for i in range(nq))
+
+
+class _OutwardViews(_Views):
+    """Views of joint i's outward step, from its parent's stack to body i's."""
+
+    frame_in: np.ndarray      # (4, 3N) the parent's (F, w, dw) by component (rate, x, y, z)
+    frame_out: np.ndarray     # (3, 3N) body i's, by component (x, y, z)
+    dv_in: np.ndarray         # (18, N) the parent's rows 4..21
+    dv_out: np.ndarray        # (3, N) body i's dv
+    pairs: np.ndarray         # (2, 4, N) the x and y blocks of body i's (F, w, dw, dv)
+    swapped: np.ndarray       # the same, y block first
+    cos: np.ndarray           # (N,) cos q_i
+    sin_back: np.ndarray      # (2, 1, N) (sin q_i, -sin q_i): Rz(q_i)ᵀ
+    w_yx: np.ndarray          # (2, N) (wy, wx) of body i
+    signed_rates: np.ndarray  # (2, N) (qd_i, -qd_i)
+    dw_xy: np.ndarray         # (2, N) (dwx, dwy) of body i
+    products: tuple           # three (factor, factor, out): (w, w, squares), (wx wy, wy wz), wz wx
+
+    @classmethod
+    def of(cls, parent, body, cos, sin_back, signed_rates):
+        N = body.shape[-1]
+        pairs = body[X_ROWS.start:Y_ROWS.stop].reshape(2, 4, N)
+        w, ww = body[X_ROWS.start + W:Z_ROWS.stop:4], body[PRODUCT_ROWS]
+        return cls.named(frame_in=_merged(parent[:Z_ROWS.stop].reshape(4, 4, N)[:, :DV], (4, 3 * N)),
+                   frame_out=_merged(body[X_ROWS.start:Z_ROWS.stop].reshape(3, 4, N)[:, :DV], (3, 3 * N)),
+                   dv_in=parent[X_ROWS.start:PRODUCT_ROWS.stop], dv_out=body[X_ROWS.start + DV:Z_ROWS.stop:4],
+                   pairs=pairs, swapped=pairs[::-1], cos=cos, sin_back=sin_back,
+                   w_yx=body[Y_ROWS.start + W:X_ROWS.start:-4], signed_rates=signed_rates,
+                   dw_xy=body[X_ROWS.start + DW:Z_ROWS.start:4],
+                   products=((w, w, ww[:3]), (w[:2], w[1:], ww[3:5]), (w[2], w[0], ww[5])))
+
+
+class _InwardViews(_Views):
+    """Views of body i's inward step, from its stack into its parent's."""
+
+    rows: np.ndarray          # body i's rows 4.. that its map reads
+    load: np.ndarray          # (6, N) the parent's CHILD_ROWS: (f_i, n_i), then turned by Rz(q_i)
+    pairs: np.ndarray         # (2, 2, N) the x and y rows of f_i and n_i
+    swapped: np.ndarray
+    cos: np.ndarray           # (N,) cos q_i
+    sin_forward: np.ndarray   # (2, 1, N) (-sin q_i, sin q_i): Rz(q_i)
+    scratch: np.ndarray       # (2, 2, N)
+
+    @classmethod
+    def of(cls, parent, body, cos, sin_forward, last):
+        N = body.shape[-1]
+        pairs = parent[CHILD_ROWS.start:CHILD_ROWS.start + 4].reshape(2, 2, N)
+        return cls.named(rows=body[X_ROWS.start:PRODUCT_ROWS.stop if last else CHILD_ROWS.stop],
+                   load=parent[CHILD_ROWS], pairs=pairs, swapped=pairs[::-1], cos=cos, sin_forward=sin_forward,
+                   scratch=np.empty((2, 2, N)))
+
+
+class _MassWork:
+    """What :func:`_crba` works in for N states.
+
+    ``frames[j]`` (16, nq, N) is frame {j}'s: column j holds the composite of bodies j.. (rows 0-9,
+    with its row of ones) and the load a unit acceleration of joint j needs (rows 10-15, load
+    order); column i > j the load of joint i carried into {j}.  Row 15 of frame j is then row j
+    of M (from column j on).
+    """
+
+    def __init__(self, nq: int, N: int):
+        self.N = N
+        self.angles = np.empty((nq, 3, N))                # (q, q, 2q): the composite's pairs turn by these
+        self.cos = np.empty((nq, 3, N))
+        self.sin = np.empty((2, nq, 3, N))                # (-sin, sin): Rz(q)
+        frames = self.frames = np.zeros((nq, 16, nq, N))
+        self.start = frames[nq - 1, :, nq - 1]            # the last body's composite and unit load (constant)
+        self.upper = frames[:, 15]                        # (nq, nq, N): M_ji for i >= j
+        self.steps = tuple(_MassViews.of(frames[k - 1], frames[k], k, self.cos[k], self.sin[:, k])
+                           for k in reversed(range(1, nq)))
+
+
+class _MassViews(_Views):
+    """Views of the step from frame {k} into frame {j = k - 1} of :func:`_crba`."""
+
+    composite_pairs: np.ndarray   # (2, 3, N) the composite's x, y rows in frame k
+    composite_swapped: np.ndarray
+    pair_cos: np.ndarray          # (3, N) cos (q, q, 2q)
+    pair_sin: np.ndarray          # (2, 3, N) (-sin, sin) of (q, q, 2q)
+    composite_scratch: np.ndarray
+    composite: np.ndarray         # (10, N) the composite in frame k
+    column: np.ndarray            # (16, N) frame j's column j: the composite and the unit load of joint j
+    load_pairs: np.ndarray        # (2, 2, nq - k, N) the x, y rows of the loads of joints k.. in frame k
+    load_swapped: np.ndarray
+    cos: np.ndarray               # (N,) cos q_k
+    sin: np.ndarray               # (2, 1, 1, N) (-sin q_k, sin q_k)
+    load_scratch: np.ndarray
+    carried: np.ndarray           # (6, (nq - k) N) the loads of joints k.. in frame k
+    carried_out: np.ndarray       # the same in frame j
+
+    @classmethod
+    def of(cls, frame_j, frame_k, k, pair_cos, pair_sin):
+        nq, N = frame_k.shape[1:]
+        composite_pairs = frame_k[:6, k].reshape(2, 3, N)
+        load_pairs = frame_k[10:14, k:].reshape(2, 2, nq - k, N)
+        return cls.named(composite_pairs=composite_pairs, composite_swapped=composite_pairs[::-1],
+                   pair_cos=pair_cos, pair_sin=pair_sin, composite_scratch=np.empty((2, 3, N)),
+                   composite=frame_k[:10, k], column=frame_j[:, k - 1],
+                   load_pairs=load_pairs, load_swapped=load_pairs[::-1], cos=pair_cos[0],
+                   sin=pair_sin[:, 0, None, None], load_scratch=np.empty((2, 2, nq - k, N)),
+                   carried=_merged(frame_k[10:, k:], (6, (nq - k) * N)),
+                   carried_out=_merged(frame_j[10:, k:], (6, (nq - k) * N)))
+
+
+# --------------------------------------------------------------------------
 # The recursions on one chunk (states along the last axis)
 
 
-def _joint_turns(q, turns=None):
-    """cos q, sin q, -sin q of every joint, shape (3, nq, N), from q (nq, N) (into ``turns``)."""
-    turns = np.empty((3,) + q.shape) if turns is None else turns
+def _joint_turns(q, turns):
+    """cos q, sin q, -sin q of every joint into ``turns`` (3, nq, N), from q (nq, N)."""
     cos_sin(q, out=turns)
     np.negative(turns[1], out=turns[2])
     return turns
 
 
-class _Workspace:
-    """The arrays one chunk of N states works in, allocated once and reused chunk after chunk.
+def _rnea(maps: _RecursionMaps, q, qd, qdd, g, F, work: _TorqueWork, tau):
+    """Write tau (nq, N) for one chunk: q, qd, qdd (nq, N); g (3,) gravity; F (3, N) world, or None (zero).
 
-    (Fresh arrays of a few hundred kB per chunk would cost page faults.)
+    ``work`` is a :class:`_TorqueWork` for N states; ``tau`` (nq, N) may have any strides.
     """
-
-    def __init__(self, nq: int, N: int):
-        self.N = N
-        self.stacks = np.empty((nq, STACK_ROWS, N))       # every body's rows
-        self.turns = np.empty((3, nq, N))                 # cos q, sin q, -sin q
-        self.rates = np.empty((3, nq, N))                 # qd, qdd, -qd
-        self.scratch = np.empty((4, 2, N))                # one intermediate of a turn
-        self.base_load = np.empty((6, N))                 # (f_0, n_0)
-
-
-def _first_body(joint: _JointMaps, g, F, cos, sin_back, qd, qdd, stack, scratch):
-    """Body 0's rows: the outward step from the base, where w = dw = 0 and dv = -g (no terms in w, dw)."""
-    N = stack.shape[-1]
-    stack[W_ROWS.start:DV_ROWS.start] = 0.0               # w = z qd, dw = z qdd
-    stack[5], stack[8] = qd, qdd
-    minus_g = -np.asarray(g, dtype=float)
-    stack[DV_ROWS] = (minus_g if joint.R0T is None else joint.R0T @ minus_g)[:, None]  # R0ᵀ (-g)
-    stack[PRODUCT_ROWS] = 0.0                             # ww = (0, 0, qd², 0, 0, 0)
-    np.multiply(qd, qd, out=stack[14])
+    _joint_turns(q, work.turns)
+    np.copyto(work.rates[0], qd)
+    np.copyto(work.rates[1], qdd)
+    np.multiply(qd[:, None], SIGNS, out=work.signed_rates)
     if F is None:
-        turned = stack[DV_ROWS.start:DV_ROWS.stop - 1].reshape(1, 2, N)  # (x, y) of dv
+        work.base_force[...] = 0.0
     else:
-        if joint.R0T is None:
-            stack[F_ROWS] = F
-        else:
-            np.matmul(joint.R0T, F, out=stack[F_ROWS])
-        turned = stack[:DV_ROWS.stop].reshape(4, 3, N)[::3, :2]  # (x, y) of F and dv
-    _turn(turned, cos, sin_back, turned[:, ::-1], scratch[:len(turned)])  # Rz(q)ᵀ
+        np.copyto(work.base_force, F)
+    np.negative(g[:, None], out=work.base_dv)
+    scratch, cross = work.scratch, work.cross
 
-
-def _rnea(maps: _RecursionMaps, q, qd, qdd, g, F, work: _Workspace, tau):
-    """Write tau (nq, N) for one chunk: q, qd, qdd (nq, N); g (3,) gravity; F (3, N) world, or None.
-
-    ``work`` is a :class:`_Workspace` for N states; ``tau`` (nq, N) may have any strides.
-    """
-    joints, tip_body = maps.joints, maps.tip_body
-    nq, N = q.shape
-    stacks, scratch = work.stacks, work.scratch
-    turns = _joint_turns(q, work.turns)
-    cos, sin_back, sin_forward = turns[0], turns[1:3], turns[2:0:-1]  # (sin, -sin), (-sin, sin)
-    rates = work.rates                                    # qd, qdd, -qd
-    rates[0], rates[1] = qd, qdd
-    np.negative(rates[0], out=rates[2])
-
-    # Outward: body 0 from the base (w = dw = 0, dv = -g, the tip force F), then body by body.
-    _first_body(joints[0], g, F, cos[0], sin_back[:, 0], rates[0, 0], rates[1, 0], stacks[0], scratch)
-    prev = stacks[0]
-    for i in range(1, nq):
-        joint, stack = joints[i], stacks[i]
-        first = F_ROWS.start if F is not None and i <= tip_body else W_ROWS.start
-        if joint.R0T is None:                             # R0ᵀ = 1: F, w, dw as they are
-            stack[first:DV_ROWS.start] = prev[first:DV_ROWS.start]
-        else:                                             # R0ᵀ on each of F, w, dw
-            np.matmul(joint.R0T, prev[first:DV_ROWS.start].reshape(-1, 3, N),
-                      out=stack[first:DV_ROWS.start].reshape(-1, 3, N))
-        np.matmul(joint.outward_dv, prev[DW_ROWS.start:PRODUCT_ROWS.stop], out=stack[DV_ROWS])
-        vectors = stack[first:DV_ROWS.stop].reshape(-1, 3, N)[:, :2]  # (x, y) of F, w, dw, dv
-        _turn(vectors, cos[i], sin_back[:, i], vectors[:, ::-1], scratch[:len(vectors)])  # Rz(q)ᵀ on each
-        stack[5:9:3] += rates[:2, i]                      # w_z += qd, dw_z += qdd
-        stack[6:8] += stack[4:2:-1] * rates[0:3:2, i]     # dw += (R_iᵀ w_{i-1}) × z qd = qd (wy, -wx, 0)
-        w = stack[W_ROWS]
-        np.multiply(w, w, out=stack[12:15])               # the velocity products of w
-        np.multiply(w[:2], w[1:], out=stack[15:17])
-        np.multiply(w[2], w[0], out=stack[17])
-        prev = stack
+    # Outward, body 0 from the base (w = dw = 0, dv = -g, the tip force F) like every other.
+    for joint, (frame_in, frame_out, dv_in, dv_out, pairs, swapped, cos, sin_back, w_yx, signed_rates, dw_xy,
+                products) in zip(maps.joints, work.outward):
+        np.matmul(joint.outward_frame, frame_in, out=frame_out)  # R0ᵀ (F, w, dw) + z (0, qd, qdd)
+        np.matmul(joint.outward_dv, dv_in, out=dv_out)          # R0ᵀ (dv + dw × p + w × (w × p))
+        _turn(pairs, swapped, cos, sin_back, scratch)           # Rz(q)ᵀ on all four
+        np.multiply(w_yx, signed_rates, out=cross)              # + (R_iᵀ w_{i-1}) × z qd = qd (wy, -wx, 0)
+        np.add(dw_xy, cross, out=dw_xy)
+        for first, second, out in products:                     # the velocity products of w
+            np.multiply(first, second, out=out)
 
     # Inward: (f_i, n_i) = one product of the constant map with body i's rows, written into the
-    # parent's rows, then turned by Rz(q_i) there (R0_i and p_i are in the parent's map).
-    base_load = work.base_load
-    for i in reversed(range(nq)):
-        load = stacks[i - 1, CHILD_ROWS] if i > 0 else base_load
-        stop = PRODUCT_ROWS.stop if i + 1 == nq else CHILD_ROWS.stop
-        if F is not None and i == tip_body:
-            np.matmul(joints[i].inward_tip, stacks[i, :stop], out=load)
-        else:
-            np.matmul(joints[i].inward, stacks[i, DW_ROWS.start:stop], out=load)
-        if i > 0:
-            pairs = load.reshape(2, 3, N)[:, :2]          # (x, y) of f and n
-            _turn(pairs, cos[i], sin_forward[:, i], pairs[:, ::-1], scratch[:2])  # Rz(q_i)
-    tau[0] = base_load[5]                                 # tau_i = z_i · n_i (Rz(q_i) keeps n_z)
-    tau[1:] = stacks[:nq - 1, CHILD_ROWS.stop - 1]
+    # parent's rows, then turned by Rz(q_i) there (R0_i and p_i are in the parent's map).  Joint 0's
+    # load is not turned: its z component, tau_0, is all that is read of it.
+    for joint, (rows, load, pairs, swapped, cos, sin_forward, turn_scratch) in zip(maps.joints[:0:-1],
+                                                                                  work.inward[:0:-1]):
+        np.matmul(joint.inward, rows, out=load)
+        _turn(pairs, swapped, cos, sin_forward, turn_scratch)
+    rows, load = work.inward[0][:2]
+    np.matmul(maps.joints[0].inward, rows, out=load)
+    np.copyto(tau, work.torques)                              # tau_i = z_i · n_i
     return tau
 
 
-def _crba(maps: _RecursionMaps, q):
-    """M (nq, nq, N) for one chunk by composite rigid bodies: q (nq, N)."""
-    joints = maps.joints
-    nq, N = q.shape
-    turns = _joint_turns(q)
-    cos, sin = turns[0], turns[1]
-    # the composite's (x, y) pairs turn by (q, q, 2q)
-    pair_cos = np.empty((nq, 3, N))
-    pair_sin = np.empty((nq, 2, 3, N))                    # (-sin, sin) of (q, q, 2q): Rz(q)
-    pair_cos[:, 0], pair_cos[:, 1] = cos, cos
-    np.multiply(cos, cos, out=pair_cos[:, 2])
-    pair_cos[:, 2] -= sin * sin                           # cos 2q
-    pair_sin[:, 1, 0], pair_sin[:, 1, 1] = sin, sin
-    np.multiply(sin, cos, out=pair_sin[:, 1, 2])
-    pair_sin[:, 1, 2] *= 2.0                              # sin 2q
-    np.negative(pair_sin[:, 1], out=pair_sin[:, 0])
-    sin_forward = turns[2:0:-1]                           # (-sin, sin): Rz(q)
+DOUBLED = np.array([[1.0], [1.0], [2.0]])
 
-    M = np.empty((nq, nq, N))
-    # unit_loads[i]: the load (f, n) a unit acceleration of joint i needs, carried to {j}
-    unit_loads = np.empty((nq, 6, N))
-    composite = np.empty((10, N))                         # bodies j.. in {j}, and a row of ones
-    composite[:] = maps.last_composite[:, None]
-    for j in reversed(range(nq)):
-        if j + 1 < nq:
-            k = j + 1
-            _turn(composite[:6].reshape(2, 3, N), pair_cos[k], pair_sin[k])  # bodies k.. by Rz(q_k)
-            composite = joints[k].composite_step @ composite              # ... moved into {j}, plus body j
-            carried = unit_loads[k:]                                      # the loads of joints k.. into {j}
-            pairs = carried.reshape(nq - k, 2, 3, N)[:, :, :2]   # (x, y) of f and n
-            _turn(pairs, cos[k], sin_forward[:, k], swapped=pairs[:, :, ::-1])
-            np.matmul(joints[k].to_parent, carried, out=carried)
-        np.matmul(maps.unit_load, composite, out=unit_loads[j])
-        M[j, j:] = unit_loads[j:, 5]                      # z_j · n
-        M[j + 1:, j] = unit_loads[j + 1:, 5]
+
+def _crba(maps: _RecursionMaps, q, work: _MassWork, M):
+    """Write M (nq, nq, N), any strides, for one chunk by composite rigid bodies: q (nq, N)."""
+    np.multiply(q[:, None], DOUBLED, out=work.angles)
+    cos_sin(work.angles, out=(work.cos, work.sin[1]))
+    np.negative(work.sin[1], out=work.sin[0])
+    np.copyto(work.start, maps.last_column[:, None])
+    for joint, (composite_pairs, composite_swapped, pair_cos, pair_sin, composite_scratch, composite, column,
+                load_pairs, load_swapped, cos, sin, load_scratch, carried, carried_out) in zip(maps.joints[:0:-1],
+                                                                                             work.steps):
+        _turn(composite_pairs, composite_swapped, pair_cos, pair_sin, composite_scratch)  # bodies k.. by Rz(q_k)
+        np.matmul(joint.composite_step, composite, out=column)  # ... moved into {j}, plus body j; its unit load
+        _turn(load_pairs, load_swapped, cos, sin, load_scratch)  # the loads of joints k.. by Rz(q_k)
+        np.matmul(joint.to_parent, carried, out=carried_out)    # ... into {j}
+    np.copyto(M, work.upper)                                  # M_ji = z_j · n for i >= j
+    np.copyto(M, work.upper.swapaxes(0, 1), where=_lower(M.shape[0]))
     return M
+
+
+@functools.lru_cache(maxsize=16)
+def _lower(nq):
+    """(nq, nq, 1) True strictly below the diagonal."""
+    return np.tri(nq, k=-1, dtype=bool)[:, :, None]
 
 
 # --------------------------------------------------------------------------
@@ -505,7 +647,9 @@ def mass_matrix(chain: Chain, q):
     qs = q.reshape(-1, nq)
     out = np.empty((qs.shape[0], nq, nq))
     for part in _chunks(qs.shape[0]):
-        out[part] = _crba(maps, qs[part].T).transpose(2, 0, 1)
+        work = _take(maps, _MassWork, part.stop - part.start)
+        _crba(maps, qs[part].T, work, out[part].transpose(1, 2, 0))
+        _hand_back(maps, work)
     return out.reshape(q.shape + (nq,))
 
 
@@ -515,14 +659,13 @@ def _evaluate(chain, q, v, a, g, tip_force):
     maps = _constants(chain)
     qs, vs, accs = (x.reshape(-1, nq) for x in (q, v, a))
     forces = None if tip_force is None else np.asarray(tip_force, dtype=float).reshape(-1, 3)
+    g = np.asarray(g, dtype=float)
     out = np.empty(qs.shape)
-    work = None
     for part in _chunks(qs.shape[0]):
-        N = part.stop - part.start
-        if work is None or work.N != N:                   # the first chunk, and the last, shorter one
-            work = _Workspace(nq, N)
+        work = _take(maps, _TorqueWork, part.stop - part.start)
         F = None if forces is None else forces[part].T
         _rnea(maps, qs[part].T, vs[part].T, accs[part].T, g, F, work, tau=out[part].T)
+        _hand_back(maps, work)
     return out.reshape(q.shape)
 
 
