@@ -145,9 +145,9 @@ CHUNK = 4096
 # (F, w, dw, dv), are stored by component: one block of four rows (one per vector) for x, one for y,
 # one for z.  The x and y blocks are adjacent, so that Rz(q) turns all four vectors in one
 # operation on one block, and R0ᵀ acts on the component axis of a (component, vector) view.  A
-# fourth block, in front, holds the child joint's (0, qd, qdd, 0) as if it were a component: then
-# R0ᵀ (F, w, dw) + z (0, qd, qdd) is one (3, 4) product.
-RATE_ROWS = slice(0, 4)       # (0, qd, qdd, 0) of the child joint (joint i + 1 in body i's stack)
+# fourth block, in front, holds the child joint's (0, qd, qdd) as if it were a component: then
+# R0ᵀ (F, w, dw) + z (0, qd, qdd) is one (3, 4) product (and -qd beside it makes (qd, -qd) one view).
+RATE_ROWS = slice(0, 4)       # (0, qd, qdd, -qd) of the child joint (joint i + 1 in body i's stack)
 X_ROWS = slice(4, 8)          # (Fx, wx, dwx, dvx)
 Y_ROWS = slice(8, 12)         # (Fy, wy, dwy, dvy)
 Z_ROWS = slice(12, 16)        # (Fz, wz, dwz, dvz)
@@ -155,7 +155,16 @@ PRODUCT_ROWS = slice(16, 22)  # (wx², wy², wz², wx wy, wy wz, wz wx), the vel
 CHILD_ROWS = slice(22, 28)    # Rz(q_{i+1}) (f_{i+1}, n_{i+1}) as (fx, nx, fy, ny, fz, nz), before R0 and p
 STACK_ROWS = 28
 F, W, DW, DV = range(4)       # a vector's row within a component block
+MOTION_START = X_ROWS.start + DW  # the maps of dv and of a body's load read rows from here (dw, dv, products ..)
 LOAD_ORDER = [0, 3, 1, 4, 2, 5]  # (fx, nx, fy, ny, fz, nz) from (fx, fy, fz, nx, ny, nz)
+
+
+# Rows of a frame's column in the composite-rigid-body pass: the composite (encode_composite, a 1
+# appended) at COMPOSITE_LAYOUT, rows 3 and 7 being zeros, so that rows 0-7 are x, y blocks of two
+# pairs each, turning by (q, q) and (2q, 2q); then the load a unit joint acceleration needs.
+COMPOSITE_LAYOUT = [0, 1, 2, 4, 5, 6, 8, 9, 10, 11]
+UNIT_LOAD_ROWS = slice(12, 18)  # (fx, nx, fy, ny, fz, nz)
+COLUMN_ROWS = 18
 
 
 def vector_rows(k):
@@ -245,11 +254,12 @@ class _JointMaps:
 
     R0T: np.ndarray         # (3, 3) R0ᵀ, {i-1} -> {i} at q = 0; None when the identity (then exactly 1 below)
     outward_frame: np.ndarray  # (3, 4) [z | R0ᵀ] on (rate, x, y, z) components of the parent's (F, w, dw)
-    outward_dv: np.ndarray  # (3, 18) on the parent's rows 4..21: R0ᵀ (dv + dw × p + w × (w × p))
-    inward: np.ndarray      # (6, 24), (6, 18) for the last body, on rows 4..: (f_i, n_i) in load order
+    outward_dv: np.ndarray  # (3, 16) on the parent's rows 6..21: R0ᵀ (dv + dw × p + w × (w × p))
+    inward: np.ndarray      # (6, rows) on inward_rows of body i: (f_i, n_i) in load order
+    inward_rows: slice      # from MOTION_START (from F's x, tip body), to the products' end (last body) or the child's
     to_parent: np.ndarray   # (6, 6) on loads in load order: (f, n) -> (R0 f, R0 n + p × R0 f)
-    composite_step: np.ndarray  # (16, 10): composite of bodies i.. (turned by Rz(q_i)) -> that of bodies
-    #                             i-1.. in {i-1} (10 rows), and the load of a unit acceleration of joint i-1
+    composite_step: np.ndarray  # (18, 12): composite of bodies i.. (turned by Rz(q_i)) -> the column of
+    #                             {i-1}: the composite of bodies i-1.., the load of a unit acceleration of joint i-1
 
 
 @dataclass(frozen=True, eq=False)
@@ -257,7 +267,7 @@ class _RecursionMaps:
     """What the recursions need of a chain: one :class:`_JointMaps` per joint."""
 
     joints: tuple
-    last_column: np.ndarray     # (16,) the last body's composite (encode_composite, 1 appended) and unit load
+    last_column: np.ndarray     # (18,) the last body's column: its composite and unit load
     workspaces: dict            # {(kind, N): workspace} not in use, see _take
 
 
@@ -317,9 +327,10 @@ def _build_constants(chain: Chain) -> _RecursionMaps:
     r_tip = aligned[chain.tip_body].T @ np.asarray(chain.tip_origin, dtype=float)[:3, 3]
 
     own = [encode_composite(m * c, I_O) for m, c, I_O in zip(masses, coms, inertias_origin)]
-    unit_load = np.zeros((6, 10))  # f = z × σ = (-σy, σx, 0), n = I z = (Ixz, Iyz, Izz), load order
-    unit_load[0, 3], unit_load[2, 0] = -1.0, 1.0
-    unit_load[1, 1], unit_load[3, 4], unit_load[5, 8] = 1.0, 1.0, 1.0
+    unit_load = np.zeros((6, 12))  # f = z × σ = (-σy, σx, 0), n = I z = (Ixz, Iyz, Izz), load order
+    sx, ixz, _, sy, iyz, _, _, _, izz, _ = COMPOSITE_LAYOUT
+    unit_load[0, sy], unit_load[2, sx] = -1.0, 1.0
+    unit_load[1, ixz], unit_load[3, iyz], unit_load[5, izz] = 1.0, 1.0, 1.0
     motion_rows = vector_rows(DW) + vector_rows(DV) + list(range(PRODUCT_ROWS.start, PRODUCT_ROWS.stop))
     joints = []
     for i in range(n):
@@ -328,13 +339,15 @@ def _build_constants(chain: Chain) -> _RecursionMaps:
         body = np.vstack([
             np.hstack([-m * skew(c), m * np.eye(3), m * quadratic_map(lambda w: np.cross(w, np.cross(w, c)))]),
             np.hstack([I_O, m * skew(c), quadratic_map(lambda w: np.cross(w, I_O @ w))])])
-        width = PRODUCT_ROWS.stop - X_ROWS.start if i + 1 == n else STACK_ROWS - X_ROWS.start
-        inward = _on_rows(body, motion_rows, X_ROWS.start, width)
+        rows = slice(X_ROWS.start if i == chain.tip_body else MOTION_START,
+                     PRODUCT_ROWS.stop if i + 1 == n else CHILD_ROWS.stop)
+        width = rows.stop - rows.start
+        inward = _on_rows(body, motion_rows, rows.start, width)
         if i == chain.tip_body:                                    # the soil pushes: (-F, -r_tip × F)
-            inward += _on_rows(np.vstack([-np.eye(3), -skew(r_tip)]), vector_rows(F), X_ROWS.start, width)
+            inward += _on_rows(np.vstack([-np.eye(3), -skew(r_tip)]), vector_rows(F), rows.start, width)
         if i + 1 < n:                                              # the child's load, moved into {i}
             inward += _on_rows(_to_parent_of(R0s[i + 1], ps[i + 1]), load_rows(CHILD_ROWS.start),
-                               X_ROWS.start, width)
+                               rows.start, width)
         composite_step = np.zeros((10, 10))                       # last column: the parent's own terms
         composite_step[:9, :9] = np.column_stack([encode_composite(*_moved(*decode_composite(e), R0, p))
                                                   for e in np.eye(9)])
@@ -344,14 +357,19 @@ def _build_constants(chain: Chain) -> _RecursionMaps:
                 mass_beyond * p, mass_beyond * ((p @ p) * np.eye(3) - np.outer(p, p)))
         composite_step[9, 9] = 1.0
         in_load_order = np.ix_(LOAD_ORDER, LOAD_ORDER)
+        step = np.zeros((12, 12))
+        step[np.ix_(COMPOSITE_LAYOUT, COMPOSITE_LAYOUT)] = composite_step
         joints.append(_JointMaps(R0T=None if np.array_equal(R0, np.eye(3)) else R0.T,
                                  outward_frame=np.column_stack([[0.0, 0.0, 1.0], R0.T]),
-                                 outward_dv=_on_rows(outward_dv, motion_rows, X_ROWS.start, 18),
-                                 inward=inward[LOAD_ORDER],
+                                 outward_dv=_on_rows(outward_dv, motion_rows, MOTION_START,
+                                                     PRODUCT_ROWS.stop - MOTION_START),
+                                 inward=inward[LOAD_ORDER], inward_rows=rows,
                                  to_parent=_to_parent_of(R0, p)[in_load_order],
-                                 composite_step=np.vstack([composite_step, unit_load @ composite_step])))
-    last = np.append(own[-1], 1.0)
-    return _RecursionMaps(joints=tuple(joints), last_column=np.concatenate([last, unit_load @ last]),
+                                 composite_step=np.vstack([step, unit_load @ step])))
+    last_column = np.zeros(COLUMN_ROWS)
+    last_column[COMPOSITE_LAYOUT] = np.append(own[-1], 1.0)
+    last_column[UNIT_LOAD_ROWS] = unit_load @ last_column[:12]
+    return _RecursionMaps(joints=tuple(joints), last_column=last_column,
                           workspaces={})
 
 
@@ -380,7 +398,7 @@ def _take(maps: _RecursionMaps, kind, N: int):
     handed back with :func:`_hand_back`.
     """
     work = maps.workspaces.pop((kind, N), None)
-    return kind(len(maps.joints), N) if work is None else work
+    return kind(maps, N) if work is None else work
 
 
 def _hand_back(maps: _RecursionMaps, work):
@@ -395,9 +413,6 @@ def _merged(view, shape):
     return merged
 
 
-SIGNS = np.array([[1.0], [-1.0]])
-
-
 class _Views(tuple):
     """Views, in the order of the subclass's annotated names: the loops unpack them, the cheapest access."""
 
@@ -408,61 +423,90 @@ class _Views(tuple):
 
 
 class _TorqueWork:
-    """What :func:`_rnea` works in for N states: every body's stack and the per-joint views into them."""
+    """What :func:`_rnea` works in for N states: every body's stack and the per-joint views into them.
 
-    def __init__(self, nq: int, N: int):
+    ``stacks[0]`` is the base's: only its rate rows (joint 0's) and child rows (joint 0's load) are
+    used; ``stacks[i + 1]`` is body i's.
+    """
+
+    def __init__(self, maps: _RecursionMaps, N: int):
+        nq = len(maps.joints)
         self.N = N
-        stacks = self.stacks = np.zeros((nq + 1, STACK_ROWS, N))   # the base, then body by body
+        stacks = self.stacks = np.zeros((nq + 1, STACK_ROWS, N))
         self.turns = np.empty((3, nq, N))                           # cos q, sin q, -sin q
-        self.signed_rates = np.empty((nq, 2, N))                    # (qd, -qd)
         parents = stacks[:nq]                                       # joint i's rates go in its parent's stack
-        self.rates = (parents[:, RATE_ROWS.start + W], parents[:, RATE_ROWS.start + DW])
-        self.base_force = stacks[0, X_ROWS.start + F:Z_ROWS.stop:4]  # F in world axes (w = dw = 0 at the base)
-        self.base_dv = stacks[0, X_ROWS.start + DV:Z_ROWS.stop:4]   # -g
+        self.rates = tuple(parents[:, RATE_ROWS.start + k] for k in (W, DW, DV))  # qd, qdd, -qd
         self.torques = parents[:, CHILD_ROWS.stop - 1]              # n_z of each joint's load (Rz keeps it)
         self.scratch = np.empty((2, 4, N))
         self.cross = np.empty((2, N))
         cos, sin_back, sin_forward = self.turns[0], self.turns[1:3, :, None], self.turns[2:0:-1, :, None]
-        self.outward = tuple(_OutwardViews.of(stacks[i], stacks[i + 1], cos[i], sin_back[:, i],
-                                              self.signed_rates[i]) for i in range(nq))
-        self.inward = tuple(_InwardViews.of(stacks[i], stacks[i + 1], cos[i], sin_forward[:, i], last=i + 1 == nq)
-                            for i in range(nq))
+        self.first = _FirstViews.of(stacks[0], stacks[1], cos[0], sin_back[:, 0])
+        self.outward = tuple(_OutwardViews.of(stacks[i], stacks[i + 1], cos[i], sin_back[:, i])
+                             for i in range(1, nq))
+        self.inward = tuple(_InwardViews.of(stacks[i], stacks[i + 1], maps.joints[i].inward_rows, cos[i],
+                                            sin_forward[:, i]) for i in range(nq))
+
+
+class _FirstViews(_Views):
+    """Views of body 0's step from the base, where w = dw = 0 and dv = -g: only its non-zero rows."""
+
+    force: np.ndarray         # (3, N) F
+    rates_in: np.ndarray      # (2, N) (qd_0, qdd_0) in the base's rate rows
+    rates_out: np.ndarray     # (2, N) (wz, dwz) of body 0
+    square: np.ndarray        # (N,) wz² (the other products stay 0)
+    dv: np.ndarray            # (3, N)
+    pairs: np.ndarray         # (2, 2, N) the x and y rows of F and dv
+    swapped: np.ndarray
+    cos: np.ndarray           # (N,) cos q_0
+    sin_back: np.ndarray      # (2, 1, N) (sin q_0, -sin q_0)
+    scratch: np.ndarray
+
+    @classmethod
+    def of(cls, base, body, cos, sin_back):
+        N = body.shape[-1]
+        pairs = body[X_ROWS.start:Y_ROWS.stop].reshape(2, 4, N)[:, ::DV - F]
+        return cls.named(force=body[X_ROWS.start + F:Z_ROWS.stop:4],
+                         rates_in=base[RATE_ROWS.start + W:RATE_ROWS.start + DW + 1],
+                         rates_out=body[Z_ROWS.start + W:Z_ROWS.start + DW + 1], square=body[PRODUCT_ROWS.start + 2],
+                         dv=body[X_ROWS.start + DV:Z_ROWS.stop:4], pairs=pairs, swapped=pairs[::-1], cos=cos,
+                         sin_back=sin_back, scratch=np.empty((2, 2, N)))
 
 
 class _OutwardViews(_Views):
-    """Views of joint i's outward step, from its parent's stack to body i's."""
+    """Views of joint i's outward step (i > 0), from its parent's stack to body i's."""
 
     frame_in: np.ndarray      # (4, 3N) the parent's (F, w, dw) by component (rate, x, y, z)
     frame_out: np.ndarray     # (3, 3N) body i's, by component (x, y, z)
-    dv_in: np.ndarray         # (18, N) the parent's rows 4..21
+    dv_in: np.ndarray         # (16, N) the parent's rows from MOTION_START to the products' end
     dv_out: np.ndarray        # (3, N) body i's dv
     pairs: np.ndarray         # (2, 4, N) the x and y blocks of body i's (F, w, dw, dv)
     swapped: np.ndarray       # the same, y block first
     cos: np.ndarray           # (N,) cos q_i
     sin_back: np.ndarray      # (2, 1, N) (sin q_i, -sin q_i): Rz(q_i)ᵀ
     w_yx: np.ndarray          # (2, N) (wy, wx) of body i
-    signed_rates: np.ndarray  # (2, N) (qd_i, -qd_i)
+    signed_rates: np.ndarray  # (2, N) (qd_i, -qd_i) in the parent's rate rows
     dw_xy: np.ndarray         # (2, N) (dwx, dwy) of body i
     products: tuple           # three (factor, factor, out): (w, w, squares), (wx wy, wy wz), wz wx
 
     @classmethod
-    def of(cls, parent, body, cos, sin_back, signed_rates):
+    def of(cls, parent, body, cos, sin_back):
         N = body.shape[-1]
         pairs = body[X_ROWS.start:Y_ROWS.stop].reshape(2, 4, N)
         w, ww = body[X_ROWS.start + W:Z_ROWS.stop:4], body[PRODUCT_ROWS]
         return cls.named(frame_in=_merged(parent[:Z_ROWS.stop].reshape(4, 4, N)[:, :DV], (4, 3 * N)),
-                   frame_out=_merged(body[X_ROWS.start:Z_ROWS.stop].reshape(3, 4, N)[:, :DV], (3, 3 * N)),
-                   dv_in=parent[X_ROWS.start:PRODUCT_ROWS.stop], dv_out=body[X_ROWS.start + DV:Z_ROWS.stop:4],
-                   pairs=pairs, swapped=pairs[::-1], cos=cos, sin_back=sin_back,
-                   w_yx=body[Y_ROWS.start + W:X_ROWS.start:-4], signed_rates=signed_rates,
-                   dw_xy=body[X_ROWS.start + DW:Z_ROWS.start:4],
-                   products=((w, w, ww[:3]), (w[:2], w[1:], ww[3:5]), (w[2], w[0], ww[5])))
+                         frame_out=_merged(body[X_ROWS.start:Z_ROWS.stop].reshape(3, 4, N)[:, :DV], (3, 3 * N)),
+                         dv_in=parent[MOTION_START:PRODUCT_ROWS.stop], dv_out=body[X_ROWS.start + DV:Z_ROWS.stop:4],
+                         pairs=pairs, swapped=pairs[::-1], cos=cos, sin_back=sin_back,
+                         w_yx=body[Y_ROWS.start + W:X_ROWS.start:-4],
+                         signed_rates=parent[RATE_ROWS.start + W:RATE_ROWS.stop:2],
+                         dw_xy=body[X_ROWS.start + DW:Z_ROWS.start:4],
+                         products=((w, w, ww[:3]), (w[:2], w[1:], ww[3:5]), (w[2], w[0], ww[5])))
 
 
 class _InwardViews(_Views):
     """Views of body i's inward step, from its stack into its parent's."""
 
-    rows: np.ndarray          # body i's rows 4.. that its map reads
+    rows: np.ndarray          # body i's rows that its map reads
     load: np.ndarray          # (6, N) the parent's CHILD_ROWS: (f_i, n_i), then turned by Rz(q_i)
     pairs: np.ndarray         # (2, 2, N) the x and y rows of f_i and n_i
     swapped: np.ndarray
@@ -471,65 +515,73 @@ class _InwardViews(_Views):
     scratch: np.ndarray       # (2, 2, N)
 
     @classmethod
-    def of(cls, parent, body, cos, sin_forward, last):
+    def of(cls, parent, body, rows, cos, sin_forward):
         N = body.shape[-1]
         pairs = parent[CHILD_ROWS.start:CHILD_ROWS.start + 4].reshape(2, 2, N)
-        return cls.named(rows=body[X_ROWS.start:PRODUCT_ROWS.stop if last else CHILD_ROWS.stop],
-                   load=parent[CHILD_ROWS], pairs=pairs, swapped=pairs[::-1], cos=cos, sin_forward=sin_forward,
-                   scratch=np.empty((2, 2, N)))
+        return cls.named(rows=body[rows], load=parent[CHILD_ROWS], pairs=pairs, swapped=pairs[::-1], cos=cos,
+                         sin_forward=sin_forward, scratch=np.empty((2, 2, N)))
 
 
 class _MassWork:
     """What :func:`_crba` works in for N states.
 
-    ``frames[j]`` (16, nq, N) is frame {j}'s: column j holds the composite of bodies j.. (rows 0-9,
-    with its row of ones) and the load a unit acceleration of joint j needs (rows 10-15, load
-    order); column i > j the load of joint i carried into {j}.  Row 15 of frame j is then row j
-    of M (from column j on).
+    ``frames[j]`` (nq, 18, N) is frame {j}'s: column j holds the composite of bodies j..
+    (COMPOSITE_LAYOUT) and the load a unit acceleration of joint j needs (UNIT_LOAD_ROWS); column
+    i > j the load of joint i carried into {j}.  The last rows of frame j are then row j of M (from
+    column j on).
     """
 
-    def __init__(self, nq: int, N: int):
+    def __init__(self, maps: _RecursionMaps, N: int):
+        nq = len(maps.joints)
         self.N = N
-        self.angles = np.empty((nq, 3, N))                # (q, q, 2q): the composite's pairs turn by these
-        self.cos = np.empty((nq, 3, N))
-        self.sin = np.empty((2, nq, 3, N))                # (-sin, sin): Rz(q)
-        frames = self.frames = np.zeros((nq, 16, nq, N))
-        self.start = frames[nq - 1, :, nq - 1]            # the last body's composite and unit load (constant)
-        self.upper = frames[:, 15]                        # (nq, nq, N): M_ji for i >= j
+        self.angles = np.empty((nq, 2, N))                # (q, 2q): the composite's pairs turn by these
+        self.cos = np.empty((nq, 2, N))
+        self.sin = np.empty((2, nq, 2, N))                # (-sin, sin): Rz
+        frames = self.frames = np.zeros((nq, nq, COLUMN_ROWS, N))
+        self.start = frames[nq - 1, nq - 1]               # the last body's composite and unit load (constant)
         self.steps = tuple(_MassViews.of(frames[k - 1], frames[k], k, self.cos[k], self.sin[:, k])
                            for k in reversed(range(1, nq)))
+        self.rows = frames.reshape(-1, N)
+        self.gathered = np.empty((nq * nq, N))
+
+
+@functools.lru_cache(maxsize=16)
+def _symmetric_rows(nq: int):
+    """Rows of _MassWork.rows holding M_rc, r, c = 0 .. nq-1 in turn: frames[min(r, c), max(r, c), -1]."""
+    r, c = np.divmod(np.arange(nq * nq), nq)
+    return np.ravel_multi_index((np.minimum(r, c), np.maximum(r, c), COLUMN_ROWS - 1), (nq, nq, COLUMN_ROWS))
 
 
 class _MassViews(_Views):
     """Views of the step from frame {k} into frame {j = k - 1} of :func:`_crba`."""
 
-    composite_pairs: np.ndarray   # (2, 3, N) the composite's x, y rows in frame k
+    composite_pairs: np.ndarray   # (2, 2, 2, N) the composite's x, y blocks in frame k, pairs by (q, q), (2q, 2q)
     composite_swapped: np.ndarray
-    pair_cos: np.ndarray          # (3, N) cos (q, q, 2q)
-    pair_sin: np.ndarray          # (2, 3, N) (-sin, sin) of (q, q, 2q)
+    pair_cos: np.ndarray          # (2, 1, N) cos (q, 2q)
+    pair_sin: np.ndarray          # (2, 2, 1, N) (-sin, sin) of (q, 2q)
     composite_scratch: np.ndarray
-    composite: np.ndarray         # (10, N) the composite in frame k
-    column: np.ndarray            # (16, N) frame j's column j: the composite and the unit load of joint j
-    load_pairs: np.ndarray        # (2, 2, nq - k, N) the x, y rows of the loads of joints k.. in frame k
+    composite: np.ndarray         # (12, N) the composite in frame k
+    column: np.ndarray            # (18, N) frame j's column j: the composite and the unit load of joint j
+    load_pairs: np.ndarray        # (nq - k, 2, 2, N) the x, y rows of the loads of joints k.. in frame k
     load_swapped: np.ndarray
     cos: np.ndarray               # (N,) cos q_k
-    sin: np.ndarray               # (2, 1, 1, N) (-sin q_k, sin q_k)
+    sin: np.ndarray               # (2, 1, N) (-sin q_k, sin q_k)
     load_scratch: np.ndarray
-    carried: np.ndarray           # (6, (nq - k) N) the loads of joints k.. in frame k
+    carried: np.ndarray           # (nq - k, 6, N) the loads of joints k.. in frame k
     carried_out: np.ndarray       # the same in frame j
 
     @classmethod
     def of(cls, frame_j, frame_k, k, pair_cos, pair_sin):
-        nq, N = frame_k.shape[1:]
-        composite_pairs = frame_k[:6, k].reshape(2, 3, N)
-        load_pairs = frame_k[10:14, k:].reshape(2, 2, nq - k, N)
+        nq, _, N = frame_k.shape
+        composite_pairs = frame_k[k, :8].reshape(2, 2, 2, N)
+        loads = UNIT_LOAD_ROWS
+        load_pairs = frame_k[k:, loads.start:loads.start + 4].reshape(nq - k, 2, 2, N)
         return cls.named(composite_pairs=composite_pairs, composite_swapped=composite_pairs[::-1],
-                   pair_cos=pair_cos, pair_sin=pair_sin, composite_scratch=np.empty((2, 3, N)),
-                   composite=frame_k[:10, k], column=frame_j[:, k - 1],
-                   load_pairs=load_pairs, load_swapped=load_pairs[::-1], cos=pair_cos[0],
-                   sin=pair_sin[:, 0, None, None], load_scratch=np.empty((2, 2, nq - k, N)),
-                   carried=_merged(frame_k[10:, k:], (6, (nq - k) * N)),
-                   carried_out=_merged(frame_j[10:, k:], (6, (nq - k) * N)))
+                         pair_cos=pair_cos[:, None], pair_sin=pair_sin[:, :, None],
+                         composite_scratch=np.empty((2, 2, 2, N)), composite=frame_k[k, :loads.start],
+                         column=frame_j[k - 1], load_pairs=load_pairs, load_swapped=load_pairs[:, ::-1],
+                         cos=pair_cos[0], sin=pair_sin[:, 0, None], load_scratch=np.empty((nq - k, 2, 2, N)),
+                         carried=frame_k[k:, loads], carried_out=frame_j[k:, loads])
 
 
 # --------------------------------------------------------------------------
@@ -551,17 +603,13 @@ def _rnea(maps: _RecursionMaps, q, qd, qdd, g, F, work: _TorqueWork, tau):
     _joint_turns(q, work.turns)
     np.copyto(work.rates[0], qd)
     np.copyto(work.rates[1], qdd)
-    np.multiply(qd[:, None], SIGNS, out=work.signed_rates)
-    if F is None:
-        work.base_force[...] = 0.0
-    else:
-        np.copyto(work.base_force, F)
-    np.negative(g[:, None], out=work.base_dv)
+    np.negative(qd, out=work.rates[2])
+    _first_body(maps.joints[0], g, F, work.first)
     scratch, cross = work.scratch, work.cross
 
-    # Outward, body 0 from the base (w = dw = 0, dv = -g, the tip force F) like every other.
+    # Outward, body by body.
     for joint, (frame_in, frame_out, dv_in, dv_out, pairs, swapped, cos, sin_back, w_yx, signed_rates, dw_xy,
-                products) in zip(maps.joints, work.outward):
+                products) in zip(maps.joints[1:], work.outward):
         np.matmul(joint.outward_frame, frame_in, out=frame_out)  # R0ᵀ (F, w, dw) + z (0, qd, qdd)
         np.matmul(joint.outward_dv, dv_in, out=dv_out)          # R0ᵀ (dv + dw × p + w × (w × p))
         _turn(pairs, swapped, cos, sin_back, scratch)           # Rz(q)ᵀ on all four
@@ -583,12 +631,29 @@ def _rnea(maps: _RecursionMaps, q, qd, qdd, g, F, work: _TorqueWork, tau):
     return tau
 
 
-DOUBLED = np.array([[1.0], [1.0], [2.0]])
+def _first_body(joint: _JointMaps, g, F, views: _FirstViews):
+    """Body 0's rows: the outward step from the base, where w = dw = 0 and dv = -g (no terms in w, dw).
+
+    Its rows of wx, wy, dwx, dwy and of the products other than wz² are never written: they stay 0.
+    """
+    force, rates_in, rates_out, square, dv, pairs, swapped, cos, sin_back, scratch = views
+    R0T = joint.outward_frame[:, 1:]
+    if F is None:
+        force[...] = 0.0
+    else:
+        np.matmul(R0T, F, out=force)
+    np.copyto(rates_out, rates_in)                            # w = z qd, dw = z qdd
+    np.multiply(rates_in[0], rates_in[0], out=square)
+    np.copyto(dv, np.matmul(R0T, -g)[:, None])                # R0ᵀ (-g)
+    _turn(pairs, swapped, cos, sin_back, scratch)             # Rz(q)ᵀ on F and dv
+
+
+SINGLE_DOUBLE = np.array([[1.0], [2.0]])
 
 
 def _crba(maps: _RecursionMaps, q, work: _MassWork, M):
-    """Write M (nq, nq, N), any strides, for one chunk by composite rigid bodies: q (nq, N)."""
-    np.multiply(q[:, None], DOUBLED, out=work.angles)
+    """Write M (N, nq, nq), C-contiguous, for one chunk by composite rigid bodies: q (nq, N)."""
+    np.multiply(q[:, None], SINGLE_DOUBLE, out=work.angles)
     cos_sin(work.angles, out=(work.cos, work.sin[1]))
     np.negative(work.sin[1], out=work.sin[0])
     np.copyto(work.start, maps.last_column[:, None])
@@ -599,15 +664,10 @@ def _crba(maps: _RecursionMaps, q, work: _MassWork, M):
         np.matmul(joint.composite_step, composite, out=column)  # ... moved into {j}, plus body j; its unit load
         _turn(load_pairs, load_swapped, cos, sin, load_scratch)  # the loads of joints k.. by Rz(q_k)
         np.matmul(joint.to_parent, carried, out=carried_out)    # ... into {j}
-    np.copyto(M, work.upper)                                  # M_ji = z_j · n for i >= j
-    np.copyto(M, work.upper.swapaxes(0, 1), where=_lower(M.shape[0]))
+    nq = M.shape[-1]
+    np.take(work.rows, _symmetric_rows(nq), axis=0, out=work.gathered, mode="clip")  # M_ji = z_j · n, i >= j
+    np.copyto(M.reshape(-1, nq * nq), work.gathered.T)
     return M
-
-
-@functools.lru_cache(maxsize=16)
-def _lower(nq):
-    """(nq, nq, 1) True strictly below the diagonal."""
-    return np.tri(nq, k=-1, dtype=bool)[:, :, None]
 
 
 # --------------------------------------------------------------------------
@@ -648,7 +708,7 @@ def mass_matrix(chain: Chain, q):
     out = np.empty((qs.shape[0], nq, nq))
     for part in _chunks(qs.shape[0]):
         work = _take(maps, _MassWork, part.stop - part.start)
-        _crba(maps, qs[part].T, work, out[part].transpose(1, 2, 0))
+        _crba(maps, qs[part].T, work, out[part])
         _hand_back(maps, work)
     return out.reshape(q.shape + (nq,))
 
