@@ -440,16 +440,20 @@ class _TorqueWork:
         self.scratch = np.empty((2, 4, N))
         self.cross = np.empty((2, N))
         cos, sin_back, sin_forward = self.turns[0], self.turns[1:3, :, None], self.turns[2:0:-1, :, None]
-        self.first = _FirstViews.of(stacks[0], stacks[1], cos[0], sin_back[:, 0])
-        self.outward = tuple(_OutwardViews.of(stacks[i], stacks[i + 1], cos[i], sin_back[:, i])
+        joints = maps.joints
+        self.first = _FirstViews.of(joints[0], stacks[0], stacks[1], cos[0], sin_back[:, 0])
+        self.outward = tuple(_OutwardViews.of(joints[i], stacks[i], stacks[i + 1], cos[i], sin_back[:, i])
                              for i in range(1, nq))
-        self.inward = tuple(_InwardViews.of(stacks[i], stacks[i + 1], maps.joints[i].inward_rows, cos[i],
-                                            sin_forward[:, i]) for i in range(nq))
+        self.inward = tuple(_InwardViews.of(joints[i], stacks[i], stacks[i + 1], cos[i], sin_forward[:, i])
+                            for i in reversed(range(1, nq)))
+        self.base_load = (joints[0].inward, stacks[1, joints[0].inward_rows], stacks[0, CHILD_ROWS])
 
 
 class _FirstViews(_Views):
     """Views of body 0's step from the base, where w = dw = 0 and dv = -g: only its non-zero rows."""
 
+    force_map: np.ndarray     # (3, 3) R0ᵀ
+    gravity_map: np.ndarray   # (3, 3) -R0ᵀ
     force: np.ndarray         # (3, N) F
     rates_in: np.ndarray      # (2, N) (qd_0, qdd_0) in the base's rate rows
     rates_out: np.ndarray     # (2, N) (wz, dwz) of body 0
@@ -462,10 +466,11 @@ class _FirstViews(_Views):
     scratch: np.ndarray
 
     @classmethod
-    def of(cls, base, body, cos, sin_back):
+    def of(cls, joint, base, body, cos, sin_back):
         N = body.shape[-1]
         pairs = body[X_ROWS.start:Y_ROWS.stop].reshape(2, 4, N)[:, ::DV - F]
-        return cls.named(force=body[X_ROWS.start + F:Z_ROWS.stop:4],
+        R0T = joint.outward_frame[:, 1:]
+        return cls.named(force_map=R0T, gravity_map=-R0T, force=body[X_ROWS.start + F:Z_ROWS.stop:4],
                          rates_in=base[RATE_ROWS.start + W:RATE_ROWS.start + DW + 1],
                          rates_out=body[Z_ROWS.start + W:Z_ROWS.start + DW + 1], square=body[PRODUCT_ROWS.start + 2],
                          dv=body[X_ROWS.start + DV:Z_ROWS.stop:4], pairs=pairs, swapped=pairs[::-1], cos=cos,
@@ -473,8 +478,10 @@ class _FirstViews(_Views):
 
 
 class _OutwardViews(_Views):
-    """Views of joint i's outward step (i > 0), from its parent's stack to body i's."""
+    """Joint i's maps and views of its outward step (i > 0), from its parent's stack to body i's."""
 
+    frame_map: np.ndarray     # _JointMaps.outward_frame
+    dv_map: np.ndarray        # _JointMaps.outward_dv
     frame_in: np.ndarray      # (4, 3N) the parent's (F, w, dw) by component (rate, x, y, z)
     frame_out: np.ndarray     # (3, 3N) body i's, by component (x, y, z)
     dv_in: np.ndarray         # (16, N) the parent's rows from MOTION_START to the products' end
@@ -489,11 +496,12 @@ class _OutwardViews(_Views):
     products: tuple           # three (factor, factor, out): (w, w, squares), (wx wy, wy wz), wz wx
 
     @classmethod
-    def of(cls, parent, body, cos, sin_back):
+    def of(cls, joint, parent, body, cos, sin_back):
         N = body.shape[-1]
         pairs = body[X_ROWS.start:Y_ROWS.stop].reshape(2, 4, N)
         w, ww = body[X_ROWS.start + W:Z_ROWS.stop:4], body[PRODUCT_ROWS]
-        return cls.named(frame_in=_merged(parent[:Z_ROWS.stop].reshape(4, 4, N)[:, :DV], (4, 3 * N)),
+        return cls.named(frame_map=joint.outward_frame, dv_map=joint.outward_dv,
+                         frame_in=_merged(parent[:Z_ROWS.stop].reshape(4, 4, N)[:, :DV], (4, 3 * N)),
                          frame_out=_merged(body[X_ROWS.start:Z_ROWS.stop].reshape(3, 4, N)[:, :DV], (3, 3 * N)),
                          dv_in=parent[MOTION_START:PRODUCT_ROWS.stop], dv_out=body[X_ROWS.start + DV:Z_ROWS.stop:4],
                          pairs=pairs, swapped=pairs[::-1], cos=cos, sin_back=sin_back,
@@ -504,8 +512,9 @@ class _OutwardViews(_Views):
 
 
 class _InwardViews(_Views):
-    """Views of body i's inward step, from its stack into its parent's."""
+    """Body i's map and views of its inward step (i > 0), from its stack into its parent's."""
 
+    load_map: np.ndarray      # _JointMaps.inward
     rows: np.ndarray          # body i's rows that its map reads
     load: np.ndarray          # (6, N) the parent's CHILD_ROWS: (f_i, n_i), then turned by Rz(q_i)
     pairs: np.ndarray         # (2, 2, N) the x and y rows of f_i and n_i
@@ -515,11 +524,11 @@ class _InwardViews(_Views):
     scratch: np.ndarray       # (2, 2, N)
 
     @classmethod
-    def of(cls, parent, body, rows, cos, sin_forward):
+    def of(cls, joint, parent, body, cos, sin_forward):
         N = body.shape[-1]
         pairs = parent[CHILD_ROWS.start:CHILD_ROWS.start + 4].reshape(2, 2, N)
-        return cls.named(rows=body[rows], load=parent[CHILD_ROWS], pairs=pairs, swapped=pairs[::-1], cos=cos,
-                         sin_forward=sin_forward, scratch=np.empty((2, 2, N)))
+        return cls.named(load_map=joint.inward, rows=body[joint.inward_rows], load=parent[CHILD_ROWS], pairs=pairs,
+                         swapped=pairs[::-1], cos=cos, sin_forward=sin_forward, scratch=np.empty((2, 2, N)))
 
 
 class _MassWork:
@@ -604,14 +613,14 @@ def _rnea(maps: _RecursionMaps, q, qd, qdd, g, F, work: _TorqueWork, tau):
     np.copyto(work.rates[0], qd)
     np.copyto(work.rates[1], qdd)
     np.negative(qd, out=work.rates[2])
-    _first_body(maps.joints[0], g, F, work.first)
+    _first_body(g, F, work.first)
     scratch, cross = work.scratch, work.cross
 
     # Outward, body by body.
-    for joint, (frame_in, frame_out, dv_in, dv_out, pairs, swapped, cos, sin_back, w_yx, signed_rates, dw_xy,
-                products) in zip(maps.joints[1:], work.outward):
-        np.matmul(joint.outward_frame, frame_in, out=frame_out)  # R0ᵀ (F, w, dw) + z (0, qd, qdd)
-        np.matmul(joint.outward_dv, dv_in, out=dv_out)          # R0ᵀ (dv + dw × p + w × (w × p))
+    for (frame_map, dv_map, frame_in, frame_out, dv_in, dv_out, pairs, swapped, cos, sin_back, w_yx, signed_rates,
+         dw_xy, products) in work.outward:
+        np.matmul(frame_map, frame_in, out=frame_out)          # R0ᵀ (F, w, dw) + z (0, qd, qdd)
+        np.matmul(dv_map, dv_in, out=dv_out)                    # R0ᵀ (dv + dw × p + w × (w × p))
         _turn(pairs, swapped, cos, sin_back, scratch)           # Rz(q)ᵀ on all four
         np.multiply(w_yx, signed_rates, out=cross)              # + (R_iᵀ w_{i-1}) × z qd = qd (wy, -wx, 0)
         np.add(dw_xy, cross, out=dw_xy)
@@ -621,30 +630,28 @@ def _rnea(maps: _RecursionMaps, q, qd, qdd, g, F, work: _TorqueWork, tau):
     # Inward: (f_i, n_i) = one product of the constant map with body i's rows, written into the
     # parent's rows, then turned by Rz(q_i) there (R0_i and p_i are in the parent's map).  Joint 0's
     # load is not turned: its z component, tau_0, is all that is read of it.
-    for joint, (rows, load, pairs, swapped, cos, sin_forward, turn_scratch) in zip(maps.joints[:0:-1],
-                                                                                  work.inward[:0:-1]):
-        np.matmul(joint.inward, rows, out=load)
+    for load_map, rows, load, pairs, swapped, cos, sin_forward, turn_scratch in work.inward:
+        np.matmul(load_map, rows, out=load)
         _turn(pairs, swapped, cos, sin_forward, turn_scratch)
-    rows, load = work.inward[0][:2]
-    np.matmul(maps.joints[0].inward, rows, out=load)
+    load_map, rows, load = work.base_load
+    np.matmul(load_map, rows, out=load)
     np.copyto(tau, work.torques)                              # tau_i = z_i · n_i
     return tau
 
 
-def _first_body(joint: _JointMaps, g, F, views: _FirstViews):
+def _first_body(g, F, views: _FirstViews):
     """Body 0's rows: the outward step from the base, where w = dw = 0 and dv = -g (no terms in w, dw).
 
     Its rows of wx, wy, dwx, dwy and of the products other than wz² are never written: they stay 0.
     """
-    force, rates_in, rates_out, square, dv, pairs, swapped, cos, sin_back, scratch = views
-    R0T = joint.outward_frame[:, 1:]
+    force_map, gravity_map, force, rates_in, rates_out, square, dv, pairs, swapped, cos, sin_back, scratch = views
     if F is None:
         force[...] = 0.0
     else:
-        np.matmul(R0T, F, out=force)
+        np.matmul(force_map, F, out=force)                    # R0ᵀ F
     np.copyto(rates_out, rates_in)                            # w = z qd, dw = z qdd
     np.multiply(rates_in[0], rates_in[0], out=square)
-    np.copyto(dv, np.matmul(R0T, -g)[:, None])                # R0ᵀ (-g)
+    np.copyto(dv, np.matmul(gravity_map, g)[:, None])         # R0ᵀ (-g)
     _turn(pairs, swapped, cos, sin_back, scratch)             # Rz(q)ᵀ on F and dv
 
 
@@ -714,19 +721,23 @@ def mass_matrix(chain: Chain, q):
 
 
 def _evaluate(chain, q, v, a, g, tip_force):
-    q, v, a = (np.asarray(x, dtype=float) for x in (q, v, a))
-    nq = q.shape[-1]
+    q = np.asarray(q, dtype=float)
+    shape = q.shape
+    nq = shape[-1]
     maps = _constants(chain)
-    qs, vs, accs = (x.reshape(-1, nq) for x in (q, v, a))
-    forces = None if tip_force is None else np.asarray(tip_force, dtype=float).reshape(-1, 3)
+    q = q.reshape(-1, nq).T                               # (nq, n): states along the rows
+    v = np.asarray(v, dtype=float).reshape(-1, nq).T
+    a = np.asarray(a, dtype=float).reshape(-1, nq).T
+    forces = None if tip_force is None else np.asarray(tip_force, dtype=float).reshape(-1, 3).T
     g = np.asarray(g, dtype=float)
-    out = np.empty(qs.shape)
-    for part in _chunks(qs.shape[0]):
+    out = np.empty(q.shape[::-1])
+    tau = out.T
+    for part in _chunks(q.shape[1]):
         work = _take(maps, _TorqueWork, part.stop - part.start)
-        F = None if forces is None else forces[part].T
-        _rnea(maps, qs[part].T, vs[part].T, accs[part].T, g, F, work, tau=out[part].T)
+        _rnea(maps, q[:, part], v[:, part], a[:, part], g, None if forces is None else forces[:, part], work,
+              tau[:, part])
         _hand_back(maps, work)
-    return out.reshape(q.shape)
+    return out.reshape(shape)
 
 
 def _chunks(n_states: int):
