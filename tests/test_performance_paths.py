@@ -10,6 +10,9 @@
   permutation for a coordinate axis.
 * The per-chain constants: built once per chain object, never mixed up
   between chains, still right after the cache has turned over.
+* Newton-Euler's reused workspaces: the numbers of a first call whatever came
+  between (sizes, gravity on or off, a tip force or none, another chain, other
+  threads); no tip force is a zero tip force bit for bit; M exactly symmetric.
 * Pinocchio backend: the reused ``fext`` holding the force moved with the
   joint rotation only, against the loop a user writes (frame kinematics,
   ``actInv`` of the world force at the world tip point, a fresh list).
@@ -159,6 +162,75 @@ def test_newton_euler_skips_an_identity_joint_rotation_and_keeps_others():
     assert [j.R0T is None for j in backhoe_joints] == [True, False, True, True]
     skewed_joints = ne._constants(load_named("skewed_chain").chain).joints
     assert all(j.R0T is not None for j in skewed_joints)
+
+
+def _newton_euler_outputs(chain, q, v, a, force):
+    return (ne.inverse_dynamics(chain, q, v, a, force), ne.inverse_dynamics(chain, q, v, a, None),
+            ne.gravity(chain, q), ne.velocity_term(chain, q, v), ne.mass_matrix(chain, q))
+
+
+@pytest.mark.parametrize("name", ["patel2014", "skewed_chain"])
+def test_newton_euler_reused_workspaces_give_the_first_call_numbers(name):
+    """The per-chain, per-N workspaces keep nothing from one call to the next: any order of sizes,
+    gravity on and off, a tip force or none, and another chain in between give the same numbers."""
+    chain = load_named(name).chain
+    other = load_named("ur5").chain
+    batches = {}
+    for n, seed in ((1, 40), (2, 41), (7, 42)):
+        q, v, a = random_states(chain.nq, n, seed=seed)
+        batches[n] = (q, v, a, random_forces(n, seed=seed + 10))
+    ne._constants(chain).workspaces.clear()
+    first = {n: _newton_euler_outputs(chain, *batch) for n, batch in batches.items()}
+    for n in (7, 1, 2, 1, 7, 2):
+        qo, vo, ao = random_states(other.nq, n, seed=43)
+        ne.inverse_dynamics(other, qo, vo, ao, random_forces(n, seed=44))
+        ne.mass_matrix(other, qo)
+        for again, before in zip(_newton_euler_outputs(chain, *batches[n]), first[n]):
+            np.testing.assert_array_equal(again, before)
+
+
+def test_newton_euler_no_tip_force_is_a_zero_tip_force():
+    """One code path: None is a zero force, bit for bit."""
+    chain = load_named("patel2014").chain
+    q, v, a = random_states(chain.nq, 5, seed=45)
+    np.testing.assert_array_equal(ne.inverse_dynamics(chain, q, v, a, None),
+                                  ne.inverse_dynamics(chain, q, v, a, np.zeros((5, 3))))
+
+
+def test_newton_euler_mass_matrix_is_exactly_symmetric():
+    chain = load_named("z1").chain
+    q, _, _ = random_states(chain.nq, 6, seed=46)
+    M = ne.mass_matrix(chain, q)
+    np.testing.assert_array_equal(M, np.swapaxes(M, -1, -2))
+
+
+def test_newton_euler_calls_in_threads_do_not_share_a_workspace():
+    """A workspace is taken out of the chain's cache while a call uses it: threads get their own."""
+    import threading
+
+    chain = load_named("patel2014").chain
+    q, v, a = random_states(chain.nq, 2, seed=47)
+    force = random_forces(2, seed=48)
+    expected = (ne.inverse_dynamics(chain, q, v, a, force), ne.mass_matrix(chain, q))
+    mismatches = []
+
+    def run(k):
+        qk, vk, ak = q * (1 + k), v, a                      # each thread its own states
+        want = (ne.inverse_dynamics(chain, qk, vk, ak, force), ne.mass_matrix(chain, qk))
+        for _ in range(300):
+            got = (ne.inverse_dynamics(chain, qk, vk, ak, force), ne.mass_matrix(chain, qk))
+            if not all(np.array_equal(x, y) for x, y in zip(got, want)):
+                mismatches.append(k)
+                return
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not mismatches
+    for x, y in zip((ne.inverse_dynamics(chain, q, v, a, force), ne.mass_matrix(chain, q)), expected):
+        np.testing.assert_array_equal(x, y)
 
 
 # --------------------------------------------------------------------------

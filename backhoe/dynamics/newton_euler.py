@@ -94,33 +94,48 @@ axis) so that every ``z_i = e_z``: the Luh-Walker-Paul convention.  Then
 multiplications, no matrix), ``z_i · n_i`` is the z component, and
 ``z_i × x`` is ``(-x_y, x_x, 0)``.  The constants ``R0_i <- A_{i-1}ᵀ R0_i A_i``,
 ``p_i``, ``c_i``, ``I_i`` and ``r_tip`` are re-expressed once per chain;
-``R0_i = 1`` (up to 1e-15) is detected and skipped.
+``R0_i = 1`` (up to 1e-15) is detected and made exactly the identity.
 
 *Constant linear maps.*  Everything in a step that does not involve ``q`` is
 linear, with coefficients fixed by the chain, in the quantities it reads —
 counting the velocity products ``ww = (wx², wy², wz², wx wy, wy wz, wz wx)``,
 of which ``w × (w × c)`` and ``w × (I w)`` are linear combinations.  Each such
 part is one precomputed matrix, applied to all states at once with one BLAS
-product: ``R0_iᵀ (dv + dw × p_i + w × (w × p_i))`` on ``(dw, dv, ww)`` of body
-``i-1``; the body's ``(m_i dvc_i, I_i dw_i + w_i × (I_i w_i) + c_i × m_i dvc_i)``
+product: ``R0_iᵀ (F, w, dw) + z_i (0, qd_i, qdd_i)`` on body ``i-1``'s
+vectors and joint ``i``'s rates; ``R0_iᵀ (dv + dw × p_i + w × (w × p_i))`` on
+``(dw, dv, ww)`` of body ``i-1``; the body's ``(m_i dvc_i, I_i dw_i + w_i × (I_i w_i) + c_i × m_i dvc_i)``
 (moment about the origin) on ``(dw_i, dv_i, ww_i)``; the child's load
 ``(R0 f, R0 n + p × R0 f)`` after its ``Rz(q_{i+1})``; the tip force's
 ``(-F_i, -r_tip × F_i)``.  The same holds for the composite-rigid-body pass,
 with the symmetric inertia kept as ``((Ixx + Iyy)/2, (Ixx - Iyy)/2, Ixy, Ixz, Iyz,
 Izz)``: under ``Rz(q) . Rz(q)ᵀ`` the pair ``((Ixx - Iyy)/2, Ixy)`` turns by
 ``2q``, ``(Ixz, Iyz)`` and ``(σx, σy)`` by ``q``, the rest stays.  The moves
-into the parent frame, and body ``i-1``'s own terms, are one (10, 10) matrix
-on the composite with a row of ones appended.
+into the parent frame, body ``i-1``'s own terms, and the load a unit
+acceleration of joint ``i-1`` needs are one (18, 12) matrix on the composite
+(with a row of ones appended, and two rows of zeros that pad the 2q pair to
+two, so that the pairs turn as (q, q) and (2q, 2q) blocks).
 
 *Batches.*  States are taken ``CHUNK`` at a time; inside a chunk of N states
 a batch of scalars is a contiguous row (N,), so that a batch of 3-vectors is
-three rows and every elementwise operation runs over a contiguous row.  Each
-body's rows are stacked in one (24, N) array (``F_ROWS`` .. ``CHILD_ROWS``):
-the outward pass writes them, the BLAS products read contiguous blocks of
-them.  Body 0 is the same step from the base, where ``w = dw = 0``, ``dv = -g``.  ``Rz(q)``
-turns the (x, y) pairs of all the vectors of a stack at once (three numpy
-operations, :func:`_turn`), so that one state costs few numpy calls as well;
-every array a chunk works in is allocated once per call (:class:`_Workspace`).
+three rows and every elementwise operation runs over rows.  Each body's rows
+are stacked in one (28, N) array, the vectors ``(F, w, dw, dv)`` by component
+(an x block, a y block, a z block, ``RATE_ROWS`` .. ``CHILD_ROWS``): the
+outward pass writes them, the BLAS products read blocks of them.  ``Rz(q)``
+turns the x and y blocks, all four vectors at once, with three numpy
+operations (:func:`_turn`); the inward pass turns a load the same way.  Body
+0 is the same step from the base, where ``w = dw = 0`` and ``dv = -g``,
+written on its non-zero rows only (:func:`_first_body`).  The composite-rigid-
+body pass keeps one (nq, 18, N) block per frame (:class:`_MassWork`): the
+composite and unit load of its joint, and the loads of the joints beyond
+carried into it, turned and moved all at once; ``M`` is gathered from them,
+symmetric, in one ``take``.
+
+*One state.*  With N = 1 the cost is the number of numpy calls, so every
+array and every view of it the recursions use (:class:`_TorqueWork`,
+:class:`_MassWork`) is made once per chain and N and reused call after call
+(taken out of the chain's cache while a call uses it, so that calls in other
+threads make their own); a call then runs about 60 numpy operations for
+``tau`` and 35 for ``M``, the same operations as for a chunk of 4096 states.
 ``cos q`` and ``sin q`` come from ``tan(q/2)`` (:func:`cos_sin`).  The only
 Python loops are over joints and chunks; the chain's constants are built
 once per chain.
@@ -252,7 +267,7 @@ def _turn(pairs, swapped, cos, signed_sin, scratch):
 class _JointMaps:
     """The constant linear maps of joint i and body i (module docstring), in aligned frames, on stack rows."""
 
-    R0T: np.ndarray         # (3, 3) R0ᵀ, {i-1} -> {i} at q = 0; None when the identity (then exactly 1 below)
+    R0T: np.ndarray         # (3, 3) R0ᵀ, {i-1} -> {i} at q = 0; None when the identity (exactly 1 in the maps)
     outward_frame: np.ndarray  # (3, 4) [z | R0ᵀ] on (rate, x, y, z) components of the parent's (F, w, dw)
     outward_dv: np.ndarray  # (3, 16) on the parent's rows 6..21: R0ᵀ (dv + dw × p + w × (w × p))
     inward: np.ndarray      # (6, rows) on inward_rows of body i: (f_i, n_i) in load order
