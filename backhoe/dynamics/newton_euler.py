@@ -728,9 +728,9 @@ def mass_matrix(chain: Chain, q):
     maps = _constants(chain)
     qs = q.reshape(-1, nq)
     out = np.empty((qs.shape[0], nq, nq))
-    for part in _chunks(qs.shape[0]):
-        work = _take(maps, _MassWork, part.stop - part.start)
-        _crba(maps, qs[part].T, work, out[part])
+    for chunk_q, chunk_out in _chunks(qs.shape[0], qs.T, out):
+        work = _take(maps, _MassWork, chunk_q.shape[1])
+        _crba(maps, chunk_q, work, chunk_out)
         _hand_back(maps, work)
     return out.reshape(q.shape + (nq,))
 
@@ -746,15 +746,22 @@ def _evaluate(chain, q, v, a, g, tip_force):
     forces = None if tip_force is None else np.asarray(tip_force, dtype=float).reshape(-1, 3).T
     g = np.asarray(g, dtype=float)
     out = np.empty(q.shape[::-1])
-    tau = out.T
-    for part in _chunks(q.shape[1]):
-        work = _take(maps, _TorqueWork, part.stop - part.start)
-        _rnea(maps, q[:, part], v[:, part], a[:, part], g, None if forces is None else forces[:, part], work,
-              tau[:, part])
+    for chunk in _chunks(q.shape[1], q, v, a, out.T, forces):
+        work = _take(maps, _TorqueWork, chunk[0].shape[1])
+        _rnea(maps, *chunk[:3], g, chunk[4] if forces is not None else None, work, chunk[3])
         _hand_back(maps, work)
     return out.reshape(shape)
 
 
-def _chunks(n_states: int):
+def _chunks(n_states: int, *arrays):
+    """The arrays (None passes through) cut into chunks of CHUNK states along their state axis.
+
+    States are along axis 1 of a 2-d array (nq, n), axis 0 of an (n, nq, nq) one.  One chunk is
+    the arrays themselves; no states, no chunk.
+    """
+    if 0 < n_states <= CHUNK:
+        yield arrays
+        return
     for start in range(0, n_states, CHUNK):
-        yield slice(start, min(start + CHUNK, n_states))
+        part = slice(start, start + CHUNK)
+        yield tuple(None if x is None else x[:, part] if x.ndim == 2 else x[part] for x in arrays)
