@@ -449,6 +449,7 @@ class _TorqueWork:
         self.N = N
         stacks = self.stacks = np.zeros((nq + 1, STACK_ROWS, N))
         self.turns = np.empty((3, nq, N))                           # cos q, sin q, -sin q
+        self.cos_sin, self.minus_sin = (self.turns[0], self.turns[1]), self.turns[2]
         parents = stacks[:nq]                                       # joint i's rates go in its parent's stack
         self.rates = tuple(parents[:, RATE_ROWS.start + k] for k in (W, DW, DV))  # qd, qdd, -qd
         self.torques = parents[:, CHILD_ROWS.stop - 1]              # n_z of each joint's load (Rz keeps it)
@@ -561,6 +562,7 @@ class _MassWork:
         self.angles = np.empty((nq, 2, N))                # (q, 2q): the composite's pairs turn by these
         self.cos = np.empty((nq, 2, N))
         self.sin = np.empty((2, nq, 2, N))                # (-sin, sin): Rz
+        self.cos_sin, self.minus_sin = (self.cos, self.sin[1]), self.sin[0]
         frames = self.frames = np.zeros((nq, nq, COLUMN_ROWS, N))
         self.start = frames[nq - 1, nq - 1]               # the last body's composite and unit load (constant)
         self.steps = tuple(_MassViews.of(frames[k - 1], frames[k], k, self.cos[k], self.sin[:, k])
@@ -612,19 +614,13 @@ class _MassViews(_Views):
 # The recursions on one chunk (states along the last axis)
 
 
-def _joint_turns(q, turns):
-    """cos q, sin q, -sin q of every joint into ``turns`` (3, nq, N), from q (nq, N)."""
-    cos_sin(q, out=turns)
-    np.negative(turns[1], out=turns[2])
-    return turns
-
-
 def _rnea(maps: _RecursionMaps, q, qd, qdd, g, F, work: _TorqueWork, tau):
     """Write tau (nq, N) for one chunk: q, qd, qdd (nq, N); g (3,) gravity; F (3, N) world, or None (zero).
 
     ``work`` is a :class:`_TorqueWork` for N states; ``tau`` (nq, N) may have any strides.
     """
-    _joint_turns(q, work.turns)
+    cos, sin = cos_sin(q, out=work.cos_sin)                   # of every joint, (nq, N)
+    np.negative(sin, out=work.minus_sin)
     np.copyto(work.rates[0], qd)
     np.copyto(work.rates[1], qdd)
     np.negative(qd, out=work.rates[2])
@@ -676,8 +672,8 @@ SINGLE_DOUBLE = np.array([[1.0], [2.0]])
 def _crba(maps: _RecursionMaps, q, work: _MassWork, M):
     """Write M (N, nq, nq), C-contiguous, for one chunk by composite rigid bodies: q (nq, N)."""
     np.multiply(q[:, None], SINGLE_DOUBLE, out=work.angles)
-    cos_sin(work.angles, out=(work.cos, work.sin[1]))
-    np.negative(work.sin[1], out=work.sin[0])
+    cos, sin = cos_sin(work.angles, out=work.cos_sin)
+    np.negative(sin, out=work.minus_sin)
     np.copyto(work.start, maps.last_column[:, None])
     for joint, (composite_pairs, composite_swapped, pair_cos, pair_sin, composite_scratch, composite, column,
                 load_pairs, load_swapped, cos, sin, load_scratch, carried, carried_out) in zip(maps.joints[:0:-1],
