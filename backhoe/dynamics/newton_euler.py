@@ -94,33 +94,48 @@ axis) so that every ``z_i = e_z``: the Luh-Walker-Paul convention.  Then
 multiplications, no matrix), ``z_i · n_i`` is the z component, and
 ``z_i × x`` is ``(-x_y, x_x, 0)``.  The constants ``R0_i <- A_{i-1}ᵀ R0_i A_i``,
 ``p_i``, ``c_i``, ``I_i`` and ``r_tip`` are re-expressed once per chain;
-``R0_i = 1`` (up to 1e-15) is detected and skipped.
+``R0_i = 1`` (up to 1e-15) is detected and made exactly the identity.
 
 *Constant linear maps.*  Everything in a step that does not involve ``q`` is
 linear, with coefficients fixed by the chain, in the quantities it reads —
 counting the velocity products ``ww = (wx², wy², wz², wx wy, wy wz, wz wx)``,
 of which ``w × (w × c)`` and ``w × (I w)`` are linear combinations.  Each such
 part is one precomputed matrix, applied to all states at once with one BLAS
-product: ``R0_iᵀ (dv + dw × p_i + w × (w × p_i))`` on ``(dw, dv, ww)`` of body
-``i-1``; the body's ``(m_i dvc_i, I_i dw_i + w_i × (I_i w_i) + c_i × m_i dvc_i)``
+product: ``R0_iᵀ (F, w, dw) + z_i (0, qd_i, qdd_i)`` on body ``i-1``'s
+vectors and joint ``i``'s rates; ``R0_iᵀ (dv + dw × p_i + w × (w × p_i))`` on
+``(dw, dv, ww)`` of body ``i-1``; the body's ``(m_i dvc_i, I_i dw_i + w_i × (I_i w_i) + c_i × m_i dvc_i)``
 (moment about the origin) on ``(dw_i, dv_i, ww_i)``; the child's load
 ``(R0 f, R0 n + p × R0 f)`` after its ``Rz(q_{i+1})``; the tip force's
 ``(-F_i, -r_tip × F_i)``.  The same holds for the composite-rigid-body pass,
 with the symmetric inertia kept as ``((Ixx + Iyy)/2, (Ixx - Iyy)/2, Ixy, Ixz, Iyz,
 Izz)``: under ``Rz(q) . Rz(q)ᵀ`` the pair ``((Ixx - Iyy)/2, Ixy)`` turns by
 ``2q``, ``(Ixz, Iyz)`` and ``(σx, σy)`` by ``q``, the rest stays.  The moves
-into the parent frame, and body ``i-1``'s own terms, are one (10, 10) matrix
-on the composite with a row of ones appended.
+into the parent frame, body ``i-1``'s own terms, and the load a unit
+acceleration of joint ``i-1`` needs are one (18, 12) matrix on the composite
+(with a row of ones appended, and two rows of zeros that pad the 2q pair to
+two, so that the pairs turn as (q, q) and (2q, 2q) blocks).
 
 *Batches.*  States are taken ``CHUNK`` at a time; inside a chunk of N states
 a batch of scalars is a contiguous row (N,), so that a batch of 3-vectors is
-three rows and every elementwise operation runs over a contiguous row.  Each
-body's rows are stacked in one (24, N) array (``F_ROWS`` .. ``CHILD_ROWS``):
-the outward pass writes them, the BLAS products read contiguous blocks of
-them.  Body 0 is the same step from the base, where ``w = dw = 0``, ``dv = -g``.  ``Rz(q)``
-turns the (x, y) pairs of all the vectors of a stack at once (three numpy
-operations, :func:`_turn`), so that one state costs few numpy calls as well;
-every array a chunk works in is allocated once per call (:class:`_Workspace`).
+three rows and every elementwise operation runs over rows.  Each body's rows
+are stacked in one (28, N) array, the vectors ``(F, w, dw, dv)`` by component
+(an x block, a y block, a z block, ``RATE_ROWS`` .. ``CHILD_ROWS``): the
+outward pass writes them, the BLAS products read blocks of them.  ``Rz(q)``
+turns the x and y blocks, all four vectors at once, with three numpy
+operations (:func:`_turn`); the inward pass turns a load the same way.  Body
+0 is the same step from the base, where ``w = dw = 0`` and ``dv = -g``,
+written on its non-zero rows only (:func:`_first_body`).  The composite-rigid-
+body pass keeps one (nq, 18, N) block per frame (:class:`_MassWork`): the
+composite and unit load of its joint, and the loads of the joints beyond
+carried into it, turned and moved all at once; ``M`` is gathered from them,
+symmetric, in one ``take``.
+
+*One state.*  With N = 1 the cost is the number of numpy calls, so every
+array and every view of it the recursions use (:class:`_TorqueWork`,
+:class:`_MassWork`) is made once per chain and N and reused call after call
+(taken out of the chain's cache while a call uses it, so that calls in other
+threads make their own); a call then runs about 60 numpy operations for
+``tau`` and 35 for ``M``, the same operations as for a chunk of 4096 states.
 ``cos q`` and ``sin q`` come from ``tan(q/2)`` (:func:`cos_sin`).  The only
 Python loops are over joints and chunks; the chain's constants are built
 once per chain.
@@ -141,15 +156,40 @@ TAKES = "chain"
 # states, small enough for the bodies' rows to stay in cache.
 CHUNK = 4096
 
-# Rows of a body's stack (one row per scalar, N states along the row).
-F_ROWS = slice(0, 3)         # F_i, the tip force in {i} (carried up to the tip body)
-W_ROWS = slice(3, 6)         # w_i
-DW_ROWS = slice(6, 9)        # dw_i
-DV_ROWS = slice(9, 12)       # dv_i (gravity folded in)
-PRODUCT_ROWS = slice(12, 18)  # (wx², wy², wz², wx wy, wy wz, wz wx), the velocity products of w_i
-CHILD_ROWS = slice(18, 24)   # Rz(q_{i+1}) (f_{i+1}, n_{i+1}), the child's load before R0 and p
-STACK_ROWS = 24
+# Rows of a body's stack (one row per scalar, N states along the row).  The vectors carried outward,
+# (F, w, dw, dv), are stored by component: one block of four rows (one per vector) for x, one for y,
+# one for z.  The x and y blocks are adjacent, so that Rz(q) turns all four vectors in one
+# operation on one block, and R0ᵀ acts on the component axis of a (component, vector) view.  A
+# fourth block, in front, holds the child joint's (0, qd, qdd) as if it were a component: then
+# R0ᵀ (F, w, dw) + z (0, qd, qdd) is one (3, 4) product (and -qd beside it makes (qd, -qd) one view).
+RATE_ROWS = slice(0, 4)       # (0, qd, qdd, -qd) of the child joint (joint i + 1 in body i's stack)
+X_ROWS = slice(4, 8)          # (Fx, wx, dwx, dvx)
+Y_ROWS = slice(8, 12)         # (Fy, wy, dwy, dvy)
+Z_ROWS = slice(12, 16)        # (Fz, wz, dwz, dvz)
+PRODUCT_ROWS = slice(16, 22)  # (wx², wy², wz², wx wy, wy wz, wz wx), the velocity products of w
+CHILD_ROWS = slice(22, 28)    # Rz(q_{i+1}) (f_{i+1}, n_{i+1}) as (fx, nx, fy, ny, fz, nz), before R0 and p
+STACK_ROWS = 28
+F, W, DW, DV = range(4)       # a vector's row within a component block
+MOTION_START = X_ROWS.start + DW  # the maps of dv and of a body's load read rows from here (dw, dv, products ..)
+LOAD_ORDER = [0, 3, 1, 4, 2, 5]  # (fx, nx, fy, ny, fz, nz) from (fx, fy, fz, nx, ny, nz)
 
+
+# Rows of a frame's column in the composite-rigid-body pass: the composite (encode_composite, a 1
+# appended) at COMPOSITE_LAYOUT, rows 3 and 7 being zeros, so that rows 0-7 are x, y blocks of two
+# pairs each, turning by (q, q) and (2q, 2q); then the load a unit joint acceleration needs.
+COMPOSITE_LAYOUT = [0, 1, 2, 4, 5, 6, 8, 9, 10, 11]
+UNIT_LOAD_ROWS = slice(12, 18)  # (fx, nx, fy, ny, fz, nz)
+COLUMN_ROWS = 18
+
+
+def vector_rows(k):
+    """Stack rows of the (x, y, z) components of vector k (F, W, DW or DV)."""
+    return [X_ROWS.start + k, Y_ROWS.start + k, Z_ROWS.start + k]
+
+
+def load_rows(start):
+    """Rows of (fx, fy, fz, nx, ny, nz) in a load stored as (fx, nx, fy, ny, fz, nz) from row ``start``."""
+    return [start + r for r in np.argsort(LOAD_ORDER)]
 
 # --------------------------------------------------------------------------
 # Small helpers
@@ -203,18 +243,20 @@ def aligning_rotation(axis):
     return np.column_stack([x, np.cross(z, x), z])
 
 
-def _turn(pairs, cos, signed_sin, swapped=None, scratch=None):
+
+
+def _turn(pairs, swapped, cos, signed_sin, scratch):
     """Turn (x, y) pairs about z in place: (x, y) <- cos (x, y) + signed_sin (y, x).
 
-    ``pairs`` holds x and y components along one axis, ``swapped`` is the same
-    view with x and y exchanged (default ``pairs[::-1]``: x, y along axis 0);
-    ``cos`` and ``signed_sin`` broadcast against them.  With ``signed_sin`` =
-    (sin q, -sin q) along the pair axis this is Rz(q)ᵀ, with (-sin q, sin q) Rz(q).
+    ``pairs`` holds x and y components along its first axis, ``swapped`` is the
+    same view with x and y exchanged (``pairs[::-1]``); ``cos`` and
+    ``signed_sin`` broadcast against them.  With ``signed_sin`` = (sin q, -sin q)
+    along the pair axis this is Rz(q)ᵀ, with (-sin q, sin q) Rz(q).
     ``scratch``, of the shape of ``pairs``, takes the one intermediate result.
     """
-    swapped = np.multiply(pairs[::-1] if swapped is None else swapped, signed_sin, out=scratch)
-    pairs *= cos
-    pairs += swapped
+    np.multiply(swapped, signed_sin, out=scratch)
+    np.multiply(pairs, cos, out=pairs)
+    np.add(pairs, scratch, out=pairs)
 
 
 # --------------------------------------------------------------------------
@@ -223,31 +265,33 @@ def _turn(pairs, cos, signed_sin, swapped=None, scratch=None):
 
 @dataclass(frozen=True)
 class _JointMaps:
-    """The constant linear maps of joint i and body i (module docstring), in aligned frames."""
+    """The constant linear maps of joint i and body i (module docstring), in aligned frames, on stack rows."""
 
-    R0T: np.ndarray         # (3, 3) R0ᵀ, {i-1} -> {i} at q = 0; None when the identity
-    outward_dv: np.ndarray  # (3, 12) on (dw, dv, products) of body i-1: R0ᵀ (dv + dw × p + w × (w × p))
-    inward: np.ndarray      # (6, 12 [+ 6]) on (dw, dv, products [, child]): (f_i, n_i) without the tip force
-    inward_tip: np.ndarray  # (6, 18 [+ 6]) on (F, w, dw, dv, products [, child]): with it (tip body only)
-    to_parent: np.ndarray   # (6, 6): (f, n) -> (R0 f, R0 n + p × R0 f), a load in {i} into {i-1}
-    composite_step: np.ndarray  # (10, 10): composite of bodies i.. (turned by Rz(q_i)) -> that of bodies i-1.. in {i-1}
+    R0T: np.ndarray         # (3, 3) R0ᵀ, {i-1} -> {i} at q = 0; None when the identity (exactly 1 in the maps)
+    outward_frame: np.ndarray  # (3, 4) [z | R0ᵀ] on (rate, x, y, z) components of the parent's (F, w, dw)
+    outward_dv: np.ndarray  # (3, 16) on the parent's rows 6..21: R0ᵀ (dv + dw × p + w × (w × p))
+    inward: np.ndarray      # (6, rows) on inward_rows of body i: (f_i, n_i) in load order
+    inward_rows: slice      # from MOTION_START (from F's x, tip body), to the products' end (last body) or the child's
+    to_parent: np.ndarray   # (6, 6) on loads in load order: (f, n) -> (R0 f, R0 n + p × R0 f)
+    composite_step: np.ndarray  # (18, 12): composite of bodies i.. (turned by Rz(q_i)) -> the column of
+    #                             {i-1}: the composite of bodies i-1.., the load of a unit acceleration of joint i-1
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _RecursionMaps:
     """What the recursions need of a chain: one :class:`_JointMaps` per joint."""
 
     joints: tuple
-    tip_body: int
-    last_composite: np.ndarray  # (10,) the last body's composite inertia (encode_composite), 1 appended
-    unit_load: np.ndarray       # (6, 10): composite -> the load (f, n) a unit acceleration of its joint needs
+    last_column: np.ndarray     # (18,) the last body's column: its composite and unit load
+    workspaces: dict            # {(kind, N): workspace} not in use, see _take
+
+
 
 
 # The composite inertia of a group of bodies about the origin of a frame, as 9
 # numbers: its first moment of mass σ = sum m c and its inertia I about the
 # origin, arranged so that under Rz(q) . Rz(q)ᵀ rows 0-2 and 3-5 are x, y pairs
 # turning by (q, q, 2q): (σx, σy), (Ixz, Iyz), ((Ixx - Iyy)/2, Ixy); the rest stays.
-
 
 def encode_composite(first_moment, inertia):
     """(σx, Ixz, (Ixx - Iyy)/2, σy, Iyz, Ixy, σz, (Ixx + Iyy)/2, Izz), shape (9,)."""
@@ -272,6 +316,13 @@ def _moved(first_moment, inertia, R0, p):
     return first_moment, moved - shift + 2.0 * (p @ first_moment) * np.eye(3)
 
 
+def _on_rows(matrix, rows, first, width):
+    """``matrix``'s columns placed at stack rows ``rows``, as a (m, width) map on rows first..first+width."""
+    out = np.zeros((matrix.shape[0], width))
+    out[:, np.asarray(rows) - first] = matrix
+    return out
+
+
 def _build_constants(chain: Chain) -> _RecursionMaps:
     n = chain.nq
     aligned = [aligning_rotation(joint.axis) for joint in chain.joints]
@@ -279,7 +330,8 @@ def _build_constants(chain: Chain) -> _RecursionMaps:
     for i, (joint, body) in enumerate(zip(chain.joints, chain.bodies)):
         A_parent = aligned[i - 1] if i > 0 else np.eye(3)
         origin = np.asarray(joint.origin, dtype=float)
-        R0s.append(A_parent.T @ origin[:3, :3] @ aligned[i])
+        R0 = A_parent.T @ origin[:3, :3] @ aligned[i]
+        R0s.append(np.eye(3) if np.allclose(R0, np.eye(3), rtol=0.0, atol=1e-15) else R0)
         ps.append(A_parent.T @ origin[:3, 3])
         mass = float(body.mass)
         com = aligned[i].T @ np.asarray(body.com, dtype=float)
@@ -290,6 +342,11 @@ def _build_constants(chain: Chain) -> _RecursionMaps:
     r_tip = aligned[chain.tip_body].T @ np.asarray(chain.tip_origin, dtype=float)[:3, 3]
 
     own = [encode_composite(m * c, I_O) for m, c, I_O in zip(masses, coms, inertias_origin)]
+    unit_load = np.zeros((6, 12))  # f = z × σ = (-σy, σx, 0), n = I z = (Ixz, Iyz, Izz), load order
+    sx, ixz, _, sy, iyz, _, _, _, izz, _ = COMPOSITE_LAYOUT
+    unit_load[0, sy], unit_load[2, sx] = -1.0, 1.0
+    unit_load[1, ixz], unit_load[3, iyz], unit_load[5, izz] = 1.0, 1.0, 1.0
+    motion_rows = vector_rows(DW) + vector_rows(DV) + list(range(PRODUCT_ROWS.start, PRODUCT_ROWS.stop))
     joints = []
     for i in range(n):
         R0, p, m, c, I_O = R0s[i], ps[i], masses[i], coms[i], inertias_origin[i]
@@ -297,8 +354,15 @@ def _build_constants(chain: Chain) -> _RecursionMaps:
         body = np.vstack([
             np.hstack([-m * skew(c), m * np.eye(3), m * quadratic_map(lambda w: np.cross(w, np.cross(w, c)))]),
             np.hstack([I_O, m * skew(c), quadratic_map(lambda w: np.cross(w, I_O @ w))])])
-        tip = np.vstack([-np.eye(3), -skew(r_tip)])                # the soil pushes: (-F, -r_tip × F)
-        child = [] if i + 1 == n else [_to_parent_of(R0s[i + 1], ps[i + 1])]
+        rows = slice(X_ROWS.start if i == chain.tip_body else MOTION_START,
+                     PRODUCT_ROWS.stop if i + 1 == n else CHILD_ROWS.stop)
+        width = rows.stop - rows.start
+        inward = _on_rows(body, motion_rows, rows.start, width)
+        if i == chain.tip_body:                                    # the soil pushes: (-F, -r_tip × F)
+            inward += _on_rows(np.vstack([-np.eye(3), -skew(r_tip)]), vector_rows(F), rows.start, width)
+        if i + 1 < n:                                              # the child's load, moved into {i}
+            inward += _on_rows(_to_parent_of(R0s[i + 1], ps[i + 1]), load_rows(CHILD_ROWS.start),
+                               rows.start, width)
         composite_step = np.zeros((10, 10))                       # last column: the parent's own terms
         composite_step[:9, :9] = np.column_stack([encode_composite(*_moved(*decode_composite(e), R0, p))
                                                   for e in np.eye(9)])
@@ -307,15 +371,21 @@ def _build_constants(chain: Chain) -> _RecursionMaps:
             composite_step[:9, 9] = own[i - 1] + encode_composite(
                 mass_beyond * p, mass_beyond * ((p @ p) * np.eye(3) - np.outer(p, p)))
         composite_step[9, 9] = 1.0
-        joints.append(_JointMaps(R0T=None if np.allclose(R0, np.eye(3), rtol=0.0, atol=1e-15) else R0.T,
-                                 outward_dv=outward_dv, inward=np.hstack([body] + child),
-                                 inward_tip=np.hstack([tip, np.zeros((6, 3)), body] + child),
-                                 to_parent=_to_parent_of(R0, p), composite_step=composite_step))
-    unit_load = np.zeros((6, 10))  # f = z × σ = (-σy, σx, 0), n = I z = (Ixz, Iyz, Izz)
-    unit_load[0, 3], unit_load[1, 0] = -1.0, 1.0
-    unit_load[3, 1], unit_load[4, 4], unit_load[5, 8] = 1.0, 1.0, 1.0
-    return _RecursionMaps(joints=tuple(joints), tip_body=chain.tip_body,
-                          last_composite=np.append(own[-1], 1.0), unit_load=unit_load)
+        in_load_order = np.ix_(LOAD_ORDER, LOAD_ORDER)
+        step = np.zeros((12, 12))
+        step[np.ix_(COMPOSITE_LAYOUT, COMPOSITE_LAYOUT)] = composite_step
+        joints.append(_JointMaps(R0T=None if np.array_equal(R0, np.eye(3)) else R0.T,
+                                 outward_frame=np.column_stack([[0.0, 0.0, 1.0], R0.T]),
+                                 outward_dv=_on_rows(outward_dv, motion_rows, MOTION_START,
+                                                     PRODUCT_ROWS.stop - MOTION_START),
+                                 inward=inward[LOAD_ORDER], inward_rows=rows,
+                                 to_parent=_to_parent_of(R0, p)[in_load_order],
+                                 composite_step=np.vstack([step, unit_load @ step])))
+    last_column = np.zeros(COLUMN_ROWS)
+    last_column[COMPOSITE_LAYOUT] = np.append(own[-1], 1.0)
+    last_column[UNIT_LOAD_ROWS] = unit_load @ last_column[:12]
+    return _RecursionMaps(joints=tuple(joints), last_column=last_column,
+                          workspaces={})
 
 
 def _to_parent_of(R0, p):
@@ -330,141 +400,291 @@ def _constants(chain: Chain) -> _RecursionMaps:
 
 
 # --------------------------------------------------------------------------
+# Workspaces: the arrays one chunk of N states works in, and every view of them the recursions read
+# and write, made once per chain, thread and N, and reused call after call (fresh arrays of a few
+# hundred kB per chunk would cost page faults; fresh views would cost as much as the arithmetic on
+# one state).
+
+
+def _take(maps: _RecursionMaps, kind, N: int):
+    """A ``kind`` (:class:`_TorqueWork` or :class:`_MassWork`) for N states of this chain, for one call.
+
+    It is taken out of the chain's cache while in use (a call in another thread makes its own) and
+    handed back with :func:`_hand_back`.
+    """
+    work = maps.workspaces.pop((kind, N), None)
+    return kind(maps, N) if work is None else work
+
+
+def _hand_back(maps: _RecursionMaps, work):
+    if len(maps.workspaces) < 8:                          # a few sizes at a time: the chunk and the rest
+        maps.workspaces[(type(work), work.N)] = work
+
+
+def _merged(view, shape):
+    """``view`` reshaped to ``shape`` without a copy (the recursions write through it)."""
+    merged = view.reshape(shape)
+    assert np.shares_memory(merged, view)
+    return merged
+
+
+class _Views(tuple):
+    """Views, in the order of the subclass's annotated names: the loops unpack them, the cheapest access."""
+
+    @classmethod
+    def named(cls, **views):
+        assert views.keys() == cls.__annotations__.keys()
+        return cls(views[name] for name in cls.__annotations__)
+
+
+class _TorqueWork:
+    """What :func:`_rnea` works in for N states: every body's stack and the per-joint views into them.
+
+    ``stacks[0]`` is the base's: only its rate rows (joint 0's) and child rows (joint 0's load) are
+    used; ``stacks[i + 1]`` is body i's.
+    """
+
+    def __init__(self, maps: _RecursionMaps, N: int):
+        nq = len(maps.joints)
+        self.N = N
+        stacks = self.stacks = np.zeros((nq + 1, STACK_ROWS, N))
+        self.turns = np.empty((3, nq, N))                           # cos q, sin q, -sin q
+        self.cos_sin, self.minus_sin = (self.turns[0], self.turns[1]), self.turns[2]
+        parents = stacks[:nq]                                       # joint i's rates go in its parent's stack
+        self.rates = tuple(parents[:, RATE_ROWS.start + k] for k in (W, DW, DV))  # qd, qdd, -qd
+        self.torques = parents[:, CHILD_ROWS.stop - 1]              # n_z of each joint's load (Rz keeps it)
+        self.scratch = np.empty((2, 4, N))
+        self.cross = np.empty((2, N))
+        cos, sin_back, sin_forward = self.turns[0], self.turns[1:3, :, None], self.turns[2:0:-1, :, None]
+        joints = maps.joints
+        self.first = _FirstViews.of(joints[0], stacks[0], stacks[1], cos[0], sin_back[:, 0])
+        self.outward = tuple(_OutwardViews.of(joints[i], stacks[i], stacks[i + 1], cos[i], sin_back[:, i])
+                             for i in range(1, nq))
+        self.inward = tuple(_InwardViews.of(joints[i], stacks[i], stacks[i + 1], cos[i], sin_forward[:, i])
+                            for i in reversed(range(1, nq)))
+        self.base_load = (joints[0].inward, stacks[1, joints[0].inward_rows], stacks[0, CHILD_ROWS])
+
+
+class _FirstViews(_Views):
+    """Views of body 0's step from the base, where w = dw = 0 and dv = -g: only its non-zero rows."""
+
+    force_map: np.ndarray     # (3, 3) R0ᵀ
+    gravity_map: np.ndarray   # (3, 3) -R0ᵀ
+    force: np.ndarray         # (3, N) F
+    rates_in: np.ndarray      # (2, N) (qd_0, qdd_0) in the base's rate rows
+    rates_out: np.ndarray     # (2, N) (wz, dwz) of body 0
+    square: np.ndarray        # (N,) wz² (the other products stay 0)
+    dv: np.ndarray            # (3, N)
+    pairs: np.ndarray         # (2, 2, N) the x and y rows of F and dv
+    swapped: np.ndarray
+    cos: np.ndarray           # (N,) cos q_0
+    sin_back: np.ndarray      # (2, 1, N) (sin q_0, -sin q_0)
+    scratch: np.ndarray
+
+    @classmethod
+    def of(cls, joint, base, body, cos, sin_back):
+        N = body.shape[-1]
+        pairs = body[X_ROWS.start:Y_ROWS.stop].reshape(2, 4, N)[:, ::DV - F]
+        R0T = joint.outward_frame[:, 1:]
+        return cls.named(force_map=R0T, gravity_map=-R0T, force=body[X_ROWS.start + F:Z_ROWS.stop:4],
+                         rates_in=base[RATE_ROWS.start + W:RATE_ROWS.start + DW + 1],
+                         rates_out=body[Z_ROWS.start + W:Z_ROWS.start + DW + 1], square=body[PRODUCT_ROWS.start + 2],
+                         dv=body[X_ROWS.start + DV:Z_ROWS.stop:4], pairs=pairs, swapped=pairs[::-1], cos=cos,
+                         sin_back=sin_back, scratch=np.empty((2, 2, N)))
+
+
+class _OutwardViews(_Views):
+    """Joint i's maps and views of its outward step (i > 0), from its parent's stack to body i's."""
+
+    frame_map: np.ndarray     # _JointMaps.outward_frame
+    dv_map: np.ndarray        # _JointMaps.outward_dv
+    frame_in: np.ndarray      # (4, 3N) the parent's (F, w, dw) by component (rate, x, y, z)
+    frame_out: np.ndarray     # (3, 3N) body i's, by component (x, y, z)
+    dv_in: np.ndarray         # (16, N) the parent's rows from MOTION_START to the products' end
+    dv_out: np.ndarray        # (3, N) body i's dv
+    pairs: np.ndarray         # (2, 4, N) the x and y blocks of body i's (F, w, dw, dv)
+    swapped: np.ndarray       # the same, y block first
+    cos: np.ndarray           # (N,) cos q_i
+    sin_back: np.ndarray      # (2, 1, N) (sin q_i, -sin q_i): Rz(q_i)ᵀ
+    w_yx: np.ndarray          # (2, N) (wy, wx) of body i
+    signed_rates: np.ndarray  # (2, N) (qd_i, -qd_i) in the parent's rate rows
+    dw_xy: np.ndarray         # (2, N) (dwx, dwy) of body i
+    products: tuple           # three (factor, factor, out): (w, w, squares), (wx wy, wy wz), wz wx
+
+    @classmethod
+    def of(cls, joint, parent, body, cos, sin_back):
+        N = body.shape[-1]
+        pairs = body[X_ROWS.start:Y_ROWS.stop].reshape(2, 4, N)
+        w, ww = body[X_ROWS.start + W:Z_ROWS.stop:4], body[PRODUCT_ROWS]
+        return cls.named(frame_map=joint.outward_frame, dv_map=joint.outward_dv,
+                         frame_in=_merged(parent[:Z_ROWS.stop].reshape(4, 4, N)[:, :DV], (4, 3 * N)),
+                         frame_out=_merged(body[X_ROWS.start:Z_ROWS.stop].reshape(3, 4, N)[:, :DV], (3, 3 * N)),
+                         dv_in=parent[MOTION_START:PRODUCT_ROWS.stop], dv_out=body[X_ROWS.start + DV:Z_ROWS.stop:4],
+                         pairs=pairs, swapped=pairs[::-1], cos=cos, sin_back=sin_back,
+                         w_yx=body[Y_ROWS.start + W:X_ROWS.start:-4],
+                         signed_rates=parent[RATE_ROWS.start + W:RATE_ROWS.stop:2],
+                         dw_xy=body[X_ROWS.start + DW:Z_ROWS.start:4],
+                         products=((w, w, ww[:3]), (w[:2], w[1:], ww[3:5]), (w[2], w[0], ww[5])))
+
+
+class _InwardViews(_Views):
+    """Body i's map and views of its inward step (i > 0), from its stack into its parent's."""
+
+    load_map: np.ndarray      # _JointMaps.inward
+    rows: np.ndarray          # body i's rows that its map reads
+    load: np.ndarray          # (6, N) the parent's CHILD_ROWS: (f_i, n_i), then turned by Rz(q_i)
+    pairs: np.ndarray         # (2, 2, N) the x and y rows of f_i and n_i
+    swapped: np.ndarray
+    cos: np.ndarray           # (N,) cos q_i
+    sin_forward: np.ndarray   # (2, 1, N) (-sin q_i, sin q_i): Rz(q_i)
+    scratch: np.ndarray       # (2, 2, N)
+
+    @classmethod
+    def of(cls, joint, parent, body, cos, sin_forward):
+        N = body.shape[-1]
+        pairs = parent[CHILD_ROWS.start:CHILD_ROWS.start + 4].reshape(2, 2, N)
+        return cls.named(load_map=joint.inward, rows=body[joint.inward_rows], load=parent[CHILD_ROWS], pairs=pairs,
+                         swapped=pairs[::-1], cos=cos, sin_forward=sin_forward, scratch=np.empty((2, 2, N)))
+
+
+class _MassWork:
+    """What :func:`_crba` works in for N states.
+
+    ``frames[j]`` (nq, 18, N) is frame {j}'s: column j holds the composite of bodies j..
+    (COMPOSITE_LAYOUT) and the load a unit acceleration of joint j needs (UNIT_LOAD_ROWS); column
+    i > j the load of joint i carried into {j}.  The last rows of frame j are then row j of M (from
+    column j on).
+    """
+
+    def __init__(self, maps: _RecursionMaps, N: int):
+        nq = len(maps.joints)
+        self.N = N
+        self.angles = np.empty((nq, 2, N))                # (q, 2q): the composite's pairs turn by these
+        self.cos = np.empty((nq, 2, N))
+        self.sin = np.empty((2, nq, 2, N))                # (-sin, sin): Rz
+        self.cos_sin, self.minus_sin = (self.cos, self.sin[1]), self.sin[0]
+        frames = self.frames = np.zeros((nq, nq, COLUMN_ROWS, N))
+        self.start = frames[nq - 1, nq - 1]               # the last body's composite and unit load (constant)
+        self.steps = tuple(_MassViews.of(frames[k - 1], frames[k], k, self.cos[k], self.sin[:, k])
+                           for k in reversed(range(1, nq)))
+        self.rows = frames.reshape(-1, N)
+        self.gathered = np.empty((nq * nq, N))
+
+
+@functools.lru_cache(maxsize=16)
+def _symmetric_rows(nq: int):
+    """Rows of _MassWork.rows holding M_rc, r, c = 0 .. nq-1 in turn: frames[min(r, c), max(r, c), -1]."""
+    r, c = np.divmod(np.arange(nq * nq), nq)
+    return np.ravel_multi_index((np.minimum(r, c), np.maximum(r, c), COLUMN_ROWS - 1), (nq, nq, COLUMN_ROWS))
+
+
+class _MassViews(_Views):
+    """Views of the step from frame {k} into frame {j = k - 1} of :func:`_crba`."""
+
+    composite_pairs: np.ndarray   # (2, 2, 2, N) the composite's x, y blocks in frame k, pairs by (q, q), (2q, 2q)
+    composite_swapped: np.ndarray
+    pair_cos: np.ndarray          # (2, 1, N) cos (q, 2q)
+    pair_sin: np.ndarray          # (2, 2, 1, N) (-sin, sin) of (q, 2q)
+    composite_scratch: np.ndarray
+    composite: np.ndarray         # (12, N) the composite in frame k
+    column: np.ndarray            # (18, N) frame j's column j: the composite and the unit load of joint j
+    load_pairs: np.ndarray        # (nq - k, 2, 2, N) the x, y rows of the loads of joints k.. in frame k
+    load_swapped: np.ndarray
+    cos: np.ndarray               # (N,) cos q_k
+    sin: np.ndarray               # (2, 1, N) (-sin q_k, sin q_k)
+    load_scratch: np.ndarray
+    carried: np.ndarray           # (nq - k, 6, N) the loads of joints k.. in frame k
+    carried_out: np.ndarray       # the same in frame j
+
+    @classmethod
+    def of(cls, frame_j, frame_k, k, pair_cos, pair_sin):
+        nq, _, N = frame_k.shape
+        composite_pairs = frame_k[k, :8].reshape(2, 2, 2, N)
+        loads = UNIT_LOAD_ROWS
+        load_pairs = frame_k[k:, loads.start:loads.start + 4].reshape(nq - k, 2, 2, N)
+        return cls.named(composite_pairs=composite_pairs, composite_swapped=composite_pairs[::-1],
+                         pair_cos=pair_cos[:, None], pair_sin=pair_sin[:, :, None],
+                         composite_scratch=np.empty((2, 2, 2, N)), composite=frame_k[k, :loads.start],
+                         column=frame_j[k - 1], load_pairs=load_pairs, load_swapped=load_pairs[:, ::-1],
+                         cos=pair_cos[0], sin=pair_sin[:, 0, None], load_scratch=np.empty((nq - k, 2, 2, N)),
+                         carried=frame_k[k:, loads], carried_out=frame_j[k:, loads])
+
+
+# --------------------------------------------------------------------------
 # The recursions on one chunk (states along the last axis)
 
 
-def _joint_turns(q, turns=None):
-    """cos q, sin q, -sin q of every joint, shape (3, nq, N), from q (nq, N) (into ``turns``)."""
-    turns = np.empty((3,) + q.shape) if turns is None else turns
-    cos_sin(q, out=turns)
-    np.negative(turns[1], out=turns[2])
-    return turns
+def _rnea(maps: _RecursionMaps, q, qd, qdd, g, F, work: _TorqueWork, tau):
+    """Write tau (nq, N) for one chunk: q, qd, qdd (nq, N); g (3,) gravity; F (3, N) world, or None (zero).
 
-
-class _Workspace:
-    """The arrays one chunk of N states works in, allocated once and reused chunk after chunk.
-
-    (Fresh arrays of a few hundred kB per chunk would cost page faults.)
+    ``work`` is a :class:`_TorqueWork` for N states; ``tau`` (nq, N) may have any strides.
     """
+    cos, sin = cos_sin(q, out=work.cos_sin)                   # of every joint, (nq, N)
+    np.negative(sin, out=work.minus_sin)
+    np.copyto(work.rates[0], qd)
+    np.copyto(work.rates[1], qdd)
+    np.negative(qd, out=work.rates[2])
+    _first_body(g, F, work.first)
+    scratch, cross = work.scratch, work.cross
 
-    def __init__(self, nq: int, N: int):
-        self.N = N
-        self.stacks = np.empty((nq, STACK_ROWS, N))       # every body's rows
-        self.turns = np.empty((3, nq, N))                 # cos q, sin q, -sin q
-        self.rates = np.empty((3, nq, N))                 # qd, qdd, -qd
-        self.scratch = np.empty((4, 2, N))                # one intermediate of a turn
-        self.base_load = np.empty((6, N))                 # (f_0, n_0)
-
-
-def _first_body(joint: _JointMaps, g, F, cos, sin_back, qd, qdd, stack, scratch):
-    """Body 0's rows: the outward step from the base, where w = dw = 0 and dv = -g (no terms in w, dw)."""
-    N = stack.shape[-1]
-    stack[W_ROWS.start:DV_ROWS.start] = 0.0               # w = z qd, dw = z qdd
-    stack[5], stack[8] = qd, qdd
-    minus_g = -np.asarray(g, dtype=float)
-    stack[DV_ROWS] = (minus_g if joint.R0T is None else joint.R0T @ minus_g)[:, None]  # R0ᵀ (-g)
-    stack[PRODUCT_ROWS] = 0.0                             # ww = (0, 0, qd², 0, 0, 0)
-    np.multiply(qd, qd, out=stack[14])
-    if F is None:
-        turned = stack[DV_ROWS.start:DV_ROWS.stop - 1].reshape(1, 2, N)  # (x, y) of dv
-    else:
-        if joint.R0T is None:
-            stack[F_ROWS] = F
-        else:
-            np.matmul(joint.R0T, F, out=stack[F_ROWS])
-        turned = stack[:DV_ROWS.stop].reshape(4, 3, N)[::3, :2]  # (x, y) of F and dv
-    _turn(turned, cos, sin_back, turned[:, ::-1], scratch[:len(turned)])  # Rz(q)ᵀ
-
-
-def _rnea(maps: _RecursionMaps, q, qd, qdd, g, F, work: _Workspace, tau):
-    """Write tau (nq, N) for one chunk: q, qd, qdd (nq, N); g (3,) gravity; F (3, N) world, or None.
-
-    ``work`` is a :class:`_Workspace` for N states; ``tau`` (nq, N) may have any strides.
-    """
-    joints, tip_body = maps.joints, maps.tip_body
-    nq, N = q.shape
-    stacks, scratch = work.stacks, work.scratch
-    turns = _joint_turns(q, work.turns)
-    cos, sin_back, sin_forward = turns[0], turns[1:3], turns[2:0:-1]  # (sin, -sin), (-sin, sin)
-    rates = work.rates                                    # qd, qdd, -qd
-    rates[0], rates[1] = qd, qdd
-    np.negative(rates[0], out=rates[2])
-
-    # Outward: body 0 from the base (w = dw = 0, dv = -g, the tip force F), then body by body.
-    _first_body(joints[0], g, F, cos[0], sin_back[:, 0], rates[0, 0], rates[1, 0], stacks[0], scratch)
-    prev = stacks[0]
-    for i in range(1, nq):
-        joint, stack = joints[i], stacks[i]
-        first = F_ROWS.start if F is not None and i <= tip_body else W_ROWS.start
-        if joint.R0T is None:                             # R0ᵀ = 1: F, w, dw as they are
-            stack[first:DV_ROWS.start] = prev[first:DV_ROWS.start]
-        else:                                             # R0ᵀ on each of F, w, dw
-            np.matmul(joint.R0T, prev[first:DV_ROWS.start].reshape(-1, 3, N),
-                      out=stack[first:DV_ROWS.start].reshape(-1, 3, N))
-        np.matmul(joint.outward_dv, prev[DW_ROWS.start:PRODUCT_ROWS.stop], out=stack[DV_ROWS])
-        vectors = stack[first:DV_ROWS.stop].reshape(-1, 3, N)[:, :2]  # (x, y) of F, w, dw, dv
-        _turn(vectors, cos[i], sin_back[:, i], vectors[:, ::-1], scratch[:len(vectors)])  # Rz(q)ᵀ on each
-        stack[5:9:3] += rates[:2, i]                      # w_z += qd, dw_z += qdd
-        stack[6:8] += stack[4:2:-1] * rates[0:3:2, i]     # dw += (R_iᵀ w_{i-1}) × z qd = qd (wy, -wx, 0)
-        w = stack[W_ROWS]
-        np.multiply(w, w, out=stack[12:15])               # the velocity products of w
-        np.multiply(w[:2], w[1:], out=stack[15:17])
-        np.multiply(w[2], w[0], out=stack[17])
-        prev = stack
+    # Outward, body by body.
+    for (frame_map, dv_map, frame_in, frame_out, dv_in, dv_out, pairs, swapped, cos, sin_back, w_yx, signed_rates,
+         dw_xy, products) in work.outward:
+        np.matmul(frame_map, frame_in, out=frame_out)          # R0ᵀ (F, w, dw) + z (0, qd, qdd)
+        np.matmul(dv_map, dv_in, out=dv_out)                    # R0ᵀ (dv + dw × p + w × (w × p))
+        _turn(pairs, swapped, cos, sin_back, scratch)           # Rz(q)ᵀ on all four
+        np.multiply(w_yx, signed_rates, out=cross)              # + (R_iᵀ w_{i-1}) × z qd = qd (wy, -wx, 0)
+        np.add(dw_xy, cross, out=dw_xy)
+        for first, second, out in products:                     # the velocity products of w
+            np.multiply(first, second, out=out)
 
     # Inward: (f_i, n_i) = one product of the constant map with body i's rows, written into the
-    # parent's rows, then turned by Rz(q_i) there (R0_i and p_i are in the parent's map).
-    base_load = work.base_load
-    for i in reversed(range(nq)):
-        load = stacks[i - 1, CHILD_ROWS] if i > 0 else base_load
-        stop = PRODUCT_ROWS.stop if i + 1 == nq else CHILD_ROWS.stop
-        if F is not None and i == tip_body:
-            np.matmul(joints[i].inward_tip, stacks[i, :stop], out=load)
-        else:
-            np.matmul(joints[i].inward, stacks[i, DW_ROWS.start:stop], out=load)
-        if i > 0:
-            pairs = load.reshape(2, 3, N)[:, :2]          # (x, y) of f and n
-            _turn(pairs, cos[i], sin_forward[:, i], pairs[:, ::-1], scratch[:2])  # Rz(q_i)
-    tau[0] = base_load[5]                                 # tau_i = z_i · n_i (Rz(q_i) keeps n_z)
-    tau[1:] = stacks[:nq - 1, CHILD_ROWS.stop - 1]
+    # parent's rows, then turned by Rz(q_i) there (R0_i and p_i are in the parent's map).  Joint 0's
+    # load is not turned: its z component, tau_0, is all that is read of it.
+    for load_map, rows, load, pairs, swapped, cos, sin_forward, turn_scratch in work.inward:
+        np.matmul(load_map, rows, out=load)
+        _turn(pairs, swapped, cos, sin_forward, turn_scratch)
+    load_map, rows, load = work.base_load
+    np.matmul(load_map, rows, out=load)
+    np.copyto(tau, work.torques)                              # tau_i = z_i · n_i
     return tau
 
 
-def _crba(maps: _RecursionMaps, q):
-    """M (nq, nq, N) for one chunk by composite rigid bodies: q (nq, N)."""
-    joints = maps.joints
-    nq, N = q.shape
-    turns = _joint_turns(q)
-    cos, sin = turns[0], turns[1]
-    # the composite's (x, y) pairs turn by (q, q, 2q)
-    pair_cos = np.empty((nq, 3, N))
-    pair_sin = np.empty((nq, 2, 3, N))                    # (-sin, sin) of (q, q, 2q): Rz(q)
-    pair_cos[:, 0], pair_cos[:, 1] = cos, cos
-    np.multiply(cos, cos, out=pair_cos[:, 2])
-    pair_cos[:, 2] -= sin * sin                           # cos 2q
-    pair_sin[:, 1, 0], pair_sin[:, 1, 1] = sin, sin
-    np.multiply(sin, cos, out=pair_sin[:, 1, 2])
-    pair_sin[:, 1, 2] *= 2.0                              # sin 2q
-    np.negative(pair_sin[:, 1], out=pair_sin[:, 0])
-    sin_forward = turns[2:0:-1]                           # (-sin, sin): Rz(q)
+def _first_body(g, F, views: _FirstViews):
+    """Body 0's rows: the outward step from the base, where w = dw = 0 and dv = -g (no terms in w, dw).
 
-    M = np.empty((nq, nq, N))
-    # unit_loads[i]: the load (f, n) a unit acceleration of joint i needs, carried to {j}
-    unit_loads = np.empty((nq, 6, N))
-    composite = np.empty((10, N))                         # bodies j.. in {j}, and a row of ones
-    composite[:] = maps.last_composite[:, None]
-    for j in reversed(range(nq)):
-        if j + 1 < nq:
-            k = j + 1
-            _turn(composite[:6].reshape(2, 3, N), pair_cos[k], pair_sin[k])  # bodies k.. by Rz(q_k)
-            composite = joints[k].composite_step @ composite              # ... moved into {j}, plus body j
-            carried = unit_loads[k:]                                      # the loads of joints k.. into {j}
-            pairs = carried.reshape(nq - k, 2, 3, N)[:, :, :2]   # (x, y) of f and n
-            _turn(pairs, cos[k], sin_forward[:, k], swapped=pairs[:, :, ::-1])
-            np.matmul(joints[k].to_parent, carried, out=carried)
-        np.matmul(maps.unit_load, composite, out=unit_loads[j])
-        M[j, j:] = unit_loads[j:, 5]                      # z_j · n
-        M[j + 1:, j] = unit_loads[j + 1:, 5]
+    Its rows of wx, wy, dwx, dwy and of the products other than wz² are never written: they stay 0.
+    """
+    force_map, gravity_map, force, rates_in, rates_out, square, dv, pairs, swapped, cos, sin_back, scratch = views
+    if F is None:
+        force[...] = 0.0
+    else:
+        np.matmul(force_map, F, out=force)                    # R0ᵀ F
+    np.copyto(rates_out, rates_in)                            # w = z qd, dw = z qdd
+    np.multiply(rates_in[0], rates_in[0], out=square)
+    np.copyto(dv, np.matmul(gravity_map, g)[:, None])         # R0ᵀ (-g)
+    _turn(pairs, swapped, cos, sin_back, scratch)             # Rz(q)ᵀ on F and dv
+
+
+SINGLE_DOUBLE = np.array([[1.0], [2.0]])
+
+
+def _crba(maps: _RecursionMaps, q, work: _MassWork, M):
+    """Write M (N, nq, nq), C-contiguous, for one chunk by composite rigid bodies: q (nq, N)."""
+    np.multiply(q[:, None], SINGLE_DOUBLE, out=work.angles)
+    cos, sin = cos_sin(work.angles, out=work.cos_sin)
+    np.negative(sin, out=work.minus_sin)
+    np.copyto(work.start, maps.last_column[:, None])
+    for joint, (composite_pairs, composite_swapped, pair_cos, pair_sin, composite_scratch, composite, column,
+                load_pairs, load_swapped, cos, sin, load_scratch, carried, carried_out) in zip(maps.joints[:0:-1],
+                                                                                             work.steps):
+        _turn(composite_pairs, composite_swapped, pair_cos, pair_sin, composite_scratch)  # bodies k.. by Rz(q_k)
+        np.matmul(joint.composite_step, composite, out=column)  # ... moved into {j}, plus body j; its unit load
+        _turn(load_pairs, load_swapped, cos, sin, load_scratch)  # the loads of joints k.. by Rz(q_k)
+        np.matmul(joint.to_parent, carried, out=carried_out)    # ... into {j}
+    nq = M.shape[-1]
+    np.take(work.rows, _symmetric_rows(nq), axis=0, out=work.gathered, mode="clip")  # M_ji = z_j · n, i >= j
+    np.copyto(M.reshape(-1, nq * nq), work.gathered.T)
     return M
 
 
@@ -504,28 +724,40 @@ def mass_matrix(chain: Chain, q):
     maps = _constants(chain)
     qs = q.reshape(-1, nq)
     out = np.empty((qs.shape[0], nq, nq))
-    for part in _chunks(qs.shape[0]):
-        out[part] = _crba(maps, qs[part].T).transpose(2, 0, 1)
+    for chunk_q, chunk_out in _chunks(qs.shape[0], qs.T, out):
+        work = _take(maps, _MassWork, chunk_q.shape[1])
+        _crba(maps, chunk_q, work, chunk_out)
+        _hand_back(maps, work)
     return out.reshape(q.shape + (nq,))
 
 
 def _evaluate(chain, q, v, a, g, tip_force):
-    q, v, a = (np.asarray(x, dtype=float) for x in (q, v, a))
-    nq = q.shape[-1]
+    q = np.asarray(q, dtype=float)
+    shape = q.shape
+    nq = shape[-1]
     maps = _constants(chain)
-    qs, vs, accs = (x.reshape(-1, nq) for x in (q, v, a))
-    forces = None if tip_force is None else np.asarray(tip_force, dtype=float).reshape(-1, 3)
-    out = np.empty(qs.shape)
-    work = None
-    for part in _chunks(qs.shape[0]):
-        N = part.stop - part.start
-        if work is None or work.N != N:                   # the first chunk, and the last, shorter one
-            work = _Workspace(nq, N)
-        F = None if forces is None else forces[part].T
-        _rnea(maps, qs[part].T, vs[part].T, accs[part].T, g, F, work, tau=out[part].T)
-    return out.reshape(q.shape)
+    q = q.reshape(-1, nq).T                               # (nq, n): states along the rows
+    v = np.asarray(v, dtype=float).reshape(-1, nq).T
+    a = np.asarray(a, dtype=float).reshape(-1, nq).T
+    forces = None if tip_force is None else np.asarray(tip_force, dtype=float).reshape(-1, 3).T
+    g = np.asarray(g, dtype=float)
+    out = np.empty(q.shape[::-1])
+    for chunk in _chunks(q.shape[1], q, v, a, out.T, forces):
+        work = _take(maps, _TorqueWork, chunk[0].shape[1])
+        _rnea(maps, *chunk[:3], g, chunk[4] if forces is not None else None, work, chunk[3])
+        _hand_back(maps, work)
+    return out.reshape(shape)
 
 
-def _chunks(n_states: int):
+def _chunks(n_states: int, *arrays):
+    """The arrays (None passes through) cut into chunks of CHUNK states along their state axis.
+
+    States are along axis 1 of a 2-d array (nq, n), axis 0 of an (n, nq, nq) one.  One chunk is
+    the arrays themselves; no states, no chunk.
+    """
+    if 0 < n_states <= CHUNK:
+        yield arrays
+        return
     for start in range(0, n_states, CHUNK):
-        yield slice(start, min(start + CHUNK, n_states))
+        part = slice(start, start + CHUNK)
+        yield tuple(None if x is None else x[:, part] if x.ndim == 2 else x[part] for x in arrays)
