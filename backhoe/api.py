@@ -161,7 +161,9 @@ class Evaluator:
             mass, tau = self._fused(self.argument, q, v, a, tip_force)
         else:
             mass = self.backend.mass_matrix(self.argument, q)
-            tau = self.backend.inverse_dynamics(self.argument, np.broadcast_to(q, v.shape), v, a, tip_force)
+            configurations = np.empty(v.shape)  # q repeated for each motion (cheaper than broadcast_to for few)
+            configurations[...] = q
+            tau = self.backend.inverse_dynamics(self.argument, configurations, v, a, tip_force)
         return (finite_result(mass, "M", self.method, (q,)),
                 finite_result(tau, "tau", self.method, (q, v, a, tip_force)))
 
