@@ -144,7 +144,7 @@ import numpy as np
 TAKES = "chain"
 # States per chunk: numpy's per-call overhead (about a hundred calls per chunk)
 # spread over many states, against the cache (every array holds all bodies).
-CHUNK = 1024
+CHUNK = 2048
 
 
 # --------------------------------------------------------------------------
@@ -221,12 +221,9 @@ class _AlignedChain:
         self.gravity = np.asarray(chain.gravity, dtype=float)
         # the same, as the evaluation uses them
         n = len(chain.joints)
-        columns = self.origins.transpose(0, 2, 1)                    # column layout: [p, b] is column b
-        self.local_map = np.zeros((n, 4, 4, 3))                      # origin_p Rz(q) = local_map @ (cos, sin, 1)
-        self.local_map[:, 0, :, 0], self.local_map[:, 0, :, 1] = columns[:, 0], columns[:, 1]    # c x + s y
-        self.local_map[:, 1, :, 0], self.local_map[:, 1, :, 1] = columns[:, 1], -columns[:, 0]   # c y - s x
-        self.local_map[:, 2:, :, 2] = columns[:, 2:]
-        self.local_map = self.local_map.reshape(n, 16, 3)
+        # 0T_{p-1} origin_p in column layout: column b is sum_c 0T_{p-1}[c] origin_p[c, b], one BLAS product
+        self.origin_maps = np.ascontiguousarray(self.origins.transpose(0, 2, 1))
+        self.first_origin = self.origin_maps[0, :, :3, None]                      # 0T_{-1} = 1: origin_0, (4, 3, 1)
         self.prefix = np.tri(n)                                      # [k, p] = 1 for p <= k
         self.suffix = np.ascontiguousarray(self.prefix.T)
         self.both_sides = 2.0 * np.tri(n, k=-1) + np.eye(n)          # Ω_{p-1} + Ω_p from the v_p u_p
@@ -269,24 +266,34 @@ def cos_sin(q, out=None):
     return out
 
 
-def cross(a, b, out=None):
-    """a × b for vectors (..., 3, N) that broadcast: (a_1 b_2, a_2 b_0, a_0 b_1) - (a_2 b_1, a_0 b_2, a_1 b_0)."""
-    products = np.take(a, _CROSS_LEFT, axis=-2) * np.take(b, _CROSS_RIGHT, axis=-2)
+def cross(a, b, out=None, scratch=None):
+    """a × b for vectors (..., 3, N) that broadcast: (a_1 b_2, a_2 b_0, a_0 b_1) - (a_2 b_1, a_0 b_2, a_1 b_0).
+
+    ``scratch``: a pair of arrays (..., 6, N), the broadcast shape of a and b, to work in; or None.
+    """
+    if scratch is None:
+        products = np.take(a, _CROSS_LEFT, axis=-2) * np.take(b, _CROSS_RIGHT, axis=-2)
+    else:
+        products = np.multiply(a.take(_CROSS_LEFT, axis=-2, out=scratch[0]),
+                               b.take(_CROSS_RIGHT, axis=-2, out=scratch[1]), out=scratch[0])
     return np.subtract(products[..., :3, :], products[..., 3:, :], out=out)
 
 
 _CROSS_LEFT, _CROSS_RIGHT = np.array([1, 2, 0, 2, 0, 1]), np.array([2, 0, 1, 1, 2, 0])
 
 
-def generator_part(P):
+def generator_part(P, out=None):
     """The six numbers (ρ, τ) of P (..., 4, 3, N) that Tr(P Δᵀ) sees, (..., 2, 3, N).
 
     For Δ = [[skew(u), ℓ], [0, 0]], Tr(P Δᵀ) = sum_ab P_ab Δ_ab = u · ρ + ℓ · τ
     with ρ = (P_21 - P_12, P_02 - P_20, P_10 - P_01) (P's 3x3 block less its
     transpose, as a vector) and τ = P[:3, 3]: a constant ±1 map of P's 12
-    entries (:data:`_PART`), one BLAS product.
+    entries (:data:`_PART`), one BLAS product.  ``out``: a contiguous array to write it into, or None.
     """
     flat = P.reshape(P.shape[:-3] + (12, P.shape[-1]))
+    if out is not None:
+        np.matmul(_PART, flat, out=out.reshape(flat.shape[:-2] + (6, flat.shape[-1])))
+        return out
     return np.matmul(_PART, flat).reshape(P.shape[:-3] + (2, 3, P.shape[-1]))
 
 
@@ -303,18 +310,23 @@ for _k in range(3):
     _PART[3 + _k, _entry(_k, 3)] = 1.0
 
 
-def trace_with_generator(part, screw):
+def trace_with_generator(part, screw, out=None):
     """Tr(P Δᵀ) = u · ρ + ℓ · τ, (..., N), from ``part`` = (ρ, τ) of P and ``screw`` = (u, ℓ), both (..., 2, 3, N)."""
-    return np.einsum("...ckn,...ckn->...n", part, screw)
+    return np.einsum("...ckn,...ckn->...n", part, screw, out=out)
 
 
-def over_bodies(matrix, X, axis):
-    """sum_p matrix[k, p] X[p] along the body ``axis`` (0 or 1) of X: one BLAS product, a new array.
+def over_bodies(matrix, X, axis, out=None):
+    """sum_p matrix[k, p] X[p] along the body ``axis`` (0 or 1) of X: one BLAS product, into ``out`` (X's
+    shape, contiguous) or a new array.
 
     With the chain's lower triangle of ones (:attr:`_AlignedChain.prefix`) these
     are the prefix sums sum_{p <= k} X[p], with its transpose the suffix sums.
     """
-    return np.matmul(matrix, X.reshape(X.shape[:axis + 1] + (-1,))).reshape(X.shape)
+    flat = X.reshape(X.shape[:axis + 1] + (-1,))
+    if out is not None:
+        np.matmul(matrix, flat, out=out.reshape(flat.shape))
+        return out
+    return np.matmul(matrix, flat).reshape(X.shape)
 
 
 # Δ = [[skew(u), ℓ], [0, 0]] in column layout (12 entries) as a map of (u, ℓ): _GENERATOR @ (u, ℓ)
@@ -341,39 +353,113 @@ for _r in range(3):
 # The regrouped sums on one chunk of N configurations
 
 
+class _Workspace:
+    """The arrays one chunk of N configurations and K motions works in, (n bodies), allocated once.
+
+    Lent by :func:`_borrow_workspace` and reused chunk after chunk and call
+    after call: fresh arrays of a few MB per chunk would be returned to the
+    system after each call and faulted in again by the next.  K = 0: no motion arrays.
+    """
+
+    def __init__(self, n: int, K: int, N: int):
+        self.key = (n, K, N)
+        self.turns = np.empty((3, n, N))                # cos q, sin q, -sin q
+        self.turned = np.empty((2, 3, N))               # (s y, -s x) of one transform
+        self.T = np.empty((n, 4, 3, N))
+        self.turn_steps = [self._turn_step(p) for p in range(n)]
+        self.screw = np.empty((n, 2, 3, N))
+        self.axes, self.moments = self.screw[:, 0], self.screw[:, 1]       # u_p, ℓ_p
+        self.z_columns, self.o_columns = self.T[:, 2], self.T[:, 3]
+        self.cross_scratch = (np.empty((n, 6, N)), np.empty((n, 6, N)))
+        self.TJ = np.empty((n, 4, 3, N))
+        self.block = np.empty((n, 3, 3, N))             # Jb's 3x3 block (einsum into a strided view is slower)
+        self.pseudo = np.empty((n, 4, 4, N))
+        self.gravity = np.empty((n, 2, 3, N))
+        self.composite = np.empty((n, 4, 4, N))
+        self.deltas = np.empty((n, 4, 3, N))
+        self.column_products = np.empty((n, 4, 3, N))
+        self.column_parts = np.empty((n, 2, 3, N))
+        self.upper = np.empty((n, n, N))
+        self.M = np.empty((n, n, N))
+        if K:
+            self.v_screw = np.empty((K, n, 2, 3, N))    # v_p Δ_p, then a_p Δ_p
+            self.both = np.empty((K, n, 3, N))
+            self.products = np.empty((K, n, 3, 6, N))
+            self.added = np.empty((K, n, 12, N))
+            self.A = np.empty((K, n, 4, 3, N))
+            self.AJ = np.empty((K, n, 4, 3, N))
+            self.parts = np.empty((K, n, 2, 3, N))
+            self.sums = np.empty((K, n, 2, 3, N))
+            self.tau = np.empty((K, n, N))
+
+    def _turn_step(self, p):
+        """Views of body p's step of the transform product: 0T_{p-1}, 0T_p as (4, 3N); 0T_p's columns
+        (y, x) and (x, y); cos q_p (1, N); (sin q_p, -sin q_p) (2, 1, N).  (Made once: indexing costs.)"""
+        T, turns = self.T, self.turns
+        previous = None if p == 0 else T[p - 1].reshape(4, -1)
+        return previous, T[p].reshape(4, -1), T[p, 1::-1], T[p, :2], turns[0, p, None], turns[1:, p, None]
+
+
+# Workspaces not in use, (n, K, N) -> a list.  A call takes one per chunk size and gives it back when done, so
+# that calls in other threads never share one (list.pop and list.append are atomic).
+_FREE_WORKSPACES: dict = {}
+_MAX_SIZES = 8            # (n, K, N) kept; beyond, the pool starts again empty
+
+
+def _borrow_workspace(n: int, K: int, N: int) -> _Workspace:
+    """A free workspace for (n, K, N), or a new one."""
+    try:
+        return _FREE_WORKSPACES[n, K, N].pop()
+    except (KeyError, IndexError):
+        return _Workspace(n, K, N)
+
+
+def _give_back(work: _Workspace) -> None:
+    """Return ``work`` to the pool (at most two free per size)."""
+    if work.key not in _FREE_WORKSPACES and len(_FREE_WORKSPACES) >= _MAX_SIZES:
+        _FREE_WORKSPACES.clear()
+    free = _FREE_WORKSPACES.setdefault(work.key, [])
+    if len(free) < 2:
+        free.append(work)
+
+
 class _Kinematics:
-    """0T_p, Δ_p and Jb_p of every body for a chunk of configurations q (n, N), rad.
+    """0T_p, Δ_p and Jb_p of every body for a chunk of configurations q (n, N), rad, in ``work``.
 
     ``T`` (n, 4, 3, N): 0T_p in column layout.  ``screw`` (n, 2, 3, N): the
     two 3-vectors of Δ_p = [[skew(u_p), ℓ_p], [0, 0]]: u_p, joint p's axis
     (column z of 0T_p), and ℓ_p = o_p × u_p, the moment of joint p's axis line
-    about the base origin, o_p the origin of 0T_p.
+    about the base origin, o_p the origin of 0T_p.  ``work``: a :class:`_Workspace`
+    for N configurations; every array here is one of its arrays.
     """
 
-    def __init__(self, consts: _AlignedChain, q):
-        n, N = q.shape
-        cos_sin_one = np.ones((n, 3, N))                      # (cos q_p, sin q_p, 1)
-        cos_sin(q, out=(cos_sin_one[:, 0], cos_sin_one[:, 1]))
-        # origin_p Rz(q_p) for every body at once, linear in (cos, sin, 1): Rz mixes columns x and y only
-        local = np.matmul(consts.local_map, cos_sin_one).reshape(n, 4, 4, N)
-        # 0T_p = 0T_{p-1} (origin_p Rz(q_p)): column b is sum_c 0T_{p-1}[c] local[c, b]
-        T = np.empty((n, 4, 3, N))
-        T[0] = local[0, :, :3]
-        for p in range(1, n):
-            np.einsum("crn,bcn->brn", T[p - 1], local[p], out=T[p])
-        self.consts = consts
+    def __init__(self, consts: _AlignedChain, q, work: _Workspace):
+        turns = work.turns
+        cos_sin(q, out=(turns[0], turns[1]))
+        np.negative(turns[1], out=turns[2])
+        T, turned = work.T, work.turned
+        # 0T_p = (0T_{p-1} origin_p) Rz(q_p); Rz(q) mixes columns x and y only: (c x + s y, c y - s x)
+        T[0] = consts.first_origin
+        for origin_map, (previous, current, y_x, x_y, cos, sin_pm) in zip(consts.origin_maps, work.turn_steps):
+            if previous is not None:
+                np.matmul(origin_map, previous, out=current)
+            np.multiply(y_x, sin_pm, out=turned)
+            np.multiply(x_y, cos, out=x_y)
+            np.add(x_y, turned, out=x_y)
+        self.consts, self.work = consts, work
         self.T = T
-        self.screw = np.empty((n, 2, 3, N))
-        self.screw[:, 0] = T[:, 2]
-        cross(T[:, 3], T[:, 2], out=self.screw[:, 1])
+        self.screw = work.screw
+        np.copyto(work.axes, work.z_columns)
+        cross(work.o_columns, work.z_columns, out=work.moments, scratch=work.cross_scratch)
 
     @functools.cached_property
     def pseudo_inertias(self):
         """Jb_p = 0T_p J_p 0T_pᵀ, (n, 4, 4, N): the 3x3 block is sum_c (T J)[:, c] ⊗ T[:, c]."""
-        T = self.T
-        TJ = np.matmul(self.consts.pseudo, T.reshape(T.shape[:2] + (-1,))).reshape(T.shape)  # J_p symmetric
-        out = np.empty(T.shape[:1] + (4, 4) + T.shape[-1:])
-        out[:, :3, :3] = np.einsum("pcin,pcjn->pijn", TJ, T)   # (einsum into a strided view is slower)
+        T, work = self.T, self.work
+        TJ = work.TJ                                           # J_p symmetric
+        np.matmul(self.consts.pseudo, T.reshape(T.shape[:2] + (-1,)), out=TJ.reshape(T.shape[:2] + (-1,)))
+        out = work.pseudo
+        out[:, :3, :3] = np.einsum("pcin,pcjn->pijn", TJ, T, out=work.block)
         out[:, 3, :3] = out[:, :3, 3] = TJ[:, 3]             # (T J)[:3, 3]: T's last row is e_4
         out[:, 3, 3] = self.consts.masses[:, None]
         return out
@@ -382,7 +468,7 @@ class _Kinematics:
         """(ρ, τ) of Γ_p = -g (m_p 0T_p r_p)ᵀ, (n, 2, 3, N): -gᵀ Δ_i w = Tr(-g wᵀ Δ_iᵀ), so G_i reads
         sum_{p>=i} Γ_p as Ŝ_i is read: ρ = g × y_p, τ = -m_p g, y_p = m_p 0T_p r_p linear in 0T_p."""
         T = self.T
-        out = np.empty(T.shape[:1] + (2, 3) + T.shape[-1:])
+        out = self.work.gravity
         np.matmul(self.consts.gravity_map, T.reshape(T.shape[0], 12, -1), out=out[:, 0])
         out[:, 1] = self.consts.minus_mass_gravity
         return out
@@ -403,18 +489,21 @@ def _motion_parts(kin: _Kinematics, v, a):
     (Ω_{p-1} + Ω_p) v_p Δ_p: the A_p are prefix sums of these additions.
     """
     K, n, N = v.shape
-    consts = kin.consts
-    v_screw = v[:, :, None, None] * kin.screw                    # v_p Δ_p, (K, n, 2, 3, N)
-    both = over_bodies(consts.both_sides, v_screw[:, :, 0], axis=1)   # Ω_{p-1} + Ω_p, its skew block as a vector
+    consts, work = kin.consts, kin.work
+    v_screw = np.multiply(v[:, :, None, None], kin.screw, out=work.v_screw)   # v_p Δ_p, (K, n, 2, 3, N)
+    both = over_bodies(consts.both_sides, v_screw[:, :, 0], axis=1, out=work.both)  # Ω_{p-1} + Ω_p, skew block
     # (Ω_{p-1} + Ω_p) v_p Δ_p from the products w1 ⊗ (w2, ℓ2); then a_p Δ_p.  (Two BLAS products: no
     # entry of either sums more than two nonzero terms, so the result does not depend on BLAS's order.)
-    products = both[:, :, :, None] * v_screw.reshape(K, n, 1, 6, N)
-    added = np.matmul(_GENERATOR_PRODUCT, products.reshape(K, n, 18, N))
+    products = np.multiply(both[:, :, :, None], v_screw.reshape(K, n, 1, 6, N), out=work.products)
+    added = np.matmul(_GENERATOR_PRODUCT, products.reshape(K, n, 18, N), out=work.added)
+    A = work.A.reshape(K, n, 12, N)
     if a is not None:
-        added += np.matmul(_GENERATOR, (a[:, :, None, None] * kin.screw).reshape(K, n, 6, N))
-    A = over_bodies(consts.prefix, added, axis=1).reshape(K, n, 4, 3, N)
+        a_screw = np.multiply(a[:, :, None, None], kin.screw, out=work.v_screw)
+        added += np.matmul(_GENERATOR, a_screw.reshape(K, n, 6, N), out=A)   # A as scratch until its sums
+    over_bodies(consts.prefix, added, axis=1, out=A)
     # A_p Jb_p: column b is sum_c A[c] Jb[c, b] (Jb symmetric; A's last row is 0)
-    return generator_part(np.einsum("kpcrn,pbcn->kpbrn", A, kin.pseudo_inertias))
+    AJ = np.einsum("kpcrn,pbcn->kpbrn", work.A, kin.pseudo_inertias, out=work.AJ)
+    return generator_part(AJ, out=work.parts)
 
 
 def _tau_of(kin: _Kinematics, v, a, force, gravity=True):
@@ -425,8 +514,9 @@ def _tau_of(kin: _Kinematics, v, a, force, gravity=True):
     Γ̂_i of gravity (:meth:`_Kinematics.gravity_parts`), Φ_i = F̃ p̃ᵀ of the
     tip force F̃ = (F, 0) at the tip p̃ = (p, 1) for i <= tip body:
     (J_tipᵀ F)_i = (Δ_i p̃) · F̃ = Tr(F̃ p̃ᵀ Δ_iᵀ), with (ρ, τ) = (p × F, F).
-    ``force``: (K, 3, N), N, or None.
+    ``force``: (K, 3, N), N, or None.  The result is one of ``kin.work``'s arrays.
     """
+    work = kin.work
     parts = _motion_parts(kin, v, a)
     if gravity:
         parts += kin.gravity_parts()
@@ -434,21 +524,26 @@ def _tau_of(kin: _Kinematics, v, a, force, gravity=True):
         load = parts[:, kin.consts.tip_body]
         load[:, 0] -= cross(kin.tip_point(), force)
         load[:, 1] -= force
-    return trace_with_generator(over_bodies(kin.consts.suffix, parts, axis=1), kin.screw)
+    sums = over_bodies(kin.consts.suffix, parts, axis=1, out=work.sums)
+    return trace_with_generator(sums, kin.screw, out=work.tau)
 
 
 def _mass_matrix_of(kin: _Kinematics):
-    """M_ij = Tr(Δ_j Ĵb_k Δ_iᵀ), k = max(i, j), eq. (11) regrouped: (n, n, N).
+    """M_ij = Tr(Δ_j Ĵb_k Δ_iᵀ), k = max(i, j), eq. (11) regrouped: (n, n, N), one of ``kin.work``'s arrays.
 
     For i <= j it is Δ_i's trace of Δ_j Ĵb_j: one (ρ, τ) per column j, read
     by every row; the lower triangle is the upper one mirrored.
     """
+    work = kin.work
     n, N = kin.T.shape[0], kin.T.shape[-1]
-    composite = over_bodies(kin.consts.suffix, kin.pseudo_inertias, axis=0)   # Ĵb_k = sum_{p>=k} Jb_p
-    deltas = np.matmul(_GENERATOR, kin.screw.reshape(n, 6, N)).reshape(n, 4, 3, N)
-    column_parts = generator_part(np.einsum("pcrn,pbcn->pbrn", deltas, composite))   # of Δ_j Ĵb_j
-    upper = np.einsum("ickn,jckn->ijn", kin.screw, column_parts)   # [i, j] = Tr(Δ_j Ĵb_j Δ_iᵀ)
-    return np.where(kin.consts.upper, upper, upper.swapaxes(0, 1))
+    composite = over_bodies(kin.consts.suffix, kin.pseudo_inertias, axis=0, out=work.composite)  # Ĵb_k
+    deltas = np.matmul(_GENERATOR, kin.screw.reshape(n, 6, N), out=work.deltas.reshape(n, 12, N))
+    products = np.einsum("pcrn,pbcn->pbrn", deltas.reshape(n, 4, 3, N), composite, out=work.column_products)
+    column_parts = generator_part(products, out=work.column_parts)                    # of Δ_j Ĵb_j
+    upper = np.einsum("ickn,jckn->ijn", kin.screw, column_parts, out=work.upper)    # [i, j] = Tr(Δ_j Ĵb_j Δ_iᵀ)
+    np.copyto(work.M, upper.swapaxes(0, 1))
+    np.copyto(work.M, upper, where=kin.consts.upper)
+    return work.M
 
 
 def _tip_columns(kin: _Kinematics):
@@ -464,37 +559,37 @@ def _motions(*arrays):
     return [None if x is None else x.swapaxes(1, 2) for x in arrays]
 
 
-def _fused_chunk(consts, q, v, a, force):
-    """M (N, n, n) and tau (K, N, n) of one chunk from one kinematics."""
-    kin = _Kinematics(consts, q.T)
+def _fused_chunk(consts, work, q, v, a, force):
+    """M (N, n, n) and tau (K, N, n) of one chunk from one kinematics, in ``work``."""
+    kin = _Kinematics(consts, q.T, work)
     v, a, force = _motions(v, a, force)
     return _mass_matrix_of(kin).transpose(2, 0, 1), _tau_of(kin, v, a, force).swapaxes(1, 2)
 
 
-def _tau_chunk(consts, q, v, a, force):
+def _tau_chunk(consts, work, q, v, a, force):
     """Eq. (10) on one chunk: tau (1, N, n) of the motion v, a (1, N, n)."""
-    return _tau_of(_Kinematics(consts, q.T), *_motions(v, a, force)).swapaxes(1, 2)
+    return _tau_of(_Kinematics(consts, q.T, work), *_motions(v, a, force)).swapaxes(1, 2)
 
 
-def _mass_matrix_chunk(consts, q):
+def _mass_matrix_chunk(consts, work, q):
     """M (N, n, n)."""
-    return _mass_matrix_of(_Kinematics(consts, q.T)).transpose(2, 0, 1)
+    return _mass_matrix_of(_Kinematics(consts, q.T, work)).transpose(2, 0, 1)
 
 
-def _velocity_chunk(consts, q, v):
+def _velocity_chunk(consts, work, q, v):
     """h_i = Tr(Ŝ_i Δ_iᵀ) with the velocity part of A_p only, eqs. (12), (16) regrouped: (1, N, n)."""
-    return _tau_of(_Kinematics(consts, q.T), *_motions(v), None, None, gravity=False).swapaxes(1, 2)
+    return _tau_of(_Kinematics(consts, q.T, work), *_motions(v), None, None, gravity=False).swapaxes(1, 2)
 
 
-def _gravity_chunk(consts, q):
+def _gravity_chunk(consts, work, q):
     """G_i = -gᵀ Δ_i ŵ_i = Tr(Γ̂_i Δ_iᵀ), eq. (13) regrouped (sign of eq. 8): (N, n)."""
-    kin = _Kinematics(consts, q.T)
+    kin = _Kinematics(consts, q.T, work)
     return trace_with_generator(over_bodies(kin.consts.suffix, kin.gravity_parts(), axis=0), kin.screw).T
 
 
-def _tip_jacobian_chunk(consts, q):
+def _tip_jacobian_chunk(consts, work, q):
     """J_tip, (N, 3, n)."""
-    return _tip_columns(_Kinematics(consts, q.T)).transpose(2, 1, 0)
+    return _tip_columns(_Kinematics(consts, q.T, work)).transpose(2, 1, 0)
 
 
 # --------------------------------------------------------------------------
@@ -598,20 +693,30 @@ def _chunked(function, q, motions, outputs):
     """``function`` on chunks of :data:`CHUNK` configurations: the results for q of batch shape B.
 
     ``q`` (B..., nq); ``motions``: arrays (K, B..., d) or None, K motions at
-    each configuration.  ``function(q (N, nq), *motions (K, N, d))`` returns
-    one array per entry (lead, tail) of ``outputs``, shaped lead + (N,) +
-    tail; they come back shaped lead + B + tail.
+    each configuration (K = 0 without motions).  ``function(work, q (N, nq),
+    *motions (K, N, d))`` returns one array per entry (lead, tail) of
+    ``outputs``, shaped lead + (N,) + tail, which may be arrays of ``work``, a
+    :class:`_Workspace` for (nq, K, N); they come back shaped lead + B + tail.
     """
     batch = q.shape[:-1]
     flat_q = q.reshape(-1, q.shape[-1])
     flat_motions = [None if x is None else x.reshape(x.shape[:1] + (-1,) + x.shape[-1:]) for x in motions]
-    count = flat_q.shape[0]
+    count, n = flat_q.shape
+    K = motions[0].shape[0] if motions else 0
     results = [np.empty(lead + (count,) + tail) for lead, tail in outputs]
+    work = None
     for start in range(0, count, CHUNK):
         part = slice(start, start + CHUNK)
-        chunk = function(flat_q[part], *(None if x is None else x[:, part] for x in flat_motions))
+        N = min(count, start + CHUNK) - start
+        if work is None or work.key[2] != N:              # the first chunk, and the last, shorter one
+            if work is not None:
+                _give_back(work)
+            work = _borrow_workspace(n, K, N)
+        chunk = function(work, flat_q[part], *(None if x is None else x[:, part] for x in flat_motions))
         for out, (lead, _), value in zip(results, outputs, chunk):
             out[(slice(None),) * len(lead) + (part,)] = value
+    if work is not None:
+        _give_back(work)
     return [out.reshape(lead + batch + tail) for out, (lead, tail) in zip(results, outputs)]
 
 
@@ -665,23 +770,23 @@ def mass_matrix_and_inverse_dynamics(chain, q, v, a, tip_force=None):
 def mass_matrix(chain, q):
     """M(q), eq. (11), shape (B..., nq, nq), kg·m²."""
     consts = _constants(chain)
-    return _chunked(lambda qs: (_mass_matrix_chunk(consts, qs),), q, [], [((), (chain.nq, chain.nq))])[0]
+    return _chunked(lambda *x: (_mass_matrix_chunk(consts, *x),), q, [], [((), (chain.nq, chain.nq))])[0]
 
 
 def gravity(chain, q):
     """G(q) = dP_E/dq, eq. (13) with the sign of eq. (8), shape (B..., nq), N·m."""
     consts = _constants(chain)
-    return _chunked(lambda qs: (_gravity_chunk(consts, qs),), q, [], [((), (chain.nq,))])[0]
+    return _chunked(lambda *x: (_gravity_chunk(consts, *x),), q, [], [((), (chain.nq,))])[0]
 
 
 def velocity_term(chain, q, v):
     """h(q, v) = C(q, v) v = sum_jk h_ijk v_j v_k, eqs. (12), (16), shape (B..., nq), N·m."""
     consts = _constants(chain)
-    return _chunked(lambda qs, vs: (_velocity_chunk(consts, qs, vs),), q, [_one_motion(v)],
+    return _chunked(lambda *x: (_velocity_chunk(consts, *x),), q, [_one_motion(v)],
                     [((1,), (chain.nq,))])[0][0]
 
 
 def tip_jacobian(chain, q):
     """Linear Jacobian of the tip frame origin in world axes, shape (B..., 3, nq), m/rad."""
     consts = _constants(chain)
-    return _chunked(lambda qs: (_tip_jacobian_chunk(consts, qs),), q, [], [((), (3, chain.nq))])[0]
+    return _chunked(lambda *x: (_tip_jacobian_chunk(consts, *x),), q, [], [((), (3, chain.nq))])[0]
