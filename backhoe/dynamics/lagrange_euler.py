@@ -105,9 +105,9 @@ How it is evaluated
   the tip point), so tau_i is one trace of the sum of the three
   (:func:`_tau_of`).
 * Every body is evaluated at once: the body is a leading axis of every
-  array, and only 0T_p = 0T_{p-1} (origin_p Rz(q_p)) runs body by body (one
-  product per body; the local transforms, linear in (cos q_p, sin q_p, 1),
-  are one BLAS product for all bodies).  The sums over bodies k <= p
+  array, and only 0T_p = (0T_{p-1} origin_p) Rz(q_p) runs body by body (per
+  body a BLAS product with the constant origin_p, then the turn of columns x
+  and y by q_p, three elementwise calls).  The sums over bodies k <= p
   (Ω_p, A_p) and p >= k (Ĵb_k, Ŝ_i, ŵ_i) are products with a triangle of ones
   (:func:`over_bodies`).  M is the n x n table of traces of Δ_i against the
   six numbers of Δ_j Ĵb_j, its upper triangle (i <= j, where max(i, j) = j)
@@ -129,6 +129,13 @@ How it is evaluated
 * ``cos q`` and ``sin q`` come from ``tan(q/2)`` (:func:`cos_sin`).
 * At one state the cost is the number of numpy calls (about 0.5-1 µs each):
   none of them runs per body except the transform product.
+* Every array a chunk works in, intermediates included, belongs to a
+  :class:`_Workspace` for (n, K, N), written with ``out=``.  A call borrows
+  one per chunk size from a pool and gives it back, so that the next call
+  (of any of the backend functions) reuses it: with fresh arrays, several MB
+  per chunk, the allocator returned them to the system after each call and
+  the next call paid the page faults again (at N = 1000 that was half the
+  time).
 
 Batch shape B is flattened to N states, processed in chunks of
 :data:`CHUNK`.  This module imports numpy only; it reads the chain's joints,
@@ -142,8 +149,9 @@ import functools
 import numpy as np
 
 TAKES = "chain"
-# States per chunk: numpy's per-call overhead (about a hundred calls per chunk)
-# spread over many states, against the cache (every array holds all bodies).
+# States per chunk: numpy's per-call overhead (about a hundred calls, some 60 µs per chunk)
+# spread over many states, against the cache (every array holds all bodies).  At 100,000
+# states 2048 measured faster than 512 and 1024, and than 3072.
 CHUNK = 2048
 
 
