@@ -279,11 +279,12 @@ def cross(a, b, out=None, scratch=None):
 
     ``scratch``: a pair of arrays (..., 6, N), the broadcast shape of a and b, to work in; or None.
     """
+    # (mode "clip": the indices are in range, and numpy's bounds-checking take is twice as slow)
     if scratch is None:
-        products = np.take(a, _CROSS_LEFT, axis=-2) * np.take(b, _CROSS_RIGHT, axis=-2)
+        products = a.take(_CROSS_LEFT, axis=-2, mode="clip") * b.take(_CROSS_RIGHT, axis=-2, mode="clip")
     else:
-        products = np.multiply(a.take(_CROSS_LEFT, axis=-2, out=scratch[0]),
-                               b.take(_CROSS_RIGHT, axis=-2, out=scratch[1]), out=scratch[0])
+        products = np.multiply(a.take(_CROSS_LEFT, axis=-2, out=scratch[0], mode="clip"),
+                               b.take(_CROSS_RIGHT, axis=-2, out=scratch[1], mode="clip"), out=scratch[0])
     return np.subtract(products[..., :3, :], products[..., 3:, :], out=out)
 
 
