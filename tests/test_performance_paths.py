@@ -5,6 +5,9 @@
   (11)-(16) evaluated term by term (``literal_terms``), on every model.
 * Chunks: Newton-Euler and Lagrange-Euler give the same numbers whatever
   ``CHUNK`` is, including 1 and sizes that do not divide the batch.
+* Lagrange-Euler's pooled workspaces: a result is not overwritten by the
+  next call, whatever chain of the same size ran in between; threads never
+  share one.
 * ``cos_sin`` (from the half-angle tangent) against ``np.cos``, ``np.sin``.
 * ``aligning_rotation``: a rotation taking e_z to the joint axis, a signed
   permutation for a coordinate axis.
@@ -23,6 +26,8 @@
 """
 
 from __future__ import annotations
+
+import threading
 
 import numpy as np
 import pinocchio as pin
@@ -117,6 +122,50 @@ def test_lagrange_euler_fused_chunk_size_does_not_change_results(monkeypatch, na
     monkeypatch.setattr(le, "CHUNK", chunk)
     for x, y in zip(le.mass_matrix_and_inverse_dynamics(chain, q, v, a, force), whole):
         assert rel_diff(x, y) < 1e-14
+
+
+def _lagrange_euler_outputs(chain, q, v, a, force):
+    two = (np.stack([v, v]), np.stack([a, 0 * a]), np.stack([force, 0 * force]))
+    fused_M, fused_tau = le.mass_matrix_and_inverse_dynamics(chain, q, *two)
+    return {"tau": le.inverse_dynamics(chain, q, v, a, force), "M": le.mass_matrix(chain, q),
+            "h": le.velocity_term(chain, q, v), "g": le.gravity(chain, q), "J": le.tip_jacobian(chain, q),
+            "fused_M": fused_M, "fused_tau": fused_tau}
+
+
+def test_lagrange_euler_results_are_not_the_workspace_the_next_call_reuses():
+    """Two chains of the same size share the pooled workspaces: a result is the caller's, and the same
+    whatever ran before it."""
+    first, second = load_named("patel2014").chain, load_named("patel2014-literal").chain
+    assert first.nq == second.nq
+    q, v, a = random_states(first.nq, 9, seed=40)
+    force = random_forces(9, seed=41)
+    kept = _lagrange_euler_outputs(first, q, v, a, force)
+    copies = {key: np.copy(value) for key, value in kept.items()}
+    other = _lagrange_euler_outputs(second, q[::-1], v, a, force)
+    again = _lagrange_euler_outputs(first, q, v, a, force)
+    for key in kept:
+        np.testing.assert_array_equal(kept[key], copies[key])      # not overwritten
+        np.testing.assert_array_equal(again[key], copies[key])     # not changed by the other chain
+    assert rel_diff(other["M"], kept["M"]) > 1e-6                  # the other chain did run
+
+
+def test_lagrange_euler_threads_do_not_share_a_workspace():
+    chain = load_named("ur5").chain
+    q, v, a = random_states(chain.nq, 300, seed=42)
+    force = random_forces(300, seed=43)
+    expected = le.inverse_dynamics(chain, q, v, a, force)
+    results = []
+
+    def work():
+        results.extend(le.inverse_dynamics(chain, q, v, a, force) for _ in range(20))
+    threads = [threading.Thread(target=work) for _ in range(4)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert len(results) == 80
+    for tau in results:
+        np.testing.assert_array_equal(tau, expected)
 
 
 # --------------------------------------------------------------------------
