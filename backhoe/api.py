@@ -245,7 +245,7 @@ def forward_dynamics(model, q, v, tau, method: str = FORWARD_DEFAULT_METHOD, tip
     method : str
         ``pinocchio`` uses Pinocchio's ABA.  Every other method solves
         ``M(q) a = tau - inverse_dynamics(q, v, 0, F)`` with its own M and
-        inverse dynamics (one batched ``numpy.linalg.solve``).  ``paper``
+        inverse dynamics (one batched solve, :mod:`backhoe.linear`).  ``paper``
         has no swing equation (its M has a zero swing row and column): it
         solves the block of the joints it evaluates (boom, arm, bucket) and
         returns a swing acceleration of 0, i.e. the swing is held at rest.
