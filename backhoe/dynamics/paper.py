@@ -107,9 +107,13 @@ def _rows(x, width):
 
 
 def _half_tangents(qs):
-    """(states, tan(q/2)) of qs (N, 4), CHUNK states at a time (slices, arrays (m, 4))."""
-    for start in range(0, qs.shape[0], _tables.CHUNK):
-        part = slice(start, min(qs.shape[0], start + _tables.CHUNK))
+    """(states, tan(q/2)) of qs (N, 4), CHUNK states at a time (slices, arrays (m, 4)); one chunk: all states."""
+    n = qs.shape[0]
+    if n <= _tables.CHUNK:  # the usual one state or small batch: no slicing
+        yield slice(0, n), np.tan(np.multiply(qs, 0.5))
+        return
+    for start in range(0, n, _tables.CHUNK):
+        part = slice(start, min(n, start + _tables.CHUNK))
         yield part, np.tan(np.multiply(qs[part], 0.5))
 
 
@@ -123,7 +127,7 @@ def _compiled_tau(tables, qs, vs, accs, forces, gravity):
     out = np.empty((n, 4))
     for part, half_tan in _half_tangents(qs):
         m = part.stop - part.start
-        chunk = [x[part] if x.shape[0] == n else x[:m] for x in inputs]
+        chunk = inputs if m == n else [x[part] if x.shape[0] == n else x[:m] for x in inputs]
         _paper_kernel.tau(half_tan, *chunk, tables.relative, load, tables.velocity, out[part])
     return out
 
