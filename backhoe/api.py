@@ -124,6 +124,9 @@ class Evaluator:
         self.backend = dynamics.backend(method)
         self.argument = dynamics.model_argument(method, model)
         self.joints = _evaluated_indices(self.backend, model)
+        if self.joints is not None:  # the rows and columns of M of the evaluated joints
+            self._block = (..., self.joints, self.joints) if isinstance(self.joints, slice) else \
+                (..., self.joints[:, None], self.joints)
         self.has_own_forward_dynamics = hasattr(self.backend, "forward_dynamics")  # Pinocchio's ABA
         self._fused = getattr(self.backend, "mass_matrix_and_inverse_dynamics", None)
 
@@ -172,9 +175,8 @@ class Evaluator:
         joints = self.joints
         if joints is None:
             return _solve(mass, rhs, self.model, self.method)
-        block = (joints, joints) if isinstance(joints, slice) else (joints[:, None], joints)
         out = np.zeros(rhs.shape)
-        out[..., joints] = _solve(mass[(..., *block)], rhs[..., joints], self.model, self.method)
+        out[..., joints] = _solve(mass[self._block], rhs[..., joints], self.model, self.method)
         return out
 
     def forward_dynamics(self, q, v, tau, tip_force=None) -> np.ndarray:
