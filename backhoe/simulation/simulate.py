@@ -233,13 +233,7 @@ class _ClosedLoop:
                                                             model_v[rows], model_a[rows])
                 plants.append(plant)
         command = model_tau if feedback is None else feedback + model_tau
-        tau = command
-        if self.limits is not None:
-            if (self.limits_every == 0 or self.held is None
-                    or (first_stage and (stage // 2) % self.limits_every == 0)):
-                self.held = self._limits(q)
-            lower, upper = self.held
-            tau = np.minimum(np.maximum(command, lower), upper)
+        tau = self._limited(command, stage, q, first_stage)
         if len(groups) == 1:
             a = self._accelerations(groups[0][1], plants[0], q, v, tau, force)
         else:
@@ -253,6 +247,16 @@ class _ClosedLoop:
         rate[:, :nq], rate[:, nq:2 * nq] = v, a
         np.einsum("ij,ij->i", tau, v, out=rate[:, -1])
         return rate
+
+    def _limited(self, command, stage, q, first_stage):
+        """The command (N, nq) N·m clipped to the actuator limits, evaluated at the step's start every
+        ``limits_every`` steps and held in between; the command itself where there are no limits."""
+        if self.limits is None:
+            return command
+        if self.limits_every == 0 or self.held is None or (first_stage and (stage // 2) % self.limits_every == 0):
+            self.held = self._limits(q)
+        lower, upper = self.held
+        return np.minimum(np.maximum(command, lower), upper)
 
     @staticmethod
     def _accelerations(evaluator, plant, q, v, tau, force):
