@@ -138,9 +138,6 @@ class Evaluator:
     def inverse_dynamics(self, q, v, a, tip_force=None) -> np.ndarray:
         return self.evaluate("inverse_dynamics", q, v, a, tip_force)
 
-    def gravity(self, q) -> np.ndarray:
-        return self.evaluate("gravity", q)
-
     def mass_and_inverse_dynamics(self, q, v, a, tip_force=None):
         """M(q) and the inverse dynamics of K motions at the same configurations q.
 
