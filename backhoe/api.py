@@ -7,7 +7,6 @@ arrays of one common batch shape.  ``q, v, a`` have shape ``(..., nq)``
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
@@ -92,15 +91,14 @@ def evaluator(method: str, model) -> Evaluator:
     """The :class:`Evaluator` of ``method`` on ``model``; UnknownNameError or BackhoeError if it cannot be had."""
     if not isinstance(method, str):
         dynamics.backend(method)  # raises UnknownNameError, listing the methods
-    return _evaluator(method, model)
+    return model.derived(_evaluator, method)
 
 
-@functools.lru_cache(maxsize=32)
-def _evaluator(method: str, model) -> Evaluator:
-    """Resolved once per (method, model).
+def _evaluator(model, method: str) -> Evaluator:
+    """Resolved once per (model, method) (:meth:`~backhoe.model.load.Model.derived`).
 
-    Models are immutable and hashed by identity; a refusal (an unknown method,
-    a model the method cannot evaluate) raises and is not cached.
+    A refusal (an unknown method, a model the method cannot evaluate) raises
+    and is not cached.
     """
     if not dynamics.supports(method, model):
         raise BackhoeError(f"method {method!r} cannot evaluate model {model.name!r}: "

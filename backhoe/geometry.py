@@ -10,8 +10,6 @@ measures.
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 
 
@@ -45,11 +43,14 @@ def parallel_axis(mass: float, offset) -> np.ndarray:
     return mass * (np.dot(r, r) * np.eye(3) - np.outer(r, r))
 
 
-@functools.lru_cache(maxsize=16)
 def _joint_terms(chain) -> tuple:
+    return chain.derived(_build_joint_terms)
+
+
+def _build_joint_terms(chain) -> tuple:
     """Per joint, (R0, R0 K, R0 K², p0): its origin's rotation and translation and K = [axis]x, so that
     the joint's R0 Rot(axis, q) = R0 + sin q R0 K + (1 - cos q) R0 K² (Rodrigues).  Built once per chain
-    (chains are immutable, hashed by identity)."""
+    (:meth:`~backhoe.model.chain.Chain.derived`)."""
     terms = []
     for joint in chain.joints:
         origin_rotation = np.asarray(joint.origin, dtype=float)[:3, :3]

@@ -53,6 +53,7 @@ import numpy as np
 import backhoe  # the installed package: method paper's compiled loop is built by pip where it can be
 from backhoe import dynamics
 from backhoe.dynamics import paper
+from backhoe.dynamics.pinocchio_ import state_of
 from backhoe.reports.compare import default_methods
 from backhoe.sampling import random_states
 
@@ -88,7 +89,7 @@ def pinocchio_loops(model, q, v, a, forces):
     """The two baseline loops a user writes in Python, as closures over the states."""
     import pinocchio as pin
     mdl, data = model.pin_model, model.pin_data  # what the loader gives a user
-    configs = np.ascontiguousarray(model._pinocchio.configs(q))  # (cos, sin) for continuous joints
+    configs = np.ascontiguousarray(state_of(model).configs(q))  # (cos, sin) for continuous joints
     rnea = pin.rnea
     tip_frame = mdl.getFrameId(model.tip_frame)
     tip_joint = mdl.frames[tip_frame].parentJoint
@@ -193,7 +194,7 @@ def simulation_rows(batch: int = 1000, repeat: int = 3) -> list:
     mdl, data = model.pin_model, model.pin_data  # what the loader gives a user
     stages = 4 * round(13.07 / SIM_DT)
     q, v, a, _ = random_states(model, stages, seed=1, swing_at_rest=True)
-    configs = np.ascontiguousarray(model._pinocchio.configs(q))  # (cos, sin) for continuous joints
+    configs = np.ascontiguousarray(state_of(model).configs(q))  # (cos, sin) for continuous joints
 
     def bare_loop():
         for qk, vk, ak in zip(configs, v, a):

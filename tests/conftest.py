@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import backhoe
+from backhoe.dynamics.pinocchio_ import state_of
 
 
 @pytest.fixture(scope="session", autouse=True)
@@ -52,8 +53,8 @@ def pinocchio_reference(bh, q, v=None, a=None, force=None) -> dict:
     force F at the tip default to zero.
     """
     import pinocchio as pin
-    pm = bh._pinocchio  # the backend's model, data, tip frame and configuration map
-    model, data = pm.model, pm.data
+    pm = state_of(bh)  # the backend's model, tip frame and configuration map
+    model, data = pm.model, pm.model.createData()
     v, a = (np.zeros(bh.nq) if x is None else np.asarray(x, dtype=float) for x in (v, a))
     config = pm.config(q)  # (cos, sin) for continuous joints
     mass = pin.crba(model, data, config)

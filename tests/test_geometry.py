@@ -10,6 +10,7 @@ import pytest
 from conftest import load_named
 
 from backhoe import geometry
+from backhoe.dynamics.pinocchio_ import state_of
 
 
 def test_skew_is_the_cross_product():
@@ -45,15 +46,16 @@ def test_parallel_axis_term_by_hand():
 @pytest.mark.parametrize("name", ["patel2014", "ur5", "kinova", "skewed_chain"])
 def test_frame_positions_are_pinocchios_joint_and_tip_placements(name):
     bh = load_named(name)
-    pm = bh._pinocchio  # the backend's model, data, tip frame and configuration map
+    pm = state_of(bh)  # the backend's model, tip frame and configuration map
+    data = pm.model.createData()
     rng = np.random.default_rng(3)
     q = rng.uniform(-math.pi, math.pi, (6, bh.nq))
     ours = geometry.frame_positions(bh.chain, q)
     assert ours.shape == (6, bh.nq + 1, 3)
     for k in range(6):
-        pin.framesForwardKinematics(pm.model, pm.data, pm.config(q[k]))
-        joints = [pm.data.oMi[j].translation for j in range(1, pm.model.njoints)]
-        expected = np.array(joints + [pm.data.oMf[pm.tip_id].translation])
+        pin.framesForwardKinematics(pm.model, data, pm.config(q[k]))
+        joints = [data.oMi[j].translation for j in range(1, pm.model.njoints)]
+        expected = np.array(joints + [data.oMf[pm.tip_id].translation])
         np.testing.assert_allclose(ours[k], expected, atol=1e-12)
 
 

@@ -278,8 +278,9 @@ def test_gravity_at_rest_stretched_out_equals_hand_moments():
 
 
 def test_module_imports_numpy_only():
+    """numpy, and of backhoe only the neutral chain and the pool that lends scratch arrays (no mathematics)."""
     imported = imported_modules(le)
-    assert imported <= {"__future__", "functools", "numpy", "backhoe.model.chain"}, imported
+    assert imported <= {"__future__", "functools", "numpy", "backhoe.model.chain", "backhoe.workspaces"}, imported
 
 
 def test_importing_does_not_load_pinocchio():

@@ -236,7 +236,9 @@ def test_random_tip_force_on_ur5_is_minus_jacobian_transpose():
 
 def test_module_imports_only_numpy_and_chain():
     imported = imported_modules(ne)
-    assert imported <= {"__future__", "dataclasses", "functools", "numpy", "backhoe.model.chain"}, imported
+    # of backhoe only the neutral chain and the pool that lends scratch arrays (no mathematics)
+    allowed = {"__future__", "dataclasses", "functools", "numpy", "backhoe.model.chain", "backhoe.workspaces"}
+    assert imported <= allowed, imported
 
 
 def test_runs_without_pinocchio_loaded():

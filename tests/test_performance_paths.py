@@ -40,6 +40,7 @@ from conftest import MODEL_NAMES, load_named, random_forces, random_states, rel_
 from backhoe.dynamics import lagrange_euler as le
 from backhoe.dynamics import newton_euler as ne
 from backhoe.dynamics import paper, pinocchio_
+from backhoe.dynamics.pinocchio_ import state_of
 from backhoe.paper import closed_form, coefficients, printed
 from backhoe.paper.parameters import paper_parameters
 from backhoe.sampling import random_states as backhoe_states
@@ -243,7 +244,7 @@ def test_newton_euler_reused_workspaces_give_the_first_call_numbers(name):
     for n, seed in ((1, 40), (2, 41), (7, 42)):
         q, v, a = random_states(chain.nq, n, seed=seed)
         batches[n] = (q, v, a, random_forces(n, seed=seed + 10))
-    ne._constants(chain).workspaces.clear()
+    ne._constants(chain).workspaces._free.clear()  # no workspace kept from an earlier test
     first = {n: _newton_euler_outputs(chain, *batch) for n, batch in batches.items()}
     for n in (7, 1, 2, 1, 7, 2):
         qo, vo, ao = random_states(other.nq, n, seed=43)
@@ -303,15 +304,16 @@ def test_newton_euler_calls_in_threads_do_not_share_a_workspace():
 
 def _user_loop(model, q, v, a, forces):
     """What a user writes: frame kinematics, a fresh fext list, actInv of (F, p × F) at the world tip point."""
-    pm = model._pinocchio
+    pm = state_of(model)
+    data = pm.model.createData()
     out = []
     for qk, vk, ak, force in zip(q, v, a, forces):
         config = pm.config(qk)
-        pin.framesForwardKinematics(pm.model, pm.data, config)
+        pin.framesForwardKinematics(pm.model, data, config)
         fext = [pin.Force.Zero() for _ in range(pm.model.njoints)]
-        point = pm.data.oMf[pm.tip_id].translation
-        fext[pm.tip_joint] = pm.data.oMi[pm.tip_joint].actInv(pin.Force(force, np.cross(point, force)))
-        out.append(pin.rnea(pm.model, pm.data, config, vk, ak, fext))
+        point = data.oMf[pm.tip_id].translation
+        fext[pm.tip_joint] = data.oMi[pm.tip_joint].actInv(pin.Force(force, np.cross(point, force)))
+        out.append(pin.rnea(pm.model, data, config, vk, ak, fext))
     return np.array(out)
 
 
@@ -326,7 +328,7 @@ def test_pinocchio_backend_equals_the_user_loop(name):
 
 def test_pinocchio_configs_equal_config_row_by_row():
     model = load_named("skewed_chain")  # has a continuous joint: (cos, sin) in Pinocchio
-    pm = model._pinocchio
+    pm = state_of(model)
     assert any(pm.is_unbounded)
     q, _, _ = random_states(model.nq, 6, seed=32)
     np.testing.assert_array_equal(pm.configs(q), np.stack([pm.config(x) for x in q]))

@@ -9,7 +9,6 @@ an :class:`~backhoe.exceptions.ActuatorPoseError` naming the samples.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import lru_cache
 
 import numpy as np
 
@@ -23,9 +22,8 @@ from backhoe.exceptions import NoActuatorsError, StateError, UnknownNameError
 FORCE_BALANCE = "force_balance"
 
 
-@lru_cache(maxsize=32)
 def _geometry(chain) -> kinematics.LinkageGeometry:
-    return kinematics.geometry_of_chain(chain)
+    return chain.derived(kinematics.geometry_of_chain)
 
 
 def linkage(model):

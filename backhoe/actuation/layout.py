@@ -34,6 +34,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import numpy as np
 
@@ -110,6 +111,9 @@ class Actuators:
 
     cylinders: Mapping[str, Cylinder]
     four_bar: FourBar
+
+    def __post_init__(self):  # a read-only view of its own copy: the caller's dict may change, this may not
+        object.__setattr__(self, "cylinders", MappingProxyType(dict(self.cylinders)))
 
     def cylinder(self, name: str) -> Cylinder:
         return self.cylinders[name]

@@ -148,6 +148,8 @@ import functools
 
 import numpy as np
 
+from backhoe.workspaces import WorkspacePool
+
 TAKES = "chain"
 # States per chunk: numpy's per-call overhead (about a hundred calls, some 60 µs per chunk)
 # spread over many states, against the cache (every array holds all bodies).  At 100,000
@@ -242,10 +244,9 @@ class _AlignedChain:
         self.gravity_map = skew(self.gravity) @ first_moment         # g × y_p
         self.minus_mass_gravity = -self.masses[:, None, None] * self.gravity[:, None]  # (n, 3, 1)
 
-@functools.lru_cache(maxsize=8)
 def _constants(chain) -> _AlignedChain:
-    """The chain's constants, built on first use (chains are immutable, hashed by identity)."""
-    return _AlignedChain(chain)
+    """The chain's constants, built on first use and kept with the (immutable) chain."""
+    return chain.derived(_AlignedChain)
 
 
 # --------------------------------------------------------------------------
@@ -365,7 +366,7 @@ for _r in range(3):
 class _Workspace:
     """The arrays one chunk of N configurations and K motions works in, (n bodies), allocated once.
 
-    Lent by :func:`_borrow_workspace` and reused chunk after chunk and call
+    Lent by :data:`_WORKSPACES` and reused chunk after chunk and call
     after call: fresh arrays of a few MB per chunk would be returned to the
     system after each call and faulted in again by the next.  K = 0: no motion arrays.
     """
@@ -409,27 +410,8 @@ class _Workspace:
         return previous, T[p].reshape(4, -1), T[p, 1::-1], T[p, :2], turns[0, p, None], turns[1:, p, None]
 
 
-# Workspaces not in use, (n, K, N) -> a list.  A call takes one per chunk size and gives it back when done, so
-# that calls in other threads never share one (list.pop and list.append are atomic).
-_FREE_WORKSPACES: dict = {}
-_MAX_SIZES = 8            # (n, K, N) kept; beyond, the pool starts again empty
-
-
-def _borrow_workspace(n: int, K: int, N: int) -> _Workspace:
-    """A free workspace for (n, K, N), or a new one."""
-    try:
-        return _FREE_WORKSPACES[n, K, N].pop()
-    except (KeyError, IndexError):
-        return _Workspace(n, K, N)
-
-
-def _give_back(work: _Workspace) -> None:
-    """Return ``work`` to the pool (at most two free per size)."""
-    if work.key not in _FREE_WORKSPACES and len(_FREE_WORKSPACES) >= _MAX_SIZES:
-        _FREE_WORKSPACES.clear()
-    free = _FREE_WORKSPACES.setdefault(work.key, [])
-    if len(free) < 2:
-        free.append(work)
+# Workspaces by (n, K, N), each lent to one call at a time (calls in other threads never share one).
+_WORKSPACES = WorkspacePool(lambda key: _Workspace(*key))
 
 
 class _Kinematics:
@@ -714,18 +696,21 @@ def _chunked(function, q, motions, outputs):
     K = motions[0].shape[0] if motions else 0
     results = [np.empty(lead + (count,) + tail) for lead, tail in outputs]
     work = None
-    for start in range(0, count, CHUNK):
-        part = slice(start, start + CHUNK)
-        N = min(count, start + CHUNK) - start
-        if work is None or work.key[2] != N:              # the first chunk, and the last, shorter one
-            if work is not None:
-                _give_back(work)
-            work = _borrow_workspace(n, K, N)
-        chunk = function(work, flat_q[part], *(None if x is None else x[:, part] for x in flat_motions))
-        for out, (lead, _), value in zip(results, outputs, chunk):
-            out[(slice(None),) * len(lead) + (part,)] = value
-    if work is not None:
-        _give_back(work)
+    try:
+        for start in range(0, count, CHUNK):
+            part = slice(start, start + CHUNK)
+            N = min(count, start + CHUNK) - start
+            if work is None or work.key[2] != N:          # the first chunk, and the last, shorter one
+                if work is not None:
+                    _WORKSPACES.give(work.key, work)
+                work = None
+                work = _WORKSPACES.take((n, K, N))
+            chunk = function(work, flat_q[part], *(None if x is None else x[:, part] for x in flat_motions))
+            for out, (lead, _), value in zip(results, outputs, chunk):
+                out[(slice(None),) * len(lead) + (part,)] = value
+    finally:
+        if work is not None:
+            _WORKSPACES.give(work.key, work)
     return [out.reshape(lead + batch + tail) for out, (lead, tail) in zip(results, outputs)]
 
 

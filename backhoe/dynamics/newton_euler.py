@@ -133,8 +133,8 @@ symmetric, in one ``take``.
 *One state.*  With N = 1 the cost is the number of numpy calls, so every
 array and every view of it the recursions use (:class:`_TorqueWork`,
 :class:`_MassWork`) is made once per chain and N and reused call after call
-(taken out of the chain's cache while a call uses it, so that calls in other
-threads make their own); a call then runs about 60 numpy operations for
+(lent to one call at a time by the chain's :class:`~backhoe.workspaces.WorkspacePool`, so that
+calls in other threads make their own); a call then runs about 60 numpy operations for
 ``tau`` and 35 for ``M``, the same operations as for a chunk of 4096 states.
 ``cos q`` and ``sin q`` come from ``tan(q/2)`` (:func:`cos_sin`).  The only
 Python loops are over joints and chunks; the chain's constants are built
@@ -144,11 +144,12 @@ once per chain.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from backhoe.model.chain import Chain
+from backhoe.workspaces import WorkspacePool
 
 TAKES = "chain"
 
@@ -283,7 +284,10 @@ class _RecursionMaps:
 
     joints: tuple
     last_column: np.ndarray     # (18,) the last body's column: its composite and unit load
-    workspaces: dict            # {(kind, N): workspace} not in use, see _take
+    workspaces: WorkspacePool = field(init=False)  # (kind, N) -> a workspace (kind(maps, N)) lent to one call
+
+    def __post_init__(self):
+        object.__setattr__(self, "workspaces", WorkspacePool(lambda key: key[0](self, key[1])))
 
 
 
@@ -384,8 +388,7 @@ def _build_constants(chain: Chain) -> _RecursionMaps:
     last_column = np.zeros(COLUMN_ROWS)
     last_column[COMPOSITE_LAYOUT] = np.append(own[-1], 1.0)
     last_column[UNIT_LOAD_ROWS] = unit_load @ last_column[:12]
-    return _RecursionMaps(joints=tuple(joints), last_column=last_column,
-                          workspaces={})
+    return _RecursionMaps(joints=tuple(joints), last_column=last_column)
 
 
 def _to_parent_of(R0, p):
@@ -393,10 +396,9 @@ def _to_parent_of(R0, p):
     return np.block([[R0, np.zeros((3, 3))], [skew(p) @ R0, R0]])
 
 
-@functools.lru_cache(maxsize=8)
 def _constants(chain: Chain) -> _RecursionMaps:
-    """The chain's constants, built on first use (chains are immutable, hashed by identity)."""
-    return _build_constants(chain)
+    """The chain's constants, built on first use and kept with the (immutable) chain."""
+    return chain.derived(_build_constants)
 
 
 # --------------------------------------------------------------------------
@@ -404,21 +406,6 @@ def _constants(chain: Chain) -> _RecursionMaps:
 # and write, made once per chain, thread and N, and reused call after call (fresh arrays of a few
 # hundred kB per chunk would cost page faults; fresh views would cost as much as the arithmetic on
 # one state).
-
-
-def _take(maps: _RecursionMaps, kind, N: int):
-    """A ``kind`` (:class:`_TorqueWork` or :class:`_MassWork`) for N states of this chain, for one call.
-
-    It is taken out of the chain's cache while in use (a call in another thread makes its own) and
-    handed back with :func:`_hand_back`.
-    """
-    work = maps.workspaces.pop((kind, N), None)
-    return kind(maps, N) if work is None else work
-
-
-def _hand_back(maps: _RecursionMaps, work):
-    if len(maps.workspaces) < 8:                          # a few sizes at a time: the chunk and the rest
-        maps.workspaces[(type(work), work.N)] = work
 
 
 def _merged(view, shape):
@@ -725,9 +712,12 @@ def mass_matrix(chain: Chain, q):
     qs = q.reshape(-1, nq)
     out = np.empty((qs.shape[0], nq, nq))
     for chunk_q, chunk_out in _chunks(qs.shape[0], qs.T, out):
-        work = _take(maps, _MassWork, chunk_q.shape[1])
-        _crba(maps, chunk_q, work, chunk_out)
-        _hand_back(maps, work)
+        key = (_MassWork, chunk_q.shape[1])
+        work = maps.workspaces.take(key)
+        try:
+            _crba(maps, chunk_q, work, chunk_out)
+        finally:
+            maps.workspaces.give(key, work)
     return out.reshape(q.shape + (nq,))
 
 
@@ -743,9 +733,12 @@ def _evaluate(chain, q, v, a, g, tip_force):
     g = np.asarray(g, dtype=float)
     out = np.empty(q.shape[::-1])
     for chunk in _chunks(q.shape[1], q, v, a, out.T, forces):
-        work = _take(maps, _TorqueWork, chunk[0].shape[1])
-        _rnea(maps, *chunk[:3], g, chunk[4] if forces is not None else None, work, chunk[3])
-        _hand_back(maps, work)
+        key = (_TorqueWork, chunk[0].shape[1])
+        work = maps.workspaces.take(key)
+        try:
+            _rnea(maps, *chunk[:3], g, chunk[4] if forces is not None else None, work, chunk[3])
+        finally:
+            maps.workspaces.give(key, work)
     return out.reshape(shape)
 
 

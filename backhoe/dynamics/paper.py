@@ -45,8 +45,6 @@ decided once, by trying to import the loop (:data:`PATH`).
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 
 from backhoe.model.params import LINK_NAMES
@@ -75,13 +73,16 @@ def _is_translation_along_x(origin) -> bool:
             and abs(origin[1, 3]) <= _TOL and abs(origin[2, 3]) <= _TOL and origin[0, 3] > 0.0)
 
 
-@functools.lru_cache(maxsize=8)
 def supports(chain) -> bool:
     """True for a chain of the backhoe's shape (see :data:`SUPPORTS_TEXT`).
 
-    Cached per chain (chains are immutable, hashed by identity): every call
-    of the public API asks.
+    Derived once per chain (:meth:`~backhoe.model.chain.Chain.derived`):
+    every call of the public API asks.
     """
+    return chain.derived(_supports)
+
+
+def _supports(chain) -> bool:
     if tuple(chain.joint_names) != LINK_NAMES or chain.tip_body != 3:
         return False
     swing, boom, arm, bucket = chain.joints

@@ -15,9 +15,14 @@ the joint frame (a constant of the model), that is ``Force(Rᵀ F, r × Rᵀ F)`
 the same force without the world position of the tip.
 
 States are evaluated in a Python loop (``rneaInParallel`` takes no external
-forces): the configurations are converted for all states at once, one
-``fext`` vector is reused, and each state costs ``forwardKinematics``, one
-force and ``rnea``.
+forces): the configurations are converted for all states at once, and each
+state costs ``forwardKinematics``, one force and ``rnea``.
+
+Who owns what: the parsed ``pinocchio.Model`` is derived once per loaded
+model (:meth:`backhoe.model.load.Model.derived`) and never written after;
+the ``Data``, the external-force vector and the model pools of
+``rneaInParallel`` are one call's scratch state, lent by a
+:class:`backhoe.workspaces.WorkspacePool` and handed back in ``finally``.
 """
 
 from __future__ import annotations
@@ -25,24 +30,25 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from backhoe.exceptions import URDFError
+from backhoe.model.pinocchio_model import pinocchio_model
+from backhoe.workspaces import WorkspacePool
 
 TAKES = "model"
 _NO_MOMENT = np.zeros(3)
+_NO_MOMENT.setflags(write=False)
 
 
 class PinModel:
-    """The backend's own Pinocchio model and data, with the tip frame and the configuration map.
+    """The backend's own Pinocchio model, tip frame and configuration map: read-only once built.
 
-    Internal: a loaded :class:`~backhoe.model.Model` keeps one (``model._pinocchio``)
-    and gives the user a copy of the ``pinocchio.Model`` and a ``Data`` of their own
-    (``model.pin_model``, ``model.pin_data``), so that nothing a user does with
-    those changes what this backend computes.
+    Derived once per loaded :class:`~backhoe.model.Model` (:func:`state_of`);
+    the user's ``model.pin_model`` and ``model.pin_data`` are other objects,
+    so nothing a user does with those changes what this backend computes.
+    Scratch state is lent per call by :attr:`workspaces`.
     """
 
     def __init__(self, model, tip_frame: str):
         self.model = model
-        self.data = model.createData()
         self.tip_id = model.getFrameId(tip_frame)
         self.tip_joint = model.frames[self.tip_id].parentJoint
         self.idx_q = [model.joints[j].idx_q for j in range(1, model.njoints)]
@@ -50,12 +56,9 @@ class PinModel:
         self.has_unbounded = any(self.is_unbounded)
         # the tip frame's origin in its joint's frame, as a translation-only placement
         self.tip_in_joint = pin.SE3(np.eye(3), model.frames[self.tip_id].placement.translation.copy())
-        # where crba writes M (the upper triangle), and one external-force vector per model, zero
-        # but for the tip joint's entry (written per state)
-        self.upper = np.triu(np.ones((model.nv, model.nv), dtype=bool))
-        self.fext = pin.StdVec_Force()
-        for _ in range(model.njoints):
-            self.fext.append(pin.Force.Zero())
+        self.weightless = pin.Model(model)  # the same model without gravity: h by RNEA at a = 0
+        self.weightless.gravity.linear = np.zeros(3)
+        self.workspaces = WorkspacePool(lambda _: _Workspace(self))
 
     def config(self, q: np.ndarray) -> np.ndarray:
         """Pinocchio configuration of joint angles q (nq,), shape (nq_pin,)."""
@@ -74,17 +77,41 @@ class PinModel:
         return out
 
 
-def build_model(chain, urdf_xml: str) -> PinModel:
-    """Parse the URDF with Pinocchio and check it against the chain's joint order."""
-    model = pin.buildModelFromXML(urdf_xml)
-    names = tuple(model.names[1:])
-    if names != chain.joint_names:
-        raise URDFError(chain.source or chain.name,
-                        f"Pinocchio reads joints {names}, the chain has {chain.joint_names}")
-    if not model.existFrame(chain.tip_frame):
-        raise URDFError(chain.source or chain.name, f"Pinocchio has no frame {chain.tip_frame!r}")
-    model.gravity.linear = np.asarray(chain.gravity, dtype=float)
-    return PinModel(model, chain.tip_frame)
+class _Workspace:
+    """One call's scratch state: a ``Data``, the external forces, and (built on first use) the
+    weightless model's ``Data`` and the model pools of ``rneaInParallel``."""
+
+    def __init__(self, pm: PinModel):
+        self.pm = pm
+        self.data = pm.model.createData()
+        self.fext = pin.StdVec_Force()  # zero but for the tip joint's entry (written per state)
+        for _ in range(pm.model.njoints):
+            self.fext.append(pin.Force.Zero())
+        self._weightless_data = self._pools = None
+
+    @property
+    def weightless_data(self):
+        if self._weightless_data is None:
+            self._weightless_data = self.pm.weightless.createData()
+        return self._weightless_data
+
+    @property
+    def pools(self):
+        """(with gravity, weightless) ``pin.ModelPool`` of one thread, or None where Pinocchio lacks
+        ``rneaInParallel`` (builds without OpenMP)."""
+        if self._pools is None and hasattr(pin, "rneaInParallel"):
+            self._pools = (pin.ModelPool(self.pm.model, 1), pin.ModelPool(self.pm.weightless, 1))
+        return self._pools
+
+
+def _build(model) -> PinModel:
+    """Parse the URDF with Pinocchio, checked against the chain's joint order (see pinocchio_model)."""
+    return PinModel(pinocchio_model(model.chain, model.urdf_xml), model.chain.tip_frame)
+
+
+def state_of(model) -> PinModel:
+    """The backend's Pinocchio model of a loaded model, built on first use and kept with it."""
+    return model.derived(_build)
 
 
 def _as_rows(array):
@@ -92,42 +119,68 @@ def _as_rows(array):
     return array.reshape(-1, array.shape[-1])
 
 
+def _per_state(step, model, q, v, third, tip_force):
+    """``step`` of every state, (B..., nq): step(model, data, config, v, third[, fext]) is pin.rnea or pin.aba.
+
+    With a tip force, each state's ``fext`` holds the force on the tip's
+    body in its joint's local frame after ``forwardKinematics``:
+    ``(Rᵀ F, r × Rᵀ F)``.
+    """
+    pm = state_of(model)
+    configs, vs, thirds = pm.configs(_as_rows(q)), _as_rows(v), _as_rows(third)
+    out = np.empty((configs.shape[0], q.shape[-1]))
+    work = pm.workspaces.take(None)
+    try:
+        mdl, data = pm.model, work.data
+        if tip_force is None:
+            for k in range(configs.shape[0]):
+                out[k] = step(mdl, data, configs[k], vs[k], thirds[k])
+        else:
+            fext, joint, tip, oMi = work.fext, pm.tip_joint, pm.tip_in_joint, data.oMi
+            kinematics, force_at = pin.forwardKinematics, pin.Force
+            forces = _as_rows(tip_force)
+            for k in range(configs.shape[0]):
+                kinematics(mdl, data, configs[k])
+                fext[joint] = tip.act(force_at(forces[k] @ oMi[joint].rotation, _NO_MOMENT))
+                out[k] = step(mdl, data, configs[k], vs[k], thirds[k], fext)
+    finally:
+        pm.workspaces.give(None, work)
+    return out.reshape(q.shape)
+
+
+def _symmetric(upper: np.ndarray) -> np.ndarray:
+    """M from the upper triangle that CRBA fills (the C++; Python's 4.1 fills both), (N, n, n), in place."""
+    below = np.tril_indices(upper.shape[-1], -1)
+    upper[:, below[0], below[1]] = upper[:, below[1], below[0]]
+    return upper
+
+
+def _for_each_config(model, q, function):
+    """function(pm, work, config) of every configuration, stacked: (N, ...), with one lent workspace."""
+    pm = state_of(model)
+    work = pm.workspaces.take(None)
+    try:
+        # each result copied at once: Pinocchio may return a view of the workspace's data
+        return np.array([np.array(function(pm, work, config)) for config in pm.configs(_as_rows(q))])
+    finally:
+        pm.workspaces.give(None, work)
+
+
 def inverse_dynamics(model, q, v, a, tip_force=None):
     """tau = M a + h + g - J_tipᵀ F, shape (B..., nq)."""
-    pm = model._pinocchio
-    configs, vs, accs = pm.configs(_as_rows(q)), _as_rows(v), _as_rows(a)
-    mdl, data, rnea = pm.model, pm.data, pin.rnea
-    out = np.empty((configs.shape[0], q.shape[-1]))
-    if tip_force is None:
-        for k in range(configs.shape[0]):
-            out[k] = rnea(mdl, data, configs[k], vs[k], accs[k])
-    else:
-        fext, joint, tip, oMi = pm.fext, pm.tip_joint, pm.tip_in_joint, data.oMi
-        kinematics, force_at = pin.forwardKinematics, pin.Force
-        forces = _as_rows(tip_force)
-        for k in range(configs.shape[0]):
-            kinematics(mdl, data, configs[k])
-            fext[joint] = tip.act(force_at(forces[k] @ oMi[joint].rotation, _NO_MOMENT))  # (Rᵀ F, r × Rᵀ F)
-            out[k] = rnea(mdl, data, configs[k], vs[k], accs[k], fext)
-    return out.reshape(q.shape)
+    return _per_state(pin.rnea, model, q, v, a, tip_force)
 
 
 def mass_matrix(model, q):
     """M(q) by CRBA, symmetrised (the C++ fills the upper triangle), shape (B..., nq, nq)."""
-    pm = model._pinocchio
-    mdl, data, crba = pm.model, pm.data, pin.crba
-    configs = pm.configs(_as_rows(q))
-    upper = np.empty((configs.shape[0],) + q.shape[-1:] * 2)
-    for k, config in enumerate(configs):
-        upper[k] = crba(mdl, data, config)
-    return np.where(pm.upper, upper, upper.swapaxes(-1, -2)).reshape(q.shape + q.shape[-1:])
+    upper = _for_each_config(model, q, lambda pm, work, config: pin.crba(pm.model, work.data, config))
+    return _symmetric(upper.reshape((-1,) + q.shape[-1:] * 2)).reshape(q.shape + q.shape[-1:])
 
 
 def gravity(model, q):
     """g(q) = dV/dq, shape (B..., nq)."""
-    pm = model._pinocchio
-    mdl, data, generalized_gravity = pm.model, pm.data, pin.computeGeneralizedGravity
-    return np.array([generalized_gravity(mdl, data, config) for config in pm.configs(_as_rows(q))]).reshape(q.shape)
+    return _for_each_config(model, q, lambda pm, work, config: pin.computeGeneralizedGravity(
+        pm.model, work.data, config)).reshape(q.shape)
 
 
 def velocity_term(model, q, v):
@@ -136,48 +189,35 @@ def velocity_term(model, q, v):
     (``nonLinearEffects - computeGeneralizedGravity`` would give the same
     number, less accurately: h is small beside g at slow speeds.)
     """
-    pm = model._pinocchio
-    mdl, data, coriolis = pm.model, pm.data, pin.computeCoriolisMatrix
-    out = [coriolis(mdl, data, config, vk) @ vk for config, vk in zip(pm.configs(_as_rows(q)), _as_rows(v))]
+    pm = state_of(model)
+    work = pm.workspaces.take(None)
+    try:
+        coriolis, data = pin.computeCoriolisMatrix, work.data
+        out = [coriolis(pm.model, data, config, vk) @ vk for config, vk in zip(pm.configs(_as_rows(q)), _as_rows(v))]
+    finally:
+        pm.workspaces.give(None, work)
     return np.array(out).reshape(q.shape)
 
 
 def tip_jacobian(model, q):
     """Linear Jacobian of the tip frame's origin in world axes, shape (B..., 3, nq)."""
-    pm = model._pinocchio
-    qs = _as_rows(q)
-    out = np.empty((qs.shape[0], 3, qs.shape[1]))
-    for k, config in enumerate(pm.configs(qs)):
-        pin.computeJointJacobians(pm.model, pm.data, config)
-        pin.updateFramePlacements(pm.model, pm.data)
-        out[k] = pin.getFrameJacobian(pm.model, pm.data, pm.tip_id,
-                                      pin.LOCAL_WORLD_ALIGNED)[:3]
-    return out.reshape(q.shape[:-1] + (3, qs.shape[1]))
+    def linear_jacobian(pm, work, config):
+        pin.computeJointJacobians(pm.model, work.data, config)
+        pin.updateFramePlacements(pm.model, work.data)
+        return pin.getFrameJacobian(pm.model, work.data, pm.tip_id, pin.LOCAL_WORLD_ALIGNED)[:3]
+    out = _for_each_config(model, q, linear_jacobian)
+    return out.reshape(q.shape[:-1] + (3, q.shape[-1]))
 
 
 # --------------------------------------------------------------------------
 # Every quantity of a batch of states in one pass (for `backhoe check`)
 
 
-def _weightless(pm: PinModel):
-    """A copy of the Pinocchio model without gravity, its data and a pool of both, built once per model."""
-    cached = getattr(pm, "_weightless", None)
-    if cached is None:
-        model = pin.Model(pm.model)
-        model.gravity.linear = np.zeros(3)
-        parallel = hasattr(pin, "rneaInParallel")  # builds without OpenMP lack it
-        cached = (model, model.createData(),
-                  (pin.ModelPool(pm.model, 1), pin.ModelPool(model, 1)) if parallel else None)
-        pm._weightless = cached
-    return cached
-
-
-def _rnea_all(pm: PinModel, with_gravity: bool, configs, v, a) -> np.ndarray:
+def _rnea_all(pm: PinModel, work: _Workspace, with_gravity: bool, configs, v, a) -> np.ndarray:
     """RNEA of every state, shape (N, nv): one C++ call over the states (one thread) where available."""
-    model, data, pools = _weightless(pm)
-    if with_gravity:
-        model, data = pm.model, pm.data
+    pools = work.pools
     if pools is None:
+        model, data = (pm.model, work.data) if with_gravity else (pm.weightless, work.weightless_data)
         return np.array([pin.rnea(model, data, c, vk, ak) for c, vk, ak in zip(configs, v, a)]).reshape(v.shape)
     out = np.empty((v.shape[1], v.shape[0]), order="F")
     pin.rneaInParallel(1, pools[0 if with_gravity else 1], np.asfortranarray(configs.T),
@@ -185,18 +225,16 @@ def _rnea_all(pm: PinModel, with_gravity: bool, configs, v, a) -> np.ndarray:
     return out.T
 
 
-def _mass_and_tip_jacobian(pm: PinModel, configs, nv: int):
+def _mass_and_tip_jacobian(pm: PinModel, work: _Workspace, configs, nv: int):
     """M (N, nv, nv) by CRBA and the tip frame's Jacobian (N, 6, nv) in world axes, one pass per state."""
     mass = np.empty((configs.shape[0], nv, nv))
     jacobian = np.empty((configs.shape[0], 6, nv))
-    mdl, data, tip, frame = pm.model, pm.data, pm.tip_id, pin.LOCAL_WORLD_ALIGNED
+    mdl, data, tip, frame = pm.model, work.data, pm.tip_id, pin.LOCAL_WORLD_ALIGNED
     for k, config in enumerate(configs):
         pin.computeJointJacobians(mdl, data, config)  # the kinematics the Jacobian is read from
         jacobian[k] = pin.getFrameJacobian(mdl, data, tip, frame)
         mass[k] = pin.crba(mdl, data, config)
-    below = np.tril_indices(nv, -1)
-    mass[:, below[0], below[1]] = mass[:, below[1], below[0]]  # the C++ fills the upper triangle
-    return mass, jacobian
+    return _symmetric(mass), jacobian
 
 
 def all_quantities(model, q, v, a, tip_force) -> dict:
@@ -227,15 +265,19 @@ def all_quantities(model, q, v, a, tip_force) -> dict:
         ``tau``, ``tau_load``, ``gravity``, ``velocity_term`` of shape
         (B..., nq) in N·m, ``mass_matrix`` of shape (B..., nq, nq) in kg·m².
     """
-    pm = model._pinocchio
+    pm = state_of(model)
     batch = q.shape[:-1]
     qs, vs, accs = _as_rows(q), _as_rows(v), _as_rows(a)
     configs = pm.configs(qs)
     still = np.zeros_like(vs)
-    tau = _rnea_all(pm, True, configs, vs, accs)
-    gravity_torque = _rnea_all(pm, True, configs, still, still)
-    velocity_torque = _rnea_all(pm, False, configs, vs, still)
-    mass, jacobian = _mass_and_tip_jacobian(pm, configs, qs.shape[1])
+    work = pm.workspaces.take(None)
+    try:
+        tau = _rnea_all(pm, work, True, configs, vs, accs)
+        gravity_torque = _rnea_all(pm, work, True, configs, still, still)
+        velocity_torque = _rnea_all(pm, work, False, configs, vs, still)
+        mass, jacobian = _mass_and_tip_jacobian(pm, work, configs, qs.shape[1])
+    finally:
+        pm.workspaces.give(None, work)
     tau_load = tau - np.einsum("kij,ki->kj", jacobian[:, :3], tip_force.reshape(-1, 3))
     nv = qs.shape[1]
     shape = batch + (nv,)
@@ -247,24 +289,8 @@ def all_quantities(model, q, v, a, tip_force) -> dict:
 def forward_dynamics(model, q, v, tau, tip_force=None):
     """a = M⁻¹ (tau - h - g + J_tipᵀ F) by Pinocchio's ABA, shape (B..., nq).
 
-    The tip force enters ``aba`` as ``fext``, built as :func:`inverse_dynamics`
-    builds it (the force on the tip's body, in its joint's local frame, after
+    The tip force enters ``aba`` as ``fext``, built as for ``rnea``
+    (the force on the tip's body, in its joint's local frame, after
     ``forwardKinematics``).
     """
-    pm = model._pinocchio
-    nq = q.shape[-1]
-    configs, vs, taus = pm.configs(q.reshape(-1, nq)), v.reshape(-1, nq), tau.reshape(-1, nq)
-    mdl, data, aba = pm.model, pm.data, pin.aba
-    out = np.empty(configs.shape[:1] + (nq,))
-    if tip_force is None:
-        for k in range(configs.shape[0]):
-            out[k] = aba(mdl, data, configs[k], vs[k], taus[k])
-    else:
-        fext, joint, tip, oMi = pm.fext, pm.tip_joint, pm.tip_in_joint, data.oMi
-        kinematics, force_at = pin.forwardKinematics, pin.Force
-        forces = tip_force.reshape(-1, 3)
-        for k in range(configs.shape[0]):
-            kinematics(mdl, data, configs[k])
-            fext[joint] = tip.act(force_at(forces[k] @ oMi[joint].rotation, _NO_MOMENT))  # (Rᵀ F, r × Rᵀ F)
-            out[k] = aba(mdl, data, configs[k], vs[k], taus[k], fext)
-    return out.reshape(q.shape)
+    return _per_state(pin.aba, model, q, v, tau, tip_force)

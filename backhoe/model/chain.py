@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import io
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from xml.etree import ElementTree
 
 import numpy as np
@@ -31,6 +31,7 @@ import numpy as np
 from backhoe.exceptions import UnknownNameError, URDFError
 from backhoe.fileio import read_text
 from backhoe.geometry import parallel_axis
+from backhoe.model.derived import DerivedData
 from backhoe.model.params import LINK_NAMES, JointLimits, ParameterSet, neutral_inertials
 
 DEFAULT_TIP_FRAME = "bucket_teeth"
@@ -57,6 +58,9 @@ class Joint:
     axis: np.ndarray
     limits: JointLimits | None = None
 
+    def __post_init__(self):
+        _freeze(self, "origin", "axis")
+
 
 @dataclass(frozen=True)
 class Body:
@@ -67,13 +71,19 @@ class Body:
     com: np.ndarray
     inertia: np.ndarray
 
+    def __post_init__(self):
+        _freeze(self, "com", "inertia")
+
 
 @dataclass(frozen=True, eq=False)
 class Chain:
     """A serial chain: ``joints[i]`` moves ``bodies[i]``.
 
-    Immutable and hashed by identity, so that a backend can cache what it
-    derives from a chain (``functools.lru_cache`` on the chain).
+    Immutable: its arrays (and those of its joints and bodies) are read-only
+    copies, so a write raises.  A changed chain is a new chain
+    (``dataclasses.replace(chain, gravity=...)``), with nothing derived yet.
+    What a backend derives from a chain (its constants) is built once per
+    chain by :meth:`derived` and lives as long as the chain does.
 
     Attributes
     ----------
@@ -96,6 +106,16 @@ class Chain:
     tip_origin: np.ndarray
     gravity: np.ndarray
     source: str = ""
+    _derived: DerivedData = field(default_factory=DerivedData, init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        _freeze(self, "tip_origin", "gravity")
+        object.__setattr__(self, "joints", tuple(self.joints))
+        object.__setattr__(self, "bodies", tuple(self.bodies))
+
+    def derived(self, build, *args):
+        """``build(self, *args)``, computed on first use and kept with this chain (see :class:`DerivedData`)."""
+        return self._derived.get(self, build, args)
 
     @property
     def nq(self) -> int:
@@ -109,6 +129,14 @@ class Chain:
     def is_backhoe(self) -> bool:
         """Whether the joints are the backhoe's :data:`BACKHOE_JOINTS`, in that order."""
         return self.joint_names == BACKHOE_JOINTS
+
+
+def _freeze(obj, *names):
+    """Replace the fields ``names`` of a frozen dataclass by read-only float64 copies."""
+    for name in names:
+        array = np.array(getattr(obj, name), dtype=float)
+        array.setflags(write=False)
+        object.__setattr__(obj, name, array)
 
 
 def translation(xyz) -> np.ndarray:

@@ -1,4 +1,11 @@
-"""``load_model``: a chain, its URDF and (lazily) its Pinocchio model in one call."""
+"""``load_model``: a chain, its URDF and (lazily) its Pinocchio model in one call.
+
+A :class:`Model` is immutable and may be shared by any number of callers and
+threads: its arrays are read-only, what backends derive from it is built
+once (:meth:`Model.derived`), and every backend keeps its scratch state per
+call (:mod:`backhoe.workspaces`).  A changed model is a new model:
+:meth:`Model.from_chain` or :func:`load_model` with a changed parameter set.
+"""
 
 from __future__ import annotations
 
@@ -10,6 +17,8 @@ from backhoe.exceptions import BackhoeError
 from backhoe.model import chain as _chain
 from backhoe.model import params as _params
 from backhoe.model.consistency import chain_findings, massless_warnings
+from backhoe.model.derived import DerivedData
+from backhoe.model.pinocchio_model import pinocchio_model
 from backhoe.model.presets import DEFAULT_PRESET
 from backhoe.model.urdf import to_xml
 
@@ -29,12 +38,31 @@ class Model:
         The parameter set the model came from (None for a URDF).
     warnings : tuple of str
         Physical-consistency findings and massless-part warnings.
+
+    Build one with :func:`load_model` or :meth:`from_chain`: the URDF must
+    describe the chain (Pinocchio reads the one, L-E and N-E the other).
     """
 
     chain: _chain.Chain
     urdf_xml: str
     params: _params.ParameterSet | None = None
     warnings: tuple = field(default=())
+    _derived: DerivedData = field(default_factory=DerivedData, init=False, repr=False, compare=False)
+
+    @classmethod
+    def from_chain(cls, chain: _chain.Chain, params: _params.ParameterSet | None = None) -> Model:
+        """A new model of ``chain``, its URDF generated from it (the documented way to change a model).
+
+        ``dataclasses.replace(model.chain, ...)`` gives the changed chain;
+        this gives the model every method then evaluates with the change.
+        ``params`` (its parameter set, for the actuators) must describe the
+        same machine, or be None.
+        """
+        return cls(chain, to_xml(chain, allow_unphysical=True), params, _warnings(chain))
+
+    def derived(self, build, *args):
+        """``build(self, *args)``, computed on first use and kept with this model (see DerivedData)."""
+        return self._derived.get(self, build, args)
 
     @property
     def nq(self) -> int:
@@ -65,19 +93,17 @@ class Model:
         Pinocchio), with the chain's gravity.  It is the user's own copy:
         changing it leaves what method ``pinocchio`` computes unchanged.
         """
-        import pinocchio
-        return pinocchio.Model(self._pinocchio.model)
+        return pinocchio_model(self.chain, self.urdf_xml)
 
     @cached_property
     def pin_data(self):
-        """A ``pinocchio.Data`` of :attr:`pin_model`, the user's own work buffers (built on first use)."""
-        return self.pin_model.createData()
+        """A ``pinocchio.Data`` of :attr:`pin_model`, built on first use.
 
-    @cached_property
-    def _pinocchio(self):
-        """The Pinocchio backend's model, data, tip frame and configuration map, built on first use."""
-        from backhoe.dynamics.pinocchio_ import build_model
-        return build_model(self.chain, self.urdf_xml)
+        The work buffers of one caller: a thread of its own makes its own
+        with ``model.pin_model.createData()`` (method ``pinocchio`` lends one
+        per call and never touches this one).
+        """
+        return self.pin_model.createData()
 
 
 def load_model(preset: str | None = None, *, params=None, urdf: str | None = None,

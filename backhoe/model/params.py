@@ -33,6 +33,7 @@ import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
+from types import MappingProxyType
 
 import numpy as np
 
@@ -102,6 +103,9 @@ class ParameterSet:
     boom_foot: tuple
     links: Mapping[str, LinkParams]
     actuators: object = None  # backhoe.actuation.layout.Actuators, or None
+
+    def __post_init__(self):  # a read-only view of its own copy: the caller's dict may change, this may not
+        object.__setattr__(self, "links", MappingProxyType(dict(self.links)))
 
     def distal_offset(self, name: str) -> np.ndarray:
         """Position of the link's distal frame in its paper axes, shape (3,), m."""

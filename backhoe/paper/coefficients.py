@@ -16,8 +16,6 @@ built, :mod:`backhoe.dynamics.paper`).  Neither holds a formula.
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 
 from backhoe.paper import closed_form, printed
@@ -129,10 +127,9 @@ class Coefficients:
                 raise ValueError("the printed expressions are not affine in their trig terms")
 
 
-@functools.lru_cache(maxsize=8)
 def coefficients(chain) -> Coefficients:
-    """The chain's tables, built on first use (chains are immutable, hashed by identity)."""
-    return Coefficients(chain)
+    """The chain's tables, built on first use and kept with the (immutable) chain."""
+    return chain.derived(Coefficients)
 
 
 # --------------------------------------------------------------------------
