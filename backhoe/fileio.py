@@ -1,12 +1,17 @@
 """Files: inputs read with one wording for every failure; outputs written atomically.
 
-An output is never a half-written file in place of a good one.
+An output is never a half-written file in place of a good one.  Every
+command's output files go through :func:`write_outputs`, which checks all
+their paths before it writes any, and says ``wrote FILE`` on stderr for each.
 """
 
 from __future__ import annotations
 
 import os
+import sys
 import tempfile
+from collections.abc import Iterable
+from dataclasses import dataclass
 from pathlib import Path
 
 from backhoe.exceptions import BackhoeError
@@ -89,3 +94,46 @@ def write_bytes_atomic(path, data: bytes) -> None:
 def write_text_atomic(path, text: str) -> None:
     """UTF-8 text version of :func:`write_bytes_atomic`."""
     write_bytes_atomic(path, text.encode("utf-8"))
+
+
+@dataclass(frozen=True)
+class OutputFile:
+    """A file a command writes.
+
+    Attributes
+    ----------
+    path : str
+        Where, as the user named it (the ``wrote`` line repeats it).
+    content : bytes or str
+        What; text is written as UTF-8.
+    """
+
+    path: str
+    content: bytes | str
+
+
+def check_outputs(paths: Iterable) -> None:
+    """BackhoeError unless every path given (``None`` skipped) can be written: call it before long work."""
+    for path in paths:
+        if path is not None:
+            check_writable(path)
+
+
+def write_outputs(files: Iterable[OutputFile], stream=None) -> None:
+    """Check every path, write each file atomically, then print ``wrote PATH`` for each on ``stream``.
+
+    Parameters
+    ----------
+    files : iterable of OutputFile
+        In the order of the ``wrote`` lines.
+    stream : text stream, optional
+        Default ``sys.stderr`` (looked up at the call, so that a replaced
+        stderr is used).
+    """
+    files = tuple(files)
+    check_outputs(file.path for file in files)  # none written when one cannot be
+    for file in files:
+        content = file.content.encode("utf-8") if isinstance(file.content, str) else file.content
+        write_bytes_atomic(file.path, content)
+    for file in files:
+        print(f"wrote {file.path}", file=sys.stderr if stream is None else stream)

@@ -18,6 +18,7 @@ from backhoe.motion.trajectory import paper_cycle
 from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
 from backhoe.progress import Progress
 from backhoe.reports.compare import compare_report, default_methods
+from backhoe.reports.cycle_eval import evaluate_cycle
 from backhoe.soil import PAPER_LOAD
 
 SAMPLES = 120
@@ -30,7 +31,7 @@ def model():
 
 @pytest.fixture(scope="module")
 def result(model):
-    return cy.evaluate_cycle(model, default_methods(model), SAMPLES, progress=Progress(enabled=False))
+    return evaluate_cycle(model, default_methods(model), SAMPLES, progress=Progress(enabled=False))
 
 
 def run(capsys, *argv):
@@ -115,7 +116,7 @@ def test_not_a_backhoe_is_refused():
         pytest.skip("example-robot-data is not installed")
     other = backhoe.load_model(urdf=path)
     with pytest.raises(backhoe.BackhoeError, match="swing, boom, arm, bucket"):
-        cy.evaluate_cycle(other, ["newton_euler"], 10)
+        evaluate_cycle(other, ["newton_euler"], 10)
 
 
 # --------------------------------------------------------------------------
@@ -132,7 +133,7 @@ def test_progress_only_on_a_terminal(model):
     Progress(quiet)("working")
     assert quiet.getvalue() == ""
     progress = Progress(loud)
-    cy.evaluate_cycle(model, ["newton_euler"], 1200, progress=progress)
+    evaluate_cycle(model, ["newton_euler"], 1200, progress=progress)
     assert "cycle: newton_euler (1/1)" in loud.getvalue()
     assert loud.getvalue().endswith("\r\x1b[K")  # the status line is cleared at the end
 
@@ -314,5 +315,5 @@ def test_breakout_angles_are_shown_as_table_i_gives_them(capsys):
 
 
 def test_evaluate_cycle_prints_nothing_by_default(model, capsys):
-    cy.evaluate_cycle(model, ["newton_euler"], 600)
+    evaluate_cycle(model, ["newton_euler"], 600)
     assert capsys.readouterr().err == ""

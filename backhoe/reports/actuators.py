@@ -11,7 +11,11 @@ import numpy as np
 from backhoe.actuation import api as actuation
 from backhoe.actuation.force_balance import PIN_DOC, PIN_NAMES
 from backhoe.actuation.layout import CYLINDER_NAMES
+from backhoe.actuation.tool_forces import tool_forces
+from backhoe.fileio import OutputFile
+from backhoe.reports.plot_toolforces import toolforces_figure_png
 from backhoe.reports.report import Report, table
+from backhoe.soil import PAPER_LOAD
 
 CYLINDER_FIELDS = (("length", "m"), ("velocity", "m/s"), ("moment_arm", "m"), ("force", "N"),
                    ("pressure_head", "Pa"), ("pressure_rod", "Pa"), ("flow", "m^3/s"), ("power", "W"))
@@ -72,16 +76,11 @@ def _actuators_table(model, label, method, tip_force, state, cylinders, balance,
 
 
 def toolforces_report(model, samples: int, plot=None) -> Report:
-    """The ISO 6015 tool forces over the arm and bucket ranges; writes the PNG to ``plot`` if given."""
-    import sys
+    """The ISO 6015 tool forces over the arm and bucket ranges; its file is the PNG for ``plot`` if given.
 
-    from backhoe.actuation.tool_forces import tool_forces
-    from backhoe.fileio import check_writable, write_bytes_atomic
-    from backhoe.soil import PAPER_LOAD
-    if plot is not None:
-        from backhoe.reports.plot import require_matplotlib
-        require_matplotlib()
-        check_writable(plot)
+    The caller checks ``plot`` before and writes the file after
+    (:func:`backhoe.fileio.write_outputs`).
+    """
     result = tool_forces(model, samples)
     paper = model.name.startswith("patel2014")
     data = {"model": model.name, "samples": samples,
@@ -110,14 +109,13 @@ def toolforces_report(model, samples: int, plot=None) -> Report:
         text += (f"\nthe paper's breakout force is {PAPER_LOAD.resistive_force:g} N (the soil force of Table I, from "
                  f"the authors' digging-force calculation); the cylinder layout we chose for its machine gives a "
                  f"bucket-cylinder tool force of at most {result.bucket_max:.0f} N, {ratio:.2f} times that\n")
+    files = ()
     if plot is not None:
-        from backhoe.reports.plot_toolforces import toolforces_figure_png
-        write_bytes_atomic(plot, toolforces_figure_png(result, model.name,
-                                                       PAPER_LOAD.resistive_force if paper else None))
-        data["files"] = {"plot": str(plot)}
-        print(f"wrote {plot}", file=sys.stderr)
+        files = (OutputFile(str(plot), toolforces_figure_png(result, model.name,
+                                                             PAPER_LOAD.resistive_force if paper else None)),)
+        data["files"] = {"plot": files[0].path}
     rows = [["arm_angle_rad", "bucket_angle_rad", "bucket_cylinder_tool_force_N", "arm_cylinder_tool_force_N"]]
     for i, beta in enumerate(result.arm_angles):
         rows += [[float(beta), float(gamma), float(result.bucket_force[j]), float(result.arm_force[i, j])]
                  for j, gamma in enumerate(result.bucket_angles)]
-    return Report(data, text, rows)
+    return Report(data, text, rows, files=files)

@@ -43,7 +43,7 @@ def default_chunk(nq: int) -> int:
 def evaluate_chunk(model, method: str, q, v, a, forces) -> dict:
     """quantity -> result array of one method on states (N, nq) with tip forces (N, 3)."""
     if method == "pinocchio":  # the one backend with a pass that shares the work between quantities
-        from backhoe.dynamics.pinocchio_ import all_quantities
+        from backhoe.dynamics.pinocchio_ import all_quantities  # here, not at the top: it imports Pinocchio (slow)
         return all_quantities(model, q, v, a, forces)
     return {"tau": api.inverse_dynamics(model, q, v, a, method=method),
             "tau_load": api.inverse_dynamics(model, q, v, a, method=method, tip_force=forces),

@@ -1,7 +1,8 @@
 """The ``backhoe cycle`` report: table, JSON, the CSV time series and the plot.
 
-The computations are in :mod:`backhoe.motion.cycle`; this module only lays
-them out and writes the files.
+The computations are in :mod:`backhoe.reports.cycle_eval` (and the soil
+profile in :mod:`backhoe.motion.cycle`); this module only lays them out,
+with the CSV and PNG as the report's files.
 
 The CSV time series
 -------------------
@@ -24,14 +25,14 @@ On a model with actuators, the cylinder columns follow
 from __future__ import annotations
 
 import math
-import sys
 
 import numpy as np
 
-from backhoe.fileio import check_writable, write_bytes_atomic, write_text_atomic
-from backhoe.motion.cycle import CycleResult, evaluate_cycle, peak_torques
+from backhoe.fileio import OutputFile
 from backhoe.progress import Progress
 from backhoe.reports import cycle_actuators
+from backhoe.reports.cycle_eval import CycleResult, evaluate_cycle, peak_torques
+from backhoe.reports.plot import cycle_figure_png
 from backhoe.reports.report import Report, table, to_csv
 
 
@@ -48,17 +49,13 @@ def csv_rows(result: CycleResult) -> list:
     return [csv_header(result.joint_names, result.methods)] + [[float(x) for x in row] for row in columns]
 
 
-def _write_files(result: CycleResult, chain, rows, plot, csv_path, actuators=None) -> dict:
+def _files(result: CycleResult, chain, rows, plot, csv_path, actuators=None) -> dict:
+    """"csv" and "plot" -> OutputFile, for those asked for."""
     files = {}
     if csv_path is not None:
-        write_text_atomic(csv_path, to_csv(rows))
-        files["csv"] = str(csv_path)
+        files["csv"] = OutputFile(str(csv_path), to_csv(rows))
     if plot is not None:
-        from backhoe.reports.plot import cycle_figure_png
-        write_bytes_atomic(plot, cycle_figure_png(result, chain, actuators=actuators))
-        files["plot"] = str(plot)
-    for path in files.values():
-        print(f"wrote {path}", file=sys.stderr)
+        files["plot"] = OutputFile(str(plot), cycle_figure_png(result, chain, actuators=actuators))
     return files
 
 
@@ -132,25 +129,21 @@ def _text(model, result: CycleResult, peaks, violations) -> str:
 
 
 def cycle_report(model, methods, samples: int, plot=None, csv_path=None, progress=None) -> Report:
-    """The ``backhoe cycle`` report; writes the CSV to ``csv_path`` and the PNG to ``plot`` if given.
+    """The ``backhoe cycle`` report; its files are the CSV for ``csv_path`` and the PNG for ``plot`` if given.
 
+    The caller checks those paths before (the evaluation takes a while) and
+    writes the files after (:func:`backhoe.fileio.write_outputs`).
     ``progress`` defaults to a :class:`backhoe.progress.Progress` line on
     stderr (terminals only).
     """
-    if plot is not None:
-        from backhoe.reports.plot import require_matplotlib
-        require_matplotlib()  # before any work: BackhoeError with the install hint
-    for path in (plot, csv_path):  # before any work
-        if path is not None:
-            check_writable(path)
     result = evaluate_cycle(model, methods, samples, progress=Progress() if progress is None else progress)
     peaks = peak_torques(result)
     cylinders = cycle_actuators.cycle_actuators(model, result)  # None without actuators
     rows = cycle_actuators.extend_rows(csv_rows(result), cylinders)
     limits = [None if j.limits is None else (j.limits.lower, j.limits.upper) for j in model.chain.joints]
     violations = result.cycle.trajectory.limit_violations(limits)
-    files = _write_files(result, model.chain, rows, plot, csv_path, cycle_actuators.plottable(cylinders))
-    data = _data(model, result, peaks, violations, rows, files)
+    files = _files(result, model.chain, rows, plot, csv_path, cycle_actuators.plottable(cylinders))
+    data = _data(model, result, peaks, violations, rows, {key: file.path for key, file in files.items()})
     data["cylinders"] = cycle_actuators.summary(cylinders, result.time)
     text = _text(model, result, peaks, violations) + cycle_actuators.table_text(cylinders, result.time)
-    return Report(data, text, rows)
+    return Report(data, text, rows, files=tuple(files.values()))

@@ -3,7 +3,7 @@
 Cylinder forces by virtual work on the first method's torques of the cycle,
 the pressure on the loaded side against the working pressure, the matching
 CSV columns and the panels of the cycle plot.  Nothing here recomputes the
-cycle: it reads a :class:`backhoe.motion.cycle.CycleResult`.
+cycle: it reads a :class:`backhoe.reports.cycle_eval.CycleResult`.
 
 CSV columns, appended after the torques (SI):
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from backhoe.exceptions import BackhoeError
 from backhoe.geometry import frame_positions
+from backhoe.reports import cycle_actuators
 
 INSTALL_HINT = "plotting needs matplotlib: pip install backhoe[plot]"
 FIGURE_SIZE_IN = (14.0, 8.6)
@@ -57,7 +58,7 @@ def cycle_figure_png(result, chain, poses: int = 6, actuators=None) -> bytes:
     """A PNG of a cycle: torque vs time per joint (all methods overlaid), soil
     force, joint angles, and the arm at ``poses`` instants with the soil force arrow.
 
-    ``result`` is a :class:`backhoe.motion.cycle.CycleResult`.
+    ``result`` is a :class:`backhoe.reports.cycle_eval.CycleResult`.
     """
     require_matplotlib()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -93,8 +94,7 @@ def cycle_figure_png(result, chain, poses: int = 6, actuators=None) -> bytes:
         ax.set_ylabel(f"{joints[j]} torque\n[kN·m]")
         ax.axhline(0.0, color="#999999", lw=0.6)
     if actuators is not None:
-        from backhoe.reports.cycle_actuators import draw_cylinder_panels
-        axes += draw_cylinder_panels(fig, grid, len(moving), axes[0] if axes else None, time, actuators)
+        axes += cycle_actuators.draw_cylinder_panels(fig, grid, len(moving), axes[0] if axes else None, time, actuators)
     force_ax = fig.add_subplot(grid[rows - 1, 0], sharex=axes[0] if axes else None)
     axes.append(force_ax)
     force_ax.plot(time, np.linalg.norm(result.force, axis=-1) / 1e3, color="#8c510a", lw=1.8,

@@ -22,7 +22,10 @@ class Report:
     ``data`` is the JSON object; ``table`` the text for people; ``rows`` the
     CSV (first row the header); ``failed`` makes the command exit 1;
     ``warnings`` are the command's own findings (one ``warning:`` line each,
-    listed in JSON ``warnings`` after the model's).
+    listed in JSON ``warnings`` after the model's); ``files`` the
+    :class:`~backhoe.fileio.OutputFile` s to write (CSV, PNG), in the order
+    of their ``wrote`` lines, which the caller writes with
+    :func:`backhoe.fileio.write_outputs`.
     """
 
     data: dict
@@ -30,6 +33,7 @@ class Report:
     rows: list = field(default_factory=list)
     failed: bool = False
     warnings: tuple = ()
+    files: tuple = ()
 
 
 def _clean(value):

@@ -16,11 +16,14 @@ method.
 
 from __future__ import annotations
 
-import sys
-
 import numpy as np
 
-from backhoe.reports.report import Report, table
+from backhoe.actuation import actuator_state
+from backhoe.fileio import OutputFile
+from backhoe.reports.report import Report, table, to_csv
+from backhoe.reports.sim_plot import simulation_figure_png
+from backhoe.simulation import controllers, simulate
+from backhoe.simulation.payload import with_payload
 from backhoe.simulation.results import max_trajectory_difference
 
 AGREEMENT_RAD = 1e-8
@@ -66,13 +69,10 @@ def _summary(result) -> dict:
 
 def _cylinders(model, result, payload) -> dict:
     """Peak force and pressures per cylinder over the run, and the actuation layer's findings; {} without cylinders."""
-    import backhoe
-    state_of = getattr(backhoe, "actuator_state", None)  # the actuation layer, where installed
-    if getattr(model, "actuators", None) is None or state_of is None:
+    if getattr(model, "actuators", None) is None:
         return {}
-    from backhoe.simulation.payload import with_payload
     valid = np.isfinite(result.q).all(axis=-1)
-    state = state_of(with_payload(model, payload), result.q[valid], result.v[valid], result.a[valid],
+    state = actuator_state(with_payload(model, payload), result.q[valid], result.v[valid], result.a[valid],
                      tip_force=result.force[valid], method=result.method)
 
     def peak(values):
@@ -129,16 +129,12 @@ def _text(model, result, differences, units) -> str:
 
 def simulate_report(model, methods, controller: str, dt: float, reference=None, soil="auto", payload=0.0,
                     plot=None, csv_path=None, torque_limits="cylinders", frequency=None) -> Report:
-    """Run the closed loop with every method, write the CSV/PNG if asked, and build the report."""
-    from backhoe.fileio import check_writable, write_bytes_atomic, write_text_atomic
-    from backhoe.reports.report import to_csv
-    from backhoe.simulation import controllers, simulate
-    if plot is not None:
-        from backhoe.reports.plot import require_matplotlib
-        require_matplotlib()  # before any work
-    for path in (plot, csv_path):
-        if path is not None:
-            check_writable(path)
+    """Run the closed loop with every method and build the report; its files are the CSV and PNG if asked for.
+
+    The caller checks the paths ``csv_path`` and ``plot`` before (the runs
+    take a while) and writes the files after
+    (:func:`backhoe.fileio.write_outputs`).
+    """
     runs = [simulate(model, reference, controller=controller, method=m, dt=dt, soil=soil, payload=payload,
                      torque_limits=torque_limits, frequency=frequency) for m in methods]
     result, others = runs[0], runs[1:]
@@ -148,17 +144,12 @@ def simulate_report(model, methods, controller: str, dt: float, reference=None, 
     rows = _csv_rows(result, others)
     files = {}
     if csv_path is not None:
-        write_text_atomic(csv_path, to_csv(rows))
-        files["csv"] = str(csv_path)
+        files["csv"] = OutputFile(str(csv_path), to_csv(rows))
     if plot is not None:
-        from backhoe.reports.sim_plot import simulation_figure_png
         title = f"Closed-loop simulation: {result.controller} controller, model {model.name}, method {result.method}"
         subtitle = (f"{result.reference}; RK4 dt = {result.dt:g} s; soil: {result.soil}; "
                     f"torque limits: {result.torque_limits}; payload {float(payload):g} kg")
-        write_bytes_atomic(plot, simulation_figure_png(result, title, subtitle))
-        files["plot"] = str(plot)
-    for path in files.values():
-        print(f"wrote {path}", file=sys.stderr)
+        files["plot"] = OutputFile(str(plot), simulation_figure_png(result, title, subtitle))
     units = controllers.controller(controller).gain_units
     cylinders = _cylinders(model, result, payload)
     data = {"model": model.name, "controller": result.controller, "reference": result.reference,
@@ -167,6 +158,8 @@ def simulate_report(model, methods, controller: str, dt: float, reference=None, 
             "gain_units": {"kp": units[0], "kd": units[1]}, "gain_frequency_rad_s": result.gain_frequency,
             **_summary(result),
             "method_differences": differences, "agreement_rad": AGREEMENT_RAD,
-            "others": {r.method: _summary(r) for r in others}, "csv_columns": rows[0], "files": files,
+            "others": {r.method: _summary(r) for r in others}, "csv_columns": rows[0],
+            "files": {key: file.path for key, file in files.items()},
             **cylinders}
-    return Report(data, _text(model, result, differences, units) + _cylinder_text(cylinders), rows, failed=failed)
+    return Report(data, _text(model, result, differences, units) + _cylinder_text(cylinders), rows, failed=failed,
+                  files=tuple(files.values()))

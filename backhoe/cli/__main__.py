@@ -1,0 +1,7 @@
+"""``python -m backhoe.cli``: the ``backhoe`` command."""
+
+import sys
+
+from backhoe.cli import main
+
+sys.exit(main())

@@ -1,0 +1,64 @@
+"""The commands on the dynamics itself: ``compare``, ``check``, ``audit``."""
+
+from __future__ import annotations
+
+from backhoe import dynamics
+from backhoe.cli import parser as options
+from backhoe.cli.arguments import (
+    load_from_args,
+    load_model_from_args,
+    methods_from_args,
+    progress_from_args,
+    state_from_args,
+)
+from backhoe.cli.parser import Command
+from backhoe.reports.audit import audit_report
+from backhoe.reports.check import INDEPENDENT, check_report
+from backhoe.reports.compare import compare_report, default_methods
+
+
+def add_compare(sub):
+    p = sub.add_parser("compare", help="torques of every method at one state, side by side")
+    options.add_model(p), options.add_state(p), options.add_load(p)
+    options.add_methods(p, "comma-separated methods (default: every available one that fits the model)")
+    options.add_format(p)
+
+
+def run_compare(args):
+    model = load_model_from_args(args)
+    q, v, a, label = state_from_args(args, model)
+    methods = methods_from_args(args.methods, default_methods(model))
+    return model, compare_report(model, q, v, a, methods, load_from_args(args), label)
+
+
+def add_check(sub):
+    p = sub.add_parser("check", help="all methods on seeded random states; exit 1 on disagreement")
+    options.add_model(p)
+    p.add_argument("--samples", type=options.positive_int, default=200, metavar="N",
+                   help="number of random states (default 200)")
+    p.add_argument("--seed", type=options.seed, default=0, metavar="S",
+                   help="random seed, a whole number >= 0 (default 0)")
+    p.add_argument("--rtol", type=options.positive_float, default=1e-9, metavar="R",
+                   help="largest accepted relative difference (default 1e-9)")
+    options.add_methods(p, "comma-separated methods (default: lagrange_euler, newton_euler, pinocchio)")
+    options.add_format(p)
+
+
+def run_check(args):
+    model = load_model_from_args(args)
+    default = [m for m in INDEPENDENT if m in dynamics.available_methods()]
+    methods = methods_from_args(args.methods, default)
+    return model, check_report(model, methods, args.samples, args.seed, args.rtol, progress=progress_from_args(args))
+
+
+def add_audit(sub):
+    p = sub.add_parser("audit", help="reproduction report on the published model")
+    options.add_format(p)
+
+
+def run_audit(args):
+    return None, audit_report()
+
+
+COMMANDS = {"compare": Command(add_compare, run_compare), "check": Command(add_check, run_check),
+            "audit": Command(add_audit, run_audit)}

@@ -1,0 +1,71 @@
+"""The commands along a motion: ``cycle`` (torques along the digging cycle) and ``simulate`` (closed loop)."""
+
+from __future__ import annotations
+
+from backhoe.api import FORWARD_DEFAULT_METHOD
+from backhoe.cli import parser as options
+from backhoe.cli.arguments import load_model_from_args, methods_from_args, progress_from_args
+from backhoe.cli.output import check_files_before_work
+from backhoe.cli.parser import Command
+from backhoe.reports.compare import default_methods
+from backhoe.reports.cycle import cycle_report
+from backhoe.reports.simulate import simulate_report
+from backhoe.simulation.controllers import CONTROLLERS
+
+
+def add_cycle(sub):
+    p = sub.add_parser("cycle", help="torques along the paper's digging cycle")
+    options.add_model(p)
+    p.add_argument("--samples", type=options.positive_int, default=200, metavar="N",
+                   help="time samples (default 200)")
+    options.add_plot(p, "write a PNG of torques and poses (needs matplotlib)")
+    p.add_argument("--csv", type=options.file_name, metavar="FILE", help="write the time series as CSV")
+    options.add_methods(p, "comma-separated methods (default: every available one)")
+    options.add_format(p)
+
+
+def run_cycle(args):
+    model = load_model_from_args(args)
+    methods = methods_from_args(args.methods, default_methods(model))
+    check_files_before_work(args.plot, args.csv)
+    return model, cycle_report(model, methods, args.samples, plot=args.plot, csv_path=args.csv,
+                               progress=progress_from_args(args))
+
+
+def add_simulate(sub):
+    p = sub.add_parser("simulate", help="the machine in closed loop along the digging cycle (forward dynamics, RK4)")
+    options.add_model(p)
+    p.add_argument("--controller", choices=tuple(CONTROLLERS), default="pd",
+                   help="PD with gravity compensation, or computed torque (default pd)")
+    p.add_argument("--dt", type=options.positive_float, default=1e-3, metavar="S",
+                   help="RK4 step, s (default 0.001)")
+    p.add_argument("--frequency", type=options.positive_float, metavar="W",
+                   help="natural frequency of the controller's gains, rad/s (default 100, lowered where RK4 "
+                        "at --dt would be unstable)")
+    options.add_methods(p, "comma-separated methods: the first runs the reported loop, the others the same loop "
+                           "for comparison (default pinocchio)")
+    p.add_argument("--reference", metavar="FILE.csv",
+                   help="track q(t) from a CSV with the columns of `backhoe cycle --csv` (default: the digging cycle)")
+    p.add_argument("--soil", choices=("auto", "cycle", "none"), default="auto",
+                   help="soil force: the cycle's profile at the simulated teeth (auto: with the digging cycle)")
+    p.add_argument("--torque-limits", choices=("cylinders", "none"), default="cylinders",
+                   help="clip each joint's torque to what its cylinder delivers, where the model has cylinders "
+                        "(default), or none")
+    p.add_argument("--payload", type=options.finite_float, default=0.0, metavar="KG",
+                   help="mass added at the bucket's COM, kg (default 0)")
+    options.add_plot(p, "write a PNG: reference vs simulated, torques, saturations")
+    p.add_argument("--csv", metavar="FILE", help="write the time series as CSV")
+    options.add_format(p)
+
+
+def run_simulate(args):
+    model = load_model_from_args(args)
+    methods = methods_from_args(args.methods, (FORWARD_DEFAULT_METHOD,))
+    check_files_before_work(args.plot, args.csv)
+    return model, simulate_report(model, methods, args.controller, args.dt, reference=args.reference,
+                                  soil=args.soil, payload=args.payload, plot=args.plot, csv_path=args.csv,
+                                  torque_limits=None if args.torque_limits == "none" else "cylinders",
+                                  frequency=args.frequency)
+
+
+COMMANDS = {"cycle": Command(add_cycle, run_cycle), "simulate": Command(add_simulate, run_simulate)}
