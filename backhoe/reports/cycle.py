@@ -50,7 +50,7 @@ def csv_rows(result: CycleResult) -> list:
 
 
 def _files(result: CycleResult, chain, rows, plot, csv_path, actuators=None) -> dict:
-    """"csv" and "plot" -> OutputFile, for those asked for."""
+    """The files asked for: "csv" and "plot" -> OutputFile."""
     files = {}
     if csv_path is not None:
         files["csv"] = OutputFile(str(csv_path), to_csv(rows))
