@@ -8,7 +8,7 @@ import pytest
 from conftest import TEST_URDFS, erd_urdf
 
 import backhoe
-from backhoe.model import chain
+from backhoe.model import urdf_read
 from backhoe.model.consistency import massless_warnings
 
 
@@ -24,7 +24,7 @@ JOINT = ('<joint name="{0}" type="{1}"><parent link="{2}"/><child link="{3}"/>'
 
 def test_fixed_links_are_folded_into_their_parent():
     # Total mass of the moving bodies is the URDF's total less what is fixed to the world (pedestal 7 kg).
-    parsed = chain.from_urdf(str(TEST_URDFS["skewed_chain"]), tip_frame="tool")
+    parsed = urdf_read.from_urdf(str(TEST_URDFS["skewed_chain"]), tip_frame="tool")
     assert parsed.joint_names == ("j1", "j2", "j3")
     assert [b.name for b in parsed.bodies] == ["l1", "l2", "l3"]
     np.testing.assert_allclose([b.mass for b in parsed.bodies], [3.2 + 1.1, 2.0, 1.5 + 0.4])
@@ -37,18 +37,18 @@ def test_fixed_links_are_folded_into_their_parent():
 
 
 def test_default_tip_frame_is_the_last_moving_link():
-    assert chain.from_urdf(str(erd_urdf("ur5"))).tip_frame == "wrist_3_link"
+    assert urdf_read.from_urdf(str(erd_urdf("ur5"))).tip_frame == "wrist_3_link"
     assert backhoe.load_model("patel2014").tip_frame == "bucket_teeth"
 
 
 def test_tip_frame_on_a_fixed_link_rides_on_its_moving_parent():
-    parsed = chain.from_urdf(str(erd_urdf("ur5")), tip_frame="tool0")
+    parsed = urdf_read.from_urdf(str(erd_urdf("ur5")), tip_frame="tool0")
     assert parsed.tip_body == 5 and np.linalg.norm(parsed.tip_origin[:3, 3]) > 0
 
 
 def test_unknown_tip_frame_lists_the_frames():
     with pytest.raises(backhoe.UnknownNameError, match="unknown tip frame 'gripper'; available: .*wrist_3_link"):
-        chain.from_urdf(str(erd_urdf("ur5")), tip_frame="gripper")
+        urdf_read.from_urdf(str(erd_urdf("ur5")), tip_frame="gripper")
 
 
 def test_missing_file(tmp_path):
@@ -67,7 +67,7 @@ def test_branching_tree_is_refused():
     xml = _urdf(LINK.format("base") + LINK.format("a") + LINK.format("b")
                 + JOINT.format("ja", "revolute", "base", "a") + JOINT.format("jb", "revolute", "base", "b"))
     with pytest.raises(backhoe.URDFError, match="branching tree: link 'base' carries moving joints 'ja', 'jb'"):
-        chain.from_urdf_string(xml)
+        urdf_read.from_urdf_string(xml)
 
 
 def test_branching_through_a_fixed_link_is_refused():
@@ -75,7 +75,7 @@ def test_branching_through_a_fixed_link_is_refused():
                 + JOINT.format("ja", "revolute", "base", "a") + JOINT.format("jf", "fixed", "base", "f")
                 + JOINT.format("jb", "revolute", "f", "b"))
     with pytest.raises(backhoe.URDFError, match="branching tree"):
-        chain.from_urdf_string(xml)
+        urdf_read.from_urdf_string(xml)
 
 
 @pytest.mark.parametrize("kind", ["prismatic", "floating", "planar"])
@@ -83,26 +83,26 @@ def test_unsupported_joint_types(kind):
     xml = _urdf(LINK.format("base") + LINK.format("a") + JOINT.format("ja", kind, "base", "a"))
     with pytest.raises(backhoe.URDFError, match=f"joint 'ja' is of type '{kind}'; "
                                                 "supported types: revolute, continuous, fixed"):
-        chain.from_urdf_string(xml)
+        urdf_read.from_urdf_string(xml)
 
 
 def test_no_moving_joint():
     xml = _urdf(LINK.format("base") + LINK.format("a") + JOINT.format("ja", "fixed", "base", "a"))
     with pytest.raises(backhoe.URDFError, match="no revolute or continuous joint"):
-        chain.from_urdf_string(xml)
+        urdf_read.from_urdf_string(xml)
 
 
 def test_negative_mass_is_an_error():
     xml = _urdf(LINK.format("base") + LINK.format("a").replace('value="1"', 'value="-2"')
                 + JOINT.format("ja", "revolute", "base", "a"))
     with pytest.raises(backhoe.URDFError, match="link 'a' has mass -2.0, expected >= 0"):
-        chain.from_urdf_string(xml)
+        urdf_read.from_urdf_string(xml)
 
 
 def test_massless_moving_part_is_a_warning_not_an_error():
     xml = _urdf(LINK.format("base") + LINK.format("a") + '<link name="b"/>'
                 + JOINT.format("ja", "revolute", "base", "a") + JOINT.format("jb", "revolute", "a", "b"))
-    parsed = chain.from_urdf_string(xml)
+    parsed = urdf_read.from_urdf_string(xml)
     assert massless_warnings(parsed) == [
         "joint 'jb': its link and everything beyond it have no mass; without a tip force its torque is always 0"]
 
@@ -117,7 +117,7 @@ def test_a_link_with_two_parents_is_a_loop_named_by_the_link():
                 + JOINT.format("jc", "fixed", "b", "a"))
     with pytest.raises(backhoe.URDFError, match="kinematic loop: link 'a' is the child of two joints, 'ja' "
                                                 "\\(parent 'base'\\) and 'jc' \\(parent 'b'\\)"):
-        chain.from_urdf_string(xml)
+        urdf_read.from_urdf_string(xml)
 
 
 def test_a_loop_beside_the_tree_is_named_with_its_joints_in_loop_order():
@@ -127,7 +127,7 @@ def test_a_loop_beside_the_tree_is_named_with_its_joints_in_loop_order():
                 + JOINT.format("jcd", "revolute", "c", "d") + JOINT.format("jdb", "revolute", "d", "b")
                 + JOINT.format("je", "fixed", "d", "e"))
     with pytest.raises(backhoe.URDFError) as info:
-        chain.from_urdf_string(xml)
+        urdf_read.from_urdf_string(xml)
     assert info.value.reason.startswith("kinematic loop not attached to the root link 'base': joints "
                                         "'jbc', 'jcd', 'jdb' close a loop through links 'c', 'd', 'b'")
 
@@ -171,8 +171,8 @@ def test_an_exported_urdf_loads_with_its_sensor_frames_and_limits(tmp_path):
     limits = [None if j.limits is None else (j.limits.lower, j.limits.upper) for j in bh.chain.joints]
     assert limits == [None, (0.5, 0.5), (0.0, 0.0), (-1.0, 1.0)]  # URDF: an absent lower/upper is 0
     # every frame is a possible tip, riding on the body it is fixed to
-    assert chain.from_urdf(path, tip_frame="camera_optical_frame").tip_body == 0
-    assert chain.from_urdf(path, tip_frame="l4_sensor").tip_body == 3
+    assert urdf_read.from_urdf(path, tip_frame="camera_optical_frame").tip_body == 0
+    assert urdf_read.from_urdf(path, tip_frame="l4_sensor").tip_body == 3
     # Pinocchio (whose parser refuses a revolute joint without <limit>) reads it too, and agrees
     rng = np.random.default_rng(3)
     q, v, a, force = rng.normal(size=4), rng.normal(size=4), rng.normal(size=4), rng.normal(size=3) * 50
@@ -184,14 +184,14 @@ def test_an_exported_urdf_loads_with_its_sensor_frames_and_limits(tmp_path):
 
 def test_limits_are_completed_for_urdfdom_only_where_needed():
     import xml.etree.ElementTree as ET
-    complete = chain.with_limits_for_urdfdom(_exported_urdf())
+    complete = urdf_read.with_limits_for_urdfdom(_exported_urdf())
     joints = {j.get("name"): j for j in ET.fromstring(complete).iter("joint")}
     assert joints["j1"].find("limit").attrib == {"effort": "0", "velocity": "0"}
     assert joints["j2"].find("limit").attrib == {"lower": "0.5", "upper": "0.5", "effort": "0", "velocity": "0"}
     assert joints["j3"].find("limit").attrib == {"effort": "10", "velocity": "1"}
     assert joints["world_fixed"].find("limit") is None
     untouched = _urdf(LINK.format("base") + LINK.format("a") + JOINT.format("ja", "revolute", "base", "a"))
-    assert chain.with_limits_for_urdfdom(untouched) is untouched
+    assert urdf_read.with_limits_for_urdfdom(untouched) is untouched
 
 
 def test_limits_with_lower_above_upper_are_an_error():
@@ -199,4 +199,4 @@ def test_limits_with_lower_above_upper_are_an_error():
                 + JOINT.format("ja", "revolute", "base", "a").replace('lower="-1" upper="1"', 'lower="1" upper="-1"'))
     with pytest.raises(backhoe.URDFError, match="joint 'ja' has limits lower 1.0 > upper -1.0; "
                                                 "expected lower <= upper"):
-        chain.from_urdf_string(xml)
+        urdf_read.from_urdf_string(xml)

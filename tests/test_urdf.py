@@ -11,7 +11,7 @@ import pytest
 import yourdfpy
 
 import backhoe
-from backhoe.model import chain, params, urdf
+from backhoe.model import chain, params, urdf, urdf_read
 from backhoe.model.load import _shipped_urdf
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -89,7 +89,7 @@ def test_positive_boom_angle_raises_the_arm():
 @pytest.mark.parametrize("preset", ["patel2014", "patel2014-literal"])
 def test_urdf_round_trip_gives_the_same_chain(preset):
     original = chain.from_params(params.preset(preset))
-    parsed = chain.from_urdf_string(urdf.to_xml(original, allow_unphysical=True))
+    parsed = urdf_read.from_urdf_string(urdf.to_xml(original, allow_unphysical=True))
     assert parsed.joint_names == original.joint_names
     for a, b in zip(original.joints, parsed.joints):
         np.testing.assert_array_equal(a.origin, b.origin)

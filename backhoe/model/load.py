@@ -16,6 +16,7 @@ from importlib import resources
 from backhoe.exceptions import BackhoeError
 from backhoe.model import chain as _chain
 from backhoe.model import params as _params
+from backhoe.model import urdf_read
 from backhoe.model.consistency import chain_findings, massless_warnings
 from backhoe.model.derived import DerivedData
 from backhoe.model.pinocchio_model import pinocchio_model
@@ -154,9 +155,9 @@ def _shipped_urdf(preset: str) -> str | None:
 
 
 def _from_urdf(path: str, tip_frame: str | None) -> Model:
-    xml = _chain.read_urdf_text(path)
-    chain = _chain.from_urdf_string(xml, tip_frame=tip_frame, source=path)
-    return Model(chain, _chain.with_limits_for_urdfdom(xml), None, _warnings(chain))
+    xml = urdf_read.read_urdf_text(path)
+    chain = urdf_read.from_urdf_string(xml, tip_frame=tip_frame, source=path)
+    return Model(chain, urdf_read.with_limits_for_urdfdom(xml), None, _warnings(chain))
 
 
 def _warnings(chain) -> tuple:
