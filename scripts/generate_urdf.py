@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from backhoe.fileio import write_text_atomic  # noqa: E402
-from backhoe.model import chain, params, urdf  # noqa: E402
+from backhoe.model import chain, presets, urdf  # noqa: E402
 from backhoe.model.load import shipped_urdf_name  # noqa: E402
 
 SHIPPED_PRESETS = ("patel2014", "exactmpc")  # the literal preset is unphysical: not shipped
@@ -28,7 +28,7 @@ def expected_files() -> dict:
     """Path -> text the generator writes."""
     out = {}
     for name in SHIPPED_PRESETS:
-        xml = urdf.to_xml(chain.from_params(params.preset(name)))
+        xml = urdf.to_xml(chain.from_params(presets.preset(name)))
         for folder in TARGETS:
             out[folder / shipped_urdf_name(name)] = xml
     return out

@@ -12,6 +12,7 @@ import backhoe
 from backhoe.actuation import kinematics
 from backhoe.actuation.api import linkage
 from backhoe.actuation.tool_forces import tool_forces_of
+from backhoe.model import presets
 from backhoe.sampling import random_states
 
 PRESETS = ("patel2014", "patel2014-literal", "exactmpc")
@@ -234,7 +235,7 @@ def test_joint_torque_limits_by_hand():
 
 def test_back_pressure_lowers_the_torque_range():
     from backhoe.model import params
-    data = params.to_dict(params.preset("patel2014"))
+    data = params.to_dict(presets.preset("patel2014"))
     data["actuators"]["cylinders"]["bucket"]["back_pressure"] = 1.0e6
     bh = backhoe.load_model(params=params.from_dict(data))
     q = np.array([0.0, 0.3, -1.5, -0.5])
@@ -326,7 +327,7 @@ def _other_machine(seed: int):
     """patel2014 with its links, boom foot and every pin moved by up to a few cm, strokes opened wide."""
     from backhoe.model import params
     rng = np.random.default_rng(seed)
-    data = params.to_dict(params.preset("patel2014"))
+    data = params.to_dict(presets.preset("patel2014"))
     data["boom_foot"] = [x + rng.uniform(-0.05, 0.05) for x in data["boom_foot"]]
     for name in ("boom", "arm", "bucket"):
         data["links"][name]["length"] *= rng.uniform(0.95, 1.05)

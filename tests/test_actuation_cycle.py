@@ -10,6 +10,7 @@ import pytest
 
 import backhoe
 from backhoe.cli import main
+from backhoe.model import presets
 
 
 def _run(argv, capsys):
@@ -66,7 +67,7 @@ def test_a_cycle_pose_the_linkage_cannot_take_is_a_note_not_a_crash():
 
     from backhoe.model import params
     from backhoe.reports import cycle_actuators
-    data = params.to_dict(params.preset("exactmpc"))
+    data = params.to_dict(presets.preset("exactmpc"))
     data["actuators"]["four_bar"]["length_HK"] = 0.22  # cannot close at bucket angles 1.38..1.60 rad
     data["actuators"]["cylinders"]["bucket"].update(retracted_length=0.80, extended_length=1.30)
     bh = backhoe.load_model(params=params.from_dict(data))

@@ -12,11 +12,11 @@ from conftest import DELETE, set_field
 import backhoe
 from backhoe.cli import main
 from backhoe.exceptions import ActuatorPoseError, NoActuatorsError, ParameterError
-from backhoe.model import params
+from backhoe.model import params, presets
 
 
 def _data(preset: str = "patel2014") -> dict:
-    return params.to_dict(params.preset(preset))
+    return params.to_dict(presets.preset(preset))
 
 
 def _with(path: str, value, preset: str = "patel2014") -> dict:
@@ -99,7 +99,7 @@ def test_actuators_are_optional_and_round_trip():
     bare = params.from_dict(data)
     assert bare.actuators is None and "actuators" not in params.to_dict(bare)
     for preset in ("patel2014", "exactmpc"):
-        full = params.preset(preset)
+        full = presets.preset(preset)
         assert params.from_dict(json.loads(params.dumps(full))) == full
 
 

@@ -11,7 +11,7 @@ from conftest import run
 
 import backhoe
 from backhoe.cli import main
-from backhoe.model import params
+from backhoe.model import params, presets
 from backhoe.paper.state import PAPER_Q
 
 
@@ -72,7 +72,7 @@ def test_urdf_command_writes_the_committed_file(capsys):
 def test_params_command_writes_a_loadable_file_and_never_overwrites(capsys, tmp_path):
     target = tmp_path / "mine.json"
     assert run(capsys, "params", "-o", str(target))[0] == 0
-    assert params.load(target) == params.preset("patel2014")
+    assert params.load(target) == presets.preset("patel2014")
     target.write_text("my edits")
     code, _, err = run(capsys, "params", "-o", str(target))
     assert code == 2 and "exists; pass --force" in err and target.read_text() == "my edits"

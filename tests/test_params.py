@@ -72,7 +72,7 @@ def test_file_that_is_not_json(tmp_path):
 
 
 def test_file_round_trip(tmp_path):
-    preset = params.preset("patel2014")
+    preset = presets.preset("patel2014")
     path = tmp_path / "p.json"
     path.write_text(params.dumps(preset))
     assert params.load(path) == preset
@@ -80,11 +80,11 @@ def test_file_round_trip(tmp_path):
 
 def test_unknown_preset_lists_the_available_ones():
     with pytest.raises(backhoe.UnknownNameError, match="patel2014, patel2014-literal"):
-        params.preset("koivo1996")
+        presets.preset("koivo1996")
 
 
 def test_literal_preset_has_the_printed_values():
-    literal = params.preset("patel2014-literal")
+    literal = presets.preset("patel2014-literal")
     for name, row in presets.TABLE_I.items():
         link = literal.links[name]
         assert link.com[:2] == row["com"] and link.inertia[2] == row["izz"] and link.mass == row["mass"]
@@ -93,7 +93,7 @@ def test_literal_preset_has_the_printed_values():
 def test_readings_convert_to_the_same_body():
     # Hand calculation for the literal boom: COM from the boom foot is a2 + x̄;
     # Izz about the COM is Izz - m(x̄² + ȳ²) (parallel axes).
-    literal = params.preset("patel2014-literal")
+    literal = presets.preset("patel2014-literal")
     m, com, inertia = params.neutral_inertials(literal)[1]
     row = presets.TABLE_I["boom"]
     x_bar, y_bar = row["com"]
@@ -106,8 +106,8 @@ def test_readings_convert_to_the_same_body():
 
 
 def test_physical_preset_is_consistent_and_literal_is_not():
-    assert chain_findings(from_params(params.preset("patel2014"))) == []
-    findings = chain_findings(from_params(params.preset("patel2014-literal")))
+    assert chain_findings(from_params(presets.preset("patel2014"))) == []
+    findings = chain_findings(from_params(presets.preset("patel2014-literal")))
     assert {f.link for f in findings} == {"boom_link", "bucket_link"}
     assert all("not positive definite" in f.condition for f in findings)
 

@@ -11,7 +11,7 @@ import pytest
 import yourdfpy
 
 import backhoe
-from backhoe.model import chain, params, urdf, urdf_read
+from backhoe.model import chain, presets, urdf, urdf_read
 from backhoe.model.load import _shipped_urdf
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -36,13 +36,13 @@ def test_both_committed_copies_are_checked():
 
 def test_shipped_urdf_found_through_importlib_resources():
     shipped = _shipped_urdf("patel2014")
-    assert shipped == urdf.to_xml(chain.from_params(params.preset("patel2014")))
+    assert shipped == urdf.to_xml(chain.from_params(presets.preset("patel2014")))
     assert backhoe.load_model("patel2014").urdf_xml == shipped
 
 
 def test_generation_is_deterministic():
-    first = urdf.to_xml(chain.from_params(params.preset("patel2014")))
-    second = urdf.to_xml(chain.from_params(params.preset("patel2014")))
+    first = urdf.to_xml(chain.from_params(presets.preset("patel2014")))
+    second = urdf.to_xml(chain.from_params(presets.preset("patel2014")))
     assert first.encode() == second.encode()
 
 
@@ -68,7 +68,7 @@ def test_yourdfpy_and_pinocchio_agree_on_the_teeth_position():
 
 def test_teeth_at_q0_are_where_the_link_lengths_put_them():
     # Hand calculation: arm stretched out, teeth at boom foot + (a2 + a3 + a4) forward.
-    preset = params.preset("patel2014")
+    preset = presets.preset("patel2014")
     forward, up = preset.boom_foot
     reach = sum(preset.links[n].length for n in ("boom", "arm", "bucket"))
     model = pin.buildModelFromXML(backhoe.load_model("patel2014").urdf_xml)
@@ -88,7 +88,7 @@ def test_positive_boom_angle_raises_the_arm():
 
 @pytest.mark.parametrize("preset", ["patel2014", "patel2014-literal"])
 def test_urdf_round_trip_gives_the_same_chain(preset):
-    original = chain.from_params(params.preset(preset))
+    original = chain.from_params(presets.preset(preset))
     parsed = urdf_read.from_urdf_string(urdf.to_xml(original, allow_unphysical=True))
     assert parsed.joint_names == original.joint_names
     for a, b in zip(original.joints, parsed.joints):
@@ -104,7 +104,7 @@ def test_urdf_round_trip_gives_the_same_chain(preset):
 
 
 def test_unphysical_model_is_refused_unless_allowed():
-    literal = chain.from_params(params.preset("patel2014-literal"))
+    literal = chain.from_params(presets.preset("patel2014-literal"))
     with pytest.raises(backhoe.UnphysicalModelError, match="boom_link.*pass allow_unphysical=True"):
         urdf.to_xml(literal)
     assert "<robot" in urdf.to_xml(literal, allow_unphysical=True)

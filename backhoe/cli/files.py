@@ -9,7 +9,7 @@ from backhoe.cli.arguments import load_model_from_args
 from backhoe.cli.output import emit_warnings, write_or_print
 from backhoe.cli.parser import Command
 from backhoe.exceptions import BackhoeError, UnphysicalModelError
-from backhoe.model import params
+from backhoe.model import params, presets
 from backhoe.model.presets import DEFAULT_PRESET
 from backhoe.model.urdf import to_xml
 
@@ -42,7 +42,7 @@ def add_params(sub):
 
 
 def run_params(args) -> int:
-    write_or_print(params.dumps(params.preset(args.preset)), args.output, overwrite=args.force)
+    write_or_print(params.dumps(presets.preset(args.preset)), args.output, overwrite=args.force)
     return 0
 
 

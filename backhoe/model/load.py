@@ -16,7 +16,7 @@ from importlib import resources
 from backhoe.exceptions import BackhoeError
 from backhoe.model import chain as _chain
 from backhoe.model import params as _params
-from backhoe.model import urdf_read
+from backhoe.model import presets, urdf_read
 from backhoe.model.consistency import chain_findings, massless_warnings
 from backhoe.model.derived import DerivedData
 from backhoe.model.pinocchio_model import pinocchio_model
@@ -129,7 +129,7 @@ def load_model(preset: str | None = None, *, params=None, urdf: str | None = Non
     if tip_frame is not None:
         raise BackhoeError("tip_frame goes with urdf=...; a parameter set's tip is bucket_teeth")
     if params is None:
-        params = _params.preset(preset or DEFAULT_PRESET)
+        params = presets.preset(preset or DEFAULT_PRESET)
         xml = _shipped_urdf(params.name)
     else:
         if not isinstance(params, _params.ParameterSet):

@@ -37,7 +37,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from backhoe.exceptions import MISSING, ParameterError, ParameterFileError, UnknownNameError
+from backhoe.exceptions import MISSING, ParameterError, ParameterFileError
 from backhoe.geometry import parallel_axis
 
 LINK_NAMES = ("swing", "boom", "arm", "bucket")  # also the names of the joints that turn them
@@ -321,15 +321,3 @@ def load(path) -> ParameterSet:
         return from_dict(data)
     except ParameterError as exc:
         raise exc.in_file(path) from None
-
-
-# --------------------------------------------------------------------------
-# Presets
-
-
-def preset(name: str) -> ParameterSet:
-    """A named preset; see :data:`PRESETS`."""
-    from backhoe.model import presets
-    if name not in presets.PRESETS:
-        raise UnknownNameError("preset", name, sorted(presets.PRESETS))
-    return from_dict(presets.PRESETS[name]())

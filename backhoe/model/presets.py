@@ -62,7 +62,9 @@ from __future__ import annotations
 import copy
 import math
 
+from backhoe.exceptions import UnknownNameError
 from backhoe.model import params as _params
+from backhoe.model.presets_exactmpc import exactmpc
 
 # Table I, per link: mass [kg], (x̄, ȳ) [m], Izz [kg·m²], length a_i [m].
 TABLE_I = {
@@ -154,7 +156,12 @@ def patel2014_literal() -> dict:
     return data
 
 
-from backhoe.model.presets_exactmpc import exactmpc  # noqa: E402  (it reuses _params)
-
 PRESETS = {"patel2014": patel2014, "patel2014-literal": patel2014_literal, "exactmpc": exactmpc}
 DEFAULT_PRESET = "patel2014"
+
+
+def preset(name: str) -> _params.ParameterSet:
+    """The validated parameter set of a named preset; UnknownNameError listing :data:`PRESETS` otherwise."""
+    if name not in PRESETS:
+        raise UnknownNameError("preset", name, sorted(PRESETS))
+    return _params.from_dict(PRESETS[name]())

@@ -44,6 +44,8 @@ from __future__ import annotations
 
 import math
 
+from backhoe.model import params as _params
+
 _LIMITS = {  # rad, rad/s, N·m
     "swing": {"lower": -math.pi / 2, "upper": math.pi / 2, "velocity": 0.8, "effort": 20000.0},
     "boom": {"lower": -0.4737, "upper": 1.0923, "velocity": 1.0, "effort": 30000.0},
@@ -86,7 +88,6 @@ def _link(name: str) -> dict:
 
 def exactmpc() -> dict:
     """The eXactMPC machine (physical reading: COM from the proximal joint, inertia about the COM)."""
-    from backhoe.model import params as _params
     swing = {"mass": 600.0, "com": [-0.30, 0.0, 0.30],
              "inertia": {"ixx": 60.0, "iyy": 90.0, "izz": 110.0, "ixy": 0.0, "ixz": 0.0, "iyz": 0.0},
              "joint_limits": dict(_LIMITS["swing"])}
