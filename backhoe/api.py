@@ -1,6 +1,6 @@
 """The public dynamics functions: validate inputs, dispatch to a backend.
 
-Inputs are converted to float64 and checked at this boundary; backends get
+Inputs are converted to float64 and checked at this boundary (:mod:`backhoe.validation`); backends get
 arrays of one common batch shape.  ``q, v, a`` have shape ``(..., nq)``
 (broadcast against each other), ``tip_force`` ``(3,)`` or ``(..., 3)``.
 """
@@ -8,76 +8,15 @@ arrays of one common batch shape.  ``q, v, a`` have shape ``(..., nq)``
 from __future__ import annotations
 
 import functools
-import math
 
 import numpy as np
 
 from backhoe import dynamics, linear
-from backhoe.exceptions import BackhoeError, ResultError, StateError
+from backhoe.exceptions import BackhoeError
+from backhoe.validation import as_state as as_state  # re-exported: backhoe.simulation validates with api.as_state
+from backhoe.validation import as_tip_force, broadcast_states, finite_result
 
 DEFAULT_METHOD = "newton_euler"
-
-
-def as_state(value, name: str, nq: int, per: str = "one value per joint") -> np.ndarray:
-    """float64 array of shape (..., nq); StateError naming the problem otherwise."""
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise StateError(name, repr(value), f"numbers, shape (..., {nq})") from None
-    if array.ndim == 0 or array.shape[-1] != nq:
-        raise StateError(name, f"shape {array.shape}", f"shape (..., {nq}), {per}")
-    if _sum_is_finite(array):  # cheap test first: a sum is finite only if every entry is
-        return array
-    bad = ~np.isfinite(array)
-    if np.any(bad):
-        where = np.argwhere(bad)[:3]
-        shown = ", ".join(f"{array[tuple(i)]} at {tuple(int(k) for k in i)}" for i in where)
-        raise StateError(name, f"non-finite values ({shown}{', ...' if bad.sum() > 3 else ''})",
-                         "finite numbers")
-    return array
-
-
-# Up to this many entries (one state, its mass matrix) a sum of Python floats is cheaper than a numpy
-# reduction inside np.errstate, and silent on overflow
-_FEW_ENTRIES = 64
-
-
-def _sum_is_finite(array: np.ndarray) -> bool:
-    """Whether the sum of the entries is finite: it is when every entry is, barring an overflow.
-
-    An overflow (entries near 1e308) only sends the caller on to its exact,
-    entry by entry test; no numpy warning is raised either way.
-    """
-    if array.size <= _FEW_ENTRIES:
-        return math.isfinite(sum(array.ravel().tolist()))
-    with np.errstate(over="ignore", invalid="ignore"):
-        return bool(np.isfinite(array.sum()))
-
-
-def _broadcast(named: dict, nq: int):
-    arrays = {k: as_state(v, k, nq) for k, v in named.items()}
-    shapes = {a.shape for a in arrays.values()}
-    if len(shapes) == 1:  # the usual case, one state or a batch of equal shapes: nothing to broadcast
-        return shapes.pop()[:-1], list(arrays.values())
-    try:
-        batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays.values()))
-    except ValueError:
-        shapes = ", ".join(f"{k} {a.shape}" for k, a in arrays.items())
-        raise StateError("state", shapes, "batch shapes that broadcast together") from None
-    return batch, [np.broadcast_to(a, batch + (nq,)) for a in arrays.values()]
-
-
-def _tip_force(tip_force, batch):
-    if tip_force is None:
-        return None
-    force = as_state(tip_force, "tip_force", 3, per="a world force (Fx, Fy, Fz) in N")
-    if force.shape[:-1] == batch:
-        return force
-    try:
-        return np.broadcast_to(force, batch + (3,))
-    except ValueError:
-        allowed = "(3,)" if not batch else f"(3,) or {batch + (3,)}"
-        raise StateError("tip_force", f"shape {force.shape}", f"shape {allowed} to match the state") from None
 
 
 _QUANTITY = {"inverse_dynamics": "tau", "mass_matrix": "M", "gravity": "g", "velocity_term": "h"}
@@ -185,49 +124,31 @@ class Evaluator:
         return self.accelerations(mass, tau - bias[0])
 
 
-def finite_result(result: np.ndarray, quantity: str, method: str, inputs) -> np.ndarray:
-    """``result`` itself if every entry is finite; ResultError naming ``quantity`` otherwise.
-
-    Finite inputs (checked on the way in) give a non-finite result only when
-    float64 overflows, e.g. for a tip force of 1e308 N.
-    """
-    if _sum_is_finite(result):  # cheap test first: a sum is finite only if every entry is
-        return result
-    bad = ~np.isfinite(result)
-    if not np.any(bad):  # the sum overflowed, the entries did not
-        return result
-    where = np.argwhere(bad)[:3]
-    shown = ", ".join(f"{result[tuple(i)]} at {tuple(int(k) for k in i)}" for i in where)
-    largest = max((float(np.max(np.abs(x))) for x in inputs if x is not None and np.size(x)), default=0.0)
-    raise ResultError(quantity, method, shown + (", ..." if bad.sum() > 3 else ""),
-                      f"largest input magnitude {largest:.3g}")
-
-
 def inverse_dynamics(model, q, v, a, method: str = DEFAULT_METHOD, tip_force=None) -> np.ndarray:
     """Joint torques tau = M(q) a + h(q, v) + g(q) - J_tip(q)ᵀ F, shape (..., nq), N·m.
 
     ``tip_force`` F is the force acting on the last body at the tip frame,
     world coordinates, N; None for no load.
     """
-    batch, (q, v, a) = _broadcast({"q": q, "v": v, "a": a}, model.nq)
-    return _call(method, model, "inverse_dynamics", q, v, a, _tip_force(tip_force, batch))
+    batch, (q, v, a) = broadcast_states({"q": q, "v": v, "a": a}, model.nq)
+    return _call(method, model, "inverse_dynamics", q, v, a, as_tip_force(tip_force, batch))
 
 
 def mass_matrix(model, q, method: str = DEFAULT_METHOD) -> np.ndarray:
     """Joint-space inertia matrix M(q), shape (..., nq, nq), kg·m²."""
-    _, (q,) = _broadcast({"q": q}, model.nq)
+    _, (q,) = broadcast_states({"q": q}, model.nq)
     return _call(method, model, "mass_matrix", q)
 
 
 def gravity(model, q, method: str = DEFAULT_METHOD) -> np.ndarray:
     """Gravity torques g(q) = dV/dq, shape (..., nq), N·m."""
-    _, (q,) = _broadcast({"q": q}, model.nq)
+    _, (q,) = broadcast_states({"q": q}, model.nq)
     return _call(method, model, "gravity", q)
 
 
 def velocity_term(model, q, v, method: str = DEFAULT_METHOD) -> np.ndarray:
     """Coriolis and centrifugal torques h(q, v) = C(q, v) v, shape (..., nq), N·m."""
-    _, (q, v) = _broadcast({"q": q, "v": v}, model.nq)
+    _, (q, v) = broadcast_states({"q": q, "v": v}, model.nq)
     return _call(method, model, "velocity_term", q, v)
 
 
@@ -251,8 +172,8 @@ def forward_dynamics(model, q, v, tau, method: str = FORWARD_DEFAULT_METHOD, tip
     tip_force : array, shape (3,) or (..., 3), optional
         The force acting on the last body at the tip frame, world frame, N.
     """
-    batch, (q, v, tau) = _broadcast({"q": q, "v": v, "tau": tau}, model.nq)
-    force = _tip_force(tip_force, batch)
+    batch, (q, v, tau) = broadcast_states({"q": q, "v": v, "tau": tau}, model.nq)
+    force = as_tip_force(tip_force, batch)
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # overflow is reported, once
         return evaluator(method, model).forward_dynamics(q, v, tau, force)
 

@@ -1,18 +1,86 @@
-"""Geometry shared by every module outside the two self-contained formulations.
+"""Geometry shared by every module: one copy of each rotation and position formula.
 
-One copy each of the cross-product matrix, the Rodrigues rotation, the
-parallel-axis term and the forward kinematics of a neutral chain
-(:class:`backhoe.model.chain.Chain`).  Lagrange-Euler and Newton-Euler
-(:mod:`backhoe.dynamics.lagrange_euler`, :mod:`backhoe.dynamics.newton_euler`)
-keep their own: their independence from each other is what their agreement
-measures.
+* Trigonometry: :func:`cos_sin` (cos and sin from tan(q/2)), :func:`wrap_angle`.
+* Rotations: :func:`skew` (the cross-product matrix), :func:`rotation`
+  (Rodrigues), :func:`rpy_from_matrix` (URDF roll-pitch-yaw),
+  :func:`rotation_taking_x_to`; in the boom plane :func:`rotate_planar` and
+  :func:`turn_planar`.
+* Inertia: :func:`parallel_axis`.
+* Forward kinematics of a neutral chain (:class:`backhoe.model.chain.Chain`):
+  :func:`body_frames`, :func:`frame_positions`, :func:`tip_position`.
+
+Lagrange-Euler and Newton-Euler (:mod:`backhoe.dynamics.lagrange_euler`,
+:mod:`backhoe.dynamics.newton_euler`) and the force balance
+(:mod:`backhoe.actuation.force_balance`) keep their own kinematics, skew
+matrices and equations: their independence from each other is what their
+agreement measures.  They share :func:`cos_sin` only, which is trigonometry,
+not dynamics: Pinocchio computes its own sines and cosines, so an error in it
+could not hide behind an agreement.
+
+The bottom layer: numpy and the standard library only.
 """
 
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
+
+# --------------------------------------------------------------------------
+# Trigonometry
+
+
+def cos_sin(q, out=None):
+    """cos q and sin q, from t = tan(q/2): cos = (1 - t²)/(1 + t²), sin = 2t/(1 + t²).
+
+    Parameters
+    ----------
+    q : array_like, shape (...)
+        rad.
+    out : pair of ndarray, shape of q, optional
+        (cos, sin) arrays to write into (no temporaries); they must not
+        share memory with ``q``.
+
+    Returns
+    -------
+    (ndarray, ndarray), shape of q
+        ``out`` when given.
+
+    numpy evaluates ``tan`` with SIMD code and ``sin``, ``cos`` one element at
+    a time (about 1.5 against 5-15 ns per angle here); the result is within
+    3e-16 of ``np.cos``, ``np.sin`` (at q = pi, t ~ 1.6e16 and the result is
+    (-1, 1.2e-16), not NaN).  Both forms run the same operations in the same
+    order, so they give the same bits.  Shared by the dynamics kernels, see
+    the module docstring.
+    """
+    if out is None:
+        t = np.tan(np.multiply(q, 0.5))
+        u = 2.0 / (1.0 + t * t)
+        return u - 1.0, t * u
+    u, t = out[0], out[1]                                 # u becomes cos, t sin
+    np.multiply(q, 0.5, out=t)
+    np.tan(t, out=t)
+    np.multiply(t, t, out=u)
+    u += 1.0
+    np.divide(2.0, u, out=u)
+    np.multiply(t, u, out=t)
+    u -= 1.0
+    return out
+
+
+def wrap_angle(angle, reference=0.0) -> np.ndarray:
+    """``angle`` plus a multiple of 2 pi, in (reference - pi, reference + pi], rad, shape of ``angle``.
+
+    ``reference`` (rad, broadcast against ``angle``) is 0 by default: angles
+    in (-pi, pi].  An angle already in the range is returned unchanged.
+    """
+    angle = np.asarray(angle, dtype=float)
+    return angle - 2.0 * np.pi * np.ceil((angle - (reference + np.pi)) / (2.0 * np.pi))
+
+
+# --------------------------------------------------------------------------
+# Rotations
 
 
 def skew(u) -> np.ndarray:
@@ -35,6 +103,48 @@ def rotation(axis, angle) -> np.ndarray:
     return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
 
 
+def rpy_from_matrix(rot) -> np.ndarray:
+    """URDF roll-pitch-yaw (R = Rz(yaw) Ry(pitch) Rx(roll)) of a rotation (3, 3), shape (3,), rad."""
+    pitch = math.atan2(-rot[2, 0], math.hypot(rot[0, 0], rot[1, 0]))
+    if math.hypot(rot[0, 0], rot[1, 0]) < 1e-12:  # gimbal lock: put everything in yaw
+        return np.array([0.0, pitch, math.atan2(-rot[0, 1], rot[1, 1])])
+    return np.array([math.atan2(rot[2, 1], rot[2, 2]), pitch, math.atan2(rot[1, 0], rot[0, 0])])
+
+
+def rotation_taking_x_to(vector) -> np.ndarray:
+    """A rotation (3, 3) whose first column (the image of x) is ``vector`` (3,) made unit.
+
+    The second column is perpendicular to ``vector`` and to z (to x when
+    ``vector`` is within about 26 degrees of +z or -z).
+    """
+    x = vector / np.linalg.norm(vector)
+    helper = np.array([0.0, 0.0, 1.0]) if abs(x[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    y = np.cross(helper, x)
+    y /= np.linalg.norm(y)
+    return np.column_stack([x, y, np.cross(x, y)])
+
+
+def turn_planar(cs, point) -> tuple:
+    """R point in the x-z plane for a rotation given as (cos, sin) arrays (...): (x, z) arrays (...).
+
+    R is counter-clockwise seen from -y: (x, z) -> (c x - s z, s x + c z).
+    """
+    c, s = cs
+    return c * point[0] - s * point[1], s * point[0] + c * point[1]
+
+
+def rotate_planar(angle, point) -> tuple:
+    """R(angle) point in the x-z plane, angles (...) rad and a point (x, z): (x, z) arrays (...).
+
+    See :func:`turn_planar`; the angle's cos and sin from :func:`cos_sin`.
+    """
+    return turn_planar(cos_sin(angle), point)
+
+
+# --------------------------------------------------------------------------
+# Inertia
+
+
 def parallel_axis(mass: float, offset) -> np.ndarray:
     """The parallel-axis term m (|r|² 1 - r rᵀ), shape (3, 3), kg·m².
 
@@ -43,6 +153,10 @@ def parallel_axis(mass: float, offset) -> np.ndarray:
     """
     r = np.asarray(offset, dtype=float)
     return mass * (np.dot(r, r) * np.eye(3) - np.outer(r, r))
+
+
+# --------------------------------------------------------------------------
+# Forward kinematics of a chain
 
 
 @functools.lru_cache(maxsize=16)
@@ -105,6 +219,19 @@ def frame_positions(chain, q) -> np.ndarray:
         one is the tip frame's origin.
     """
     frames = body_frames(chain, q)
+    return np.stack([p for _, p in frames] + [_tip_in(chain, frames)], axis=-2)
+
+
+def tip_position(chain, q) -> np.ndarray:
+    """World position of the tip frame (the bucket teeth of a backhoe), shape (..., 3), m, for q (..., nq) rad.
+
+    The last entry of :func:`frame_positions`, with only the bodies up to
+    the tip's computed.
+    """
+    return _tip_in(chain, body_frames(chain, q, bodies=chain.tip_body + 1))
+
+
+def _tip_in(chain, frames) -> np.ndarray:
+    """The tip frame's world origin (..., 3) from the body frames of :func:`body_frames` (up to the tip's body)."""
     rot, pos = frames[chain.tip_body]
-    tip = pos + np.einsum("...ij,j->...i", rot, chain.tip_origin[:3, 3])
-    return np.stack([p for _, p in frames] + [tip], axis=-2)
+    return pos + np.einsum("...ij,j->...i", rot, chain.tip_origin[:3, 3])

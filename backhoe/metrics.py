@@ -69,6 +69,17 @@ def relative(abs_diff: float, scale: float) -> float:
     return abs_diff / scale if scale > 0.0 else math.inf
 
 
+def max_relative_difference(x, y) -> float:
+    """max |x - y| / max(max |x|, max |y|) over every entry of two arrays of one shape; 0 when both are 0.
+
+    :func:`relative` with the arrays' own scale (no unit floor): e.g. the
+    cylinder forces of two formulations at the same states.
+    """
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    scale = max(float(np.max(np.abs(x), initial=0.0)), float(np.max(np.abs(y), initial=0.0)))
+    return relative(float(np.max(np.abs(x - y), initial=0.0)), scale)
+
+
 class DiscrepancyTally:
     """Running maxima of every pair's difference and magnitude, per quantity.
 

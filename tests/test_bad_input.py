@@ -700,7 +700,7 @@ def test_large_finite_results_pass_the_check():
     """The quick test sums the result; a sum that overflows while every entry is finite is not an error."""
     import warnings
 
-    from backhoe.api import finite_result
+    from backhoe.validation import finite_result
     big = np.array([1e308, 1e308])
     with warnings.catch_warnings():
         warnings.simplefilter("error")

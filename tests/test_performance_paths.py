@@ -8,7 +8,7 @@
 * Lagrange-Euler's pooled workspaces: a result is not overwritten by the
   next call, whatever chain of the same size ran in between; threads never
   share one.
-* ``cos_sin`` (from the half-angle tangent) against ``np.cos``, ``np.sin``.
+* ``geometry.cos_sin`` (from the half-angle tangent) against ``np.cos``, ``np.sin``.
 * ``aligning_rotation``: a rotation taking e_z to the joint axis, a signed
   permutation for a coordinate axis.
 * The per-chain constants: built once per chain object, never mixed up
@@ -37,6 +37,7 @@ import pinocchio as pin
 import pytest
 from conftest import MODEL_NAMES, load_named, random_forces, random_states, rel_diff
 
+from backhoe import geometry
 from backhoe.dynamics import lagrange_euler as le
 from backhoe.dynamics import newton_euler as ne
 from backhoe.dynamics import paper, pinocchio_
@@ -179,13 +180,15 @@ SPECIAL_ANGLES = np.array([0.0, -0.0, np.pi, -np.pi, np.pi / 2, -np.pi / 2, 2 * 
                            1e-300, 5.1569, 6.2832, np.nextafter(np.pi, 4.0), np.nextafter(np.pi, 0.0)])
 
 
-@pytest.mark.parametrize("method", list(MODULES))
-def test_cos_sin_from_half_angle_tangent(method):
+@pytest.mark.parametrize("written", [False, True], ids=["returned", "into out"])
+def test_cos_sin_from_half_angle_tangent(written):
+    """geometry.cos_sin, which both kernels use: returned (the other callers) or written into out (the kernels)."""
     q = np.concatenate([SPECIAL_ANGLES, np.random.default_rng(27).uniform(-50.0, 50.0, 10_010)])
-    c, s = MODULES[method].cos_sin(q)
+    out = (np.empty(q.shape), np.empty(q.shape)) if written else None
+    c, s = geometry.cos_sin(q, out=out)
     assert np.max(np.abs(c - np.cos(q))) <= 4e-16
     assert np.max(np.abs(s - np.sin(q))) <= 4e-16
-    c, s = MODULES[method].cos_sin(q.reshape(-1, 13))  # any shape
+    c, s = geometry.cos_sin(q.reshape(-1, 13))  # any shape
     assert c.shape == s.shape == (q.size // 13, 13)
 
 

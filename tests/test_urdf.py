@@ -11,6 +11,7 @@ import pytest
 import yourdfpy
 
 import backhoe
+from backhoe import geometry
 from backhoe.model import chain, params, urdf
 from backhoe.model.load import _shipped_urdf
 
@@ -115,4 +116,4 @@ def test_rpy_round_trip_on_random_rotations():
     for rpy in rng.uniform(-3.0, 3.0, (50, 3)):
         rpy[1] = np.clip(rpy[1], -1.5, 1.5)
         rot = pin.rpy.rpyToMatrix(*rpy)
-        np.testing.assert_allclose(pin.rpy.rpyToMatrix(*urdf.rpy_from_matrix(rot)), rot, atol=1e-12)
+        np.testing.assert_allclose(pin.rpy.rpyToMatrix(*geometry.rpy_from_matrix(rot)), rot, atol=1e-12)

@@ -18,7 +18,9 @@ from backhoe.actuation import hydraulics, kinematics
 from backhoe.actuation.force_balance import force_balance
 from backhoe.actuation.layout import CYLINDER_NAMES, STROKE_TOLERANCE
 from backhoe.actuation.virtual_work import check_dead_points, forces_from_torques
-from backhoe.exceptions import NoActuatorsError, StateError, UnknownNameError
+from backhoe.exceptions import NoActuatorsError, UnknownNameError
+from backhoe.metrics import max_relative_difference
+from backhoe.validation import as_state, as_tip_force, broadcast_states, sample_label
 
 FORCE_BALANCE = "force_balance"
 
@@ -36,26 +38,6 @@ def linkage(model):
     return _geometry(model.chain), actuators
 
 
-def _states(model, **named):
-    arrays = {k: api.as_state(x, k, model.nq) for k, x in named.items()}
-    try:
-        batch = np.broadcast_shapes(*(x.shape[:-1] for x in arrays.values()))
-    except ValueError:
-        shapes = ", ".join(f"{k} {x.shape}" for k, x in arrays.items())
-        raise StateError("state", shapes, "batch shapes that broadcast together") from None
-    return batch, [np.broadcast_to(x, batch + (model.nq,)) for x in arrays.values()]
-
-
-def _tip_force(tip_force, batch):
-    if tip_force is None:
-        return None
-    force = api.as_state(tip_force, "tip_force", 3, per="a world force (Fx, Fy, Fz) in N")
-    try:
-        return np.broadcast_to(force, batch + (3,))
-    except ValueError:
-        raise StateError("tip_force", f"shape {force.shape}", f"shape (3,) or {batch + (3,)}") from None
-
-
 def _lengths_and_arms(model, q):
     geometry, actuators = linkage(model)
     return kinematics.lengths_and_moment_arms(geometry, actuators, q, model.joint_names)
@@ -63,19 +45,19 @@ def _lengths_and_arms(model, q):
 
 def cylinder_lengths(model, q) -> np.ndarray:
     """Pin-to-pin cylinder lengths, shape (..., 3), m."""
-    _, (q,) = _states(model, q=q)
+    _, (q,) = broadcast_states({"q": q}, model.nq)
     return _lengths_and_arms(model, q)[0]
 
 
 def cylinder_moment_arms(model, q) -> np.ndarray:
     """Moment arms dl_c/dq_c of boom, arm and bucket cylinders (each on its own joint), shape (..., 3), m."""
-    _, (q,) = _states(model, q=q)
+    _, (q,) = broadcast_states({"q": q}, model.nq)
     return _lengths_and_arms(model, q)[1]
 
 
 def cylinder_velocities(model, q, v) -> np.ndarray:
     """Cylinder rates l' = (dl/dq) q', shape (..., 3), m/s (> 0 extends)."""
-    _, (q, v) = _states(model, q=q, v=v)
+    _, (q, v) = broadcast_states({"q": q, "v": v}, model.nq)
     geometry, _ = linkage(model)
     return _lengths_and_arms(model, q)[1] * v[..., list(geometry.joint_index)]
 
@@ -87,8 +69,8 @@ def cylinder_forces(model, q, v, a, tip_force=None, method: str = "newton_euler"
     see :mod:`backhoe.actuation.virtual_work`) or ``"force_balance"`` (the
     equilibrium of every body, :mod:`backhoe.actuation.force_balance`).
     """
-    batch, (q, v, a) = _states(model, q=q, v=v, a=a)
-    force = _tip_force(tip_force, batch)
+    batch, (q, v, a) = broadcast_states({"q": q, "v": v, "a": a}, model.nq)
+    force = as_tip_force(tip_force, batch)
     geometry, actuators = linkage(model)
     if method == FORCE_BALANCE:  # the geometry check only: poses where the linkage closes and can hold
         check_dead_points(_lengths_and_arms(model, q)[1])
@@ -107,7 +89,7 @@ def joint_angles_from_lengths(model, lengths) -> np.ndarray:
     of the joint ranges; angles are wrapped to within pi of it.
     """
     geometry, actuators = linkage(model)
-    lengths = api.as_state(lengths, "lengths", 3, per="cylinder lengths of boom, arm, bucket in m")
+    lengths = as_state(lengths, "lengths", 3, per="cylinder lengths of boom, arm, bucket in m")
     joints = [model.chain.joints[i] for i in geometry.joint_index]
     references = [0.5 * (j.limits.lower + j.limits.upper) if j.limits else 0.0 for j in joints]
     return kinematics.joint_angles_from_lengths(geometry, actuators, lengths, references)
@@ -120,7 +102,7 @@ def joint_torque_limits(model, q) -> tuple:
     the rod side, minus the back pressure; +-inf for joints without a
     cylinder (the swing) and for cylinders declared without a bore.
     """
-    _, (q,) = _states(model, q=q)
+    _, (q,) = broadcast_states({"q": q}, model.nq)
     return torque_limits_of_valid(model, q)
 
 
@@ -141,7 +123,7 @@ def torque_limits_of_valid(model, q) -> tuple:
 
 def stroke_findings(model, q, limit: int = 10) -> list:
     """One line per sample and cylinder outside its stroke (cylinder, joint, angle, length), at most ``limit``."""
-    _, (q,) = _states(model, q=q)
+    _, (q,) = broadcast_states({"q": q}, model.nq)
     geometry, actuators = linkage(model)
     lengths = _lengths_and_arms(model, q)[0]
     out, count = [], 0
@@ -153,8 +135,7 @@ def stroke_findings(model, q, limit: int = 10) -> list:
             count += 1
             if len(out) < limit:
                 index = tuple(int(i) for i in where)
-                sample = f"sample {index[0] if len(index) == 1 else index}: " if q.ndim > 1 else ""
-                out.append(f"{sample}{name} cylinder out of stroke: length "
+                out.append(f"{sample_label(index, q.ndim > 1)}{name} cylinder out of stroke: length "
                            f"{float(np.atleast_1d(lengths[..., k])[index]):.6g} m outside "
                            f"{c.retracted_length:.6g}..{c.extended_length:.6g} m "
                            f"({model.joint_names[joint]} = {float(np.atleast_1d(q[..., joint])[index]):.6g} rad)")
@@ -198,15 +179,10 @@ class ActuatorState:
     findings: list = field(default_factory=list)
 
 
-def _max_rel_diff(x, y) -> float:
-    scale = max(float(np.max(np.abs(x), initial=0.0)), float(np.max(np.abs(y), initial=0.0)), 1e-300)
-    return float(np.max(np.abs(x - y), initial=0.0)) / scale
-
-
 def actuator_state(model, q, v, a, tip_force=None, method: str = "newton_euler") -> ActuatorState:
     """Lengths, rates, moment arms, forces (two ways), pressures, flows, power and pin loads."""
-    batch, (q, v, a) = _states(model, q=q, v=v, a=a)
-    force = _tip_force(tip_force, batch)
+    batch, (q, v, a) = broadcast_states({"q": q, "v": v, "a": a}, model.nq)
+    force = as_tip_force(tip_force, batch)
     geometry, actuators = linkage(model)
     lengths, arms = _lengths_and_arms(model, q)
     rates = arms * v[..., list(geometry.joint_index)]
@@ -222,7 +198,7 @@ def actuator_state(model, q, v, a, tip_force=None, method: str = "newton_euler")
                                         hydraulics.power(forces[..., k], rates[..., k]))
     findings = stroke_findings(model, q) + pressure_findings(model, forces)
     return ActuatorState(method, cylinders, forces, balance.forces, balance.pins,
-                         _max_rel_diff(forces, balance.forces), findings)
+                         max_relative_difference(forces, balance.forces), findings)
 
 
 def pressure_findings(model, forces, limit: int = 10) -> list:
@@ -240,8 +216,7 @@ def pressure_findings(model, forces, limit: int = 10) -> list:
                 index = tuple(int(i) for i in where)
                 value = float(np.atleast_1d(forces[..., k])[index])
                 side, area = ("head", c.area_head) if value > 0 else ("rod", c.area_rod)
-                sample = f"sample {index[0] if len(index) == 1 else index}: " if forces.ndim > 1 else ""
-                out.append(f"{sample}{name} cylinder force {value:.6g} N is beyond what "
+                out.append(f"{sample_label(index, forces.ndim > 1)}{name} cylinder force {value:.6g} N is beyond what "
                            f"{c.working_pressure / 1e5:g} bar can give ({pull:.6g}..{push:.6g} N; it needs about "
                            f"{abs(value) / area / 1e5:.4g} bar on the {side} side)")
     if count > limit:

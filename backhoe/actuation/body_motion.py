@@ -4,7 +4,9 @@ The force balance needs each body's d'Alembert inertial wrench (force
 ``m a_com``, moment about the COM ``I w' + w x I w``), including what a
 moving swing adds.  This module computes it from the neutral chain by the
 rigid-body velocity and acceleration transfer, written here so that the force
-balance shares no code with the Newton-Euler backend it is checked against::
+balance shares no code with the Newton-Euler backend it is checked against
+(its cross-product matrix is :func:`backhoe.geometry.skew`, which Newton-Euler
+does not use: it keeps its own)::
 
     R_i = R_{i-1} R0_i Rot(axis_i, q_i),   p_i = p_{i-1} + R_{i-1} t0_i
     w_i  = w_{i-1} + z_i v_i                     (z_i = R_i axis_i)
@@ -18,6 +20,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from backhoe.geometry import skew
 
 
 @dataclass
@@ -53,10 +57,6 @@ def apply_rotation(rot: np.ndarray, vectors: np.ndarray) -> np.ndarray:
     return rot[:, :, 0] * vectors[:, 0:1] + rot[:, :, 1] * vectors[:, 1:2] + rot[:, :, 2] * vectors[:, 2:3]
 
 
-def _skew(axis: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-
-
 def body_motion(chain, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> BodyMotion:
     """Kinematics and inertial wrenches of the chain's bodies at states q, v, a of shape (N, nq).
 
@@ -73,7 +73,7 @@ def body_motion(chain, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> BodyMotio
         offset = offset.reshape(n, 3)
         acc = acc + _cross(alpha, offset) + _cross(omega, _cross(omega, offset))
         pos = pos + offset
-        k = _skew(joint.axis)
+        k = skew(joint.axis)
         fixed = _times(rot, joint.origin[:3, :3])
         s, c = np.sin(q[:, i])[:, None, None], np.cos(q[:, i])[:, None, None]
         rot = fixed + s * _times(fixed, k) + (1.0 - c) * _times(fixed, k @ k)

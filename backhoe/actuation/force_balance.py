@@ -34,6 +34,7 @@ import numpy as np
 from backhoe.actuation import kinematics
 from backhoe.actuation.body_motion import body_motion
 from backhoe.exceptions import ActuatorPoseError
+from backhoe.geometry import cos_sin, turn_planar
 
 # Pin name -> (the point, the body whose load it is); letters as in the design notes.
 PIN_NAMES = ("boom_joint_B", "arm_joint_A", "bucket_joint_L", "boom_cylinder_base_C", "boom_cylinder_rod_D",
@@ -76,15 +77,15 @@ def _unit(p, q):
 
 
 def _at(pivot, cs, point):
-    rx, rz = kinematics.turn(cs, point)
+    rx, rz = turn_planar(cs, point)
     return pivot[0] + rx, pivot[1] + rz
 
 
 def pin_positions(geometry, actuators, alpha, beta, gamma) -> dict:
     """Every pin, the teeth ("tip") and the joints in the swing frame's (x, z), arrays (N,)."""
     cyl, fb = actuators.cylinders, actuators.four_bar
-    boom, arm = kinematics.cos_sin(alpha), kinematics.cos_sin(alpha + beta)
-    bucket = kinematics.cos_sin(alpha + beta + gamma)
+    boom, arm = cos_sin(alpha), cos_sin(alpha + beta)
+    bucket = cos_sin(alpha + beta + gamma)
     b = (np.broadcast_to(geometry.boom_pivot[0], alpha.shape), np.broadcast_to(geometry.boom_pivot[1], alpha.shape))
     a = _at(b, boom, geometry.arm_pivot)
     lp = _at(a, arm, geometry.bucket_pivot)

@@ -32,6 +32,8 @@ import numpy as np
 
 from backhoe.actuation.layout import CYLINDER_NAMES, Actuators, FourBar
 from backhoe.exceptions import ActuatorPoseError
+from backhoe.geometry import cos_sin, rotate_planar, turn_planar, wrap_angle
+from backhoe.validation import sample_label, sample_name
 
 CLOSE_TOLERANCE = 1e-12  # relative: a four-bar at exactly its dead point still closes
 _CHUNK = 4096  # states per piece in the batched functions
@@ -63,36 +65,13 @@ def geometry_of_chain(chain) -> LinkageGeometry:
                            xz(chain.tip_origin))
 
 
-def cos_sin(theta):
-    """(cos theta, sin theta) from t = tan(theta/2): one SIMD tan instead of two slower sin/cos calls.
-
-    cos = (1 - t²)/(1 + t²), sin = 2t/(1 + t²); within a few 1e-16 of
-    ``np.cos``, ``np.sin`` (at theta = pi, t ~ 1.6e16 and the result is
-    (-1, 1.2e-16), not NaN).
-    """
-    t = np.tan(0.5 * np.asarray(theta, dtype=float))
-    u = 2.0 / (1.0 + t * t)
-    return u - 1.0, t * u
-
-
-def rotate(theta, p):
-    """R(theta) p for angles (...) and a point (x, z): returns x, z arrays (...)."""
-    return turn(cos_sin(theta), p)
-
-
-def turn(cs, p):
-    """R p for a rotation given as (cos, sin) arrays."""
-    c, s = cs
-    return c * p[0] - s * p[1], s * p[0] + c * p[1]
-
-
 # --------------------------------------------------------------------------
 # Triangles (boom, arm)
 
 
 def _triangle(cs, pivot, fixed, moving):
     """Length and dl/dtheta of |pivot + R(theta) moving - fixed|, R given as (cos, sin)."""
-    rx, rz = turn(cs, moving)
+    rx, rz = turn_planar(cs, moving)
     dx, dz = rx + (pivot[0] - fixed[0]), rz + (pivot[1] - fixed[1])
     length = np.sqrt(dx * dx + dz * dz)
     return length, (dz * rx - dx * rz) / length
@@ -110,7 +89,7 @@ def triangle_pins(geometry: LinkageGeometry, actuators: Actuators, name: str):
 
 
 def _k_in_arm(geometry, four_bar: FourBar, cs):
-    kx, kz = turn(cs, four_bar.K)
+    kx, kz = turn_planar(cs, four_bar.K)
     return geometry.bucket_pivot[0] + kx, geometry.bucket_pivot[1] + kz, kx, kz
 
 
@@ -211,13 +190,8 @@ def check_closes(geometry, actuators: Actuators, q, joint_names, closes=None):
         return
     bad = np.argwhere(~np.atleast_1d(closes))
     gamma = np.atleast_1d(gamma)
-
-    def sample(i):
-        if np.ndim(q) == 1:
-            return ""
-        return f"sample {tuple(int(k) for k in i) if len(i) > 1 else int(i[0])}: "
-    shown = "; ".join(f"{sample(i)}{joint_names[geometry.joint_index[2]]} = {float(gamma[tuple(i)]):.6g} rad"
-                      for i in bad[:5])
+    batched, name = np.ndim(q) > 1, joint_names[geometry.joint_index[2]]
+    shown = "; ".join(f"{sample_label(i, batched)}{name} = {float(gamma[tuple(i)]):.6g} rad" for i in bad[:5])
     more = f" and {len(bad) - 5} more" if len(bad) > 5 else ""
     raise ActuatorPoseError("bucket", f"the bucket four-bar cannot close ({shown}{more})",
                             "bucket angles at which J-H and H-K reach between J and K")
@@ -257,16 +231,12 @@ def _side(ax, az, bx, bz) -> np.ndarray:
     return np.sign(ax * bz - az * bx)
 
 
-def _wrap_near(angle, reference):
-    return reference + (angle - reference + np.pi) % (2.0 * np.pi) - np.pi
-
-
 def _branches(geometry: LinkageGeometry, actuators: Actuators, references: tuple):
     """Which solution of each inverse the layout is in, read at the reference angles."""
     out = {}
     for name, ref in zip(("boom", "arm"), references):
         pivot, fixed, moving = triangle_pins(geometry, actuators, name)
-        rx, rz = rotate(ref, moving)
+        rx, rz = rotate_planar(ref, moving)
         out[name] = float(_side(fixed[0] - pivot[0], fixed[1] - pivot[1], rx, rz)) or 1.0
     (hx, hz), (kx, kz), _ = four_bar_point_h(geometry, actuators.four_bar, references[2])
     gx, gz = actuators.cylinders["bucket"].base_pin
@@ -297,7 +267,7 @@ def _triangle_angle(length, pivot, fixed, moving, sign, reference):
     meets = np.abs(cos_gap) <= 1.0 + 1e-12
     gap = np.arccos(np.clip(cos_gap, -1.0, 1.0))
     theta = np.arctan2(pz, px) + sign * gap - np.arctan2(moving[1], moving[0])
-    return _wrap_near(theta, reference), meets
+    return wrap_angle(theta, reference), meets
 
 
 def joint_angles_from_lengths(geometry, actuators: Actuators, lengths, references):
@@ -322,13 +292,14 @@ def joint_angles_from_lengths(geometry, actuators: Actuators, lengths, reference
     lx, lz = geometry.bucket_pivot
     kx, kz, meets_k = _circle_meet(lx, lz, np.hypot(*fb.K), hx, hz, fb.length_HK, branch["k"])
     gamma = np.arctan2(kz - lz, kx - lx) - np.arctan2(fb.K[1], fb.K[0])
-    out.append(_wrap_near(gamma, references[2]))
+    out.append(wrap_angle(gamma, references[2]))
     reachable.append(meets_h & meets_k)
     for name, ok, i in zip(CYLINDER_NAMES, reachable, range(3)):
         if not np.all(ok):
             bad = np.argwhere(~np.atleast_1d(ok))[0]
             value = float(np.atleast_1d(lengths[..., i])[tuple(bad)])
-            raise ActuatorPoseError(name, f"no pose of the linkage has a {name} cylinder length of {value:.6g} m "
-                                          f"(sample {tuple(int(k) for k in bad)})",
+            where = f" ({sample_name(bad)})" if lengths.ndim > 1 else ""
+            raise ActuatorPoseError(name, f"no pose of the linkage has a {name} cylinder length of "
+                                          f"{value:.6g} m{where}",
                                     "a length the linkage can reach")
     return np.stack(out, axis=-1)

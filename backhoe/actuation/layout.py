@@ -37,7 +37,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from backhoe.exceptions import MISSING, ParameterError
+from backhoe.exceptions import ParameterError
+from backhoe.validation import json_number, json_object
 
 CYLINDER_NAMES = ("boom", "arm", "bucket")
 JOINT_OF_CYLINDER = {"boom": "boom", "arm": "arm", "bucket": "bucket"}
@@ -124,45 +125,18 @@ class Actuators:
 # Parsing
 
 
-def _mapping(value, field: str, required, optional=()) -> Mapping:
-    known = tuple(required) + tuple(optional)
-    if not isinstance(value, Mapping):
-        raise ParameterError(field, value, f"an object with fields {', '.join(known)}")
-    missing = [k for k in required if k not in value]
-    if missing:
-        raise ParameterError(f"{field}.{missing[0]}", MISSING, "a value (every field is required)")
-    unknown = sorted(set(value) - set(known))
-    if unknown:
-        raise ParameterError(f"{field}.{unknown[0]}", value[unknown[0]],
-                             f"no such field (known fields: {', '.join(known)})")
-    return value
-
-
-def _number(value, field: str, positive: bool = False, nullable: bool = False):
-    if value is None and nullable:
-        return None
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(field, value, "a number" + (" or null" if nullable else ""))
-    value = float(value)
-    if not math.isfinite(value):
-        raise ParameterError(field, value, "a finite number")
-    if positive and value <= 0.0:
-        raise ParameterError(field, value, "a number > 0" + (" or null" if nullable else ""))
-    return value
-
-
 def _point(value, field: str) -> tuple:
     if not isinstance(value, (list, tuple)) or len(value) != 2:
         raise ParameterError(field, value, "a point [x, z] in m (a list of 2 numbers)")
-    return tuple(_number(v, f"{field}[{i}]") for i, v in enumerate(value))
+    return tuple(json_number(v, f"{field}[{i}]") for i, v in enumerate(value))
 
 
 def _parse_cylinder(value, field: str, name: str) -> Cylinder:
     required = tuple(k for k in _CYLINDER_KEYS if not (name == "bucket" and k == "rod_pin"))
-    _mapping(value, field, required, _OPTIONAL_CYLINDER_KEYS)
-    bore = _number(value["bore"], f"{field}.bore", positive=True, nullable=True)
-    rod = _number(value["rod_diameter"], f"{field}.rod_diameter", positive=True, nullable=True)
-    pressure = _number(value["working_pressure"], f"{field}.working_pressure", positive=True, nullable=True)
+    json_object(value, field, required, _OPTIONAL_CYLINDER_KEYS)
+    bore = json_number(value["bore"], f"{field}.bore", positive=True, nullable=True)
+    rod = json_number(value["rod_diameter"], f"{field}.rod_diameter", positive=True, nullable=True)
+    pressure = json_number(value["working_pressure"], f"{field}.working_pressure", positive=True, nullable=True)
     given = {"bore": bore, "rod_diameter": rod, "working_pressure": pressure}
     nulls = [k for k, v in given.items() if v is None]
     if len(nulls) in (1, 2):  # name the odd one out
@@ -171,11 +145,11 @@ def _parse_cylinder(value, field: str, name: str) -> Cylinder:
                              "bore, rod_diameter and working_pressure all numbers, or all null (no bores)")
     if bore is not None and rod >= bore:
         raise ParameterError(f"{field}.rod_diameter", rod, f"a number < bore ({bore} m)")
-    retracted = _number(value["retracted_length"], f"{field}.retracted_length", positive=True)
-    extended = _number(value["extended_length"], f"{field}.extended_length", positive=True)
+    retracted = json_number(value["retracted_length"], f"{field}.retracted_length", positive=True)
+    extended = json_number(value["extended_length"], f"{field}.extended_length", positive=True)
     if extended <= retracted:
         raise ParameterError(f"{field}.extended_length", extended, f"a number > retracted_length ({retracted} m)")
-    back = _number(value.get("back_pressure", 0.0), f"{field}.back_pressure")
+    back = json_number(value.get("back_pressure", 0.0), f"{field}.back_pressure")
     if back < 0.0 or (pressure is not None and back >= pressure):
         limit = f" and < working_pressure ({pressure} Pa)" if pressure is not None else ""
         raise ParameterError(f"{field}.back_pressure", back, f"a number >= 0{limit}")
@@ -185,12 +159,12 @@ def _parse_cylinder(value, field: str, name: str) -> Cylinder:
 
 
 def _parse_four_bar(value, field: str) -> FourBar:
-    _mapping(value, field, _FOUR_BAR_KEYS)
+    json_object(value, field, _FOUR_BAR_KEYS)
     if value["assembly"] not in ASSEMBLIES:
         raise ParameterError(f"{field}.assembly", value["assembly"], "one of 'left', 'right'")
     return FourBar(_point(value["J"], f"{field}.J"), _point(value["K"], f"{field}.K"),
-                   _number(value["length_JH"], f"{field}.length_JH", positive=True),
-                   _number(value["length_HK"], f"{field}.length_HK", positive=True),
+                   json_number(value["length_JH"], f"{field}.length_JH", positive=True),
+                   json_number(value["length_HK"], f"{field}.length_HK", positive=True),
                    value["assembly"])
 
 
@@ -204,8 +178,8 @@ def from_dict(value, field: str = "actuators") -> Actuators | None:
     """
     if value is None:
         return None
-    _mapping(value, field, _TOP_KEYS)
-    cylinders = _mapping(value["cylinders"], f"{field}.cylinders", CYLINDER_NAMES)
+    json_object(value, field, _TOP_KEYS)
+    cylinders = json_object(value["cylinders"], f"{field}.cylinders", CYLINDER_NAMES)
     return Actuators({n: _parse_cylinder(cylinders[n], f"{field}.cylinders.{n}", n) for n in CYLINDER_NAMES},
                      _parse_four_bar(value["four_bar"], f"{field}.four_bar"))
 

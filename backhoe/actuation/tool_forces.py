@@ -28,6 +28,7 @@ import numpy as np
 
 from backhoe.actuation import hydraulics, kinematics
 from backhoe.exceptions import BackhoeError
+from backhoe.geometry import rotate_planar
 
 DEFAULT_GRID = 181  # angles per joint range
 
@@ -75,7 +76,7 @@ def tool_forces_of(geometry, actuators, arm_range, bucket_range, samples: int = 
                            f"{gamma[~closes].min():.4g}..{gamma[~closes].max():.4g} rad of the range")
     _, bucket_arm = kinematics.length_and_arm(geometry, actuators, "bucket", gamma)
     _, arm_arm = kinematics.length_and_arm(geometry, actuators, "arm", beta)
-    teeth_x, teeth_z = kinematics.rotate(gamma, geometry.teeth)
+    teeth_x, teeth_z = rotate_planar(gamma, geometry.teeth)
     radius_bucket = np.hypot(*geometry.teeth)
     radius_arm = np.hypot(geometry.bucket_pivot[0] + teeth_x, geometry.bucket_pivot[1] + teeth_z)
     bucket_force = bucket_push * np.abs(bucket_arm) / radius_bucket

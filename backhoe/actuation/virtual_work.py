@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from backhoe.exceptions import ActuatorPoseError
+from backhoe.validation import sample_name
 
 MIN_MOMENT_ARM = 1e-9  # m: below this a cylinder is at a dead point and cannot hold a torque
 
@@ -28,7 +29,7 @@ def check_dead_points(moment_arms) -> None:
     if np.any(small):
         where = tuple(int(k) for k in np.argwhere(small)[0])
         batch = where[:-1]
-        sample = "" if not batch else f" at sample {batch[0] if len(batch) == 1 else batch}"
+        sample = f" at {sample_name(batch)}" if batch else ""
         raise ActuatorPoseError(("boom", "arm", "bucket")[where[-1]],
                                 f"moment arm {float(np.asarray(moment_arms)[where]):.3g} m{sample} (a dead point)",
                                 f"a moment arm of at least {MIN_MOMENT_ARM} m")

@@ -126,7 +126,7 @@ How it is evaluated
 * K motions at each configuration (:func:`mass_matrix_and_inverse_dynamics`)
   share one kinematics and one Jb_p per chunk: the motion axis K broadcasts
   against the kinematics, at no cost in numpy calls.
-* ``cos q`` and ``sin q`` come from ``tan(q/2)`` (:func:`cos_sin`).
+* ``cos q`` and ``sin q`` come from ``tan(q/2)`` (:func:`backhoe.geometry.cos_sin`).
 * At one state the cost is the number of numpy calls (about 0.5-1 µs each):
   none of them runs per body except the transform product.
 * Every array a chunk works in, intermediates included, belongs to a
@@ -138,8 +138,9 @@ How it is evaluated
   time).
 
 Batch shape B is flattened to N states, processed in chunks of
-:data:`CHUNK`.  This module imports numpy only; it reads the chain's joints,
-bodies, tip and gravity and nothing else.
+:data:`CHUNK`.  This module imports numpy and :func:`backhoe.geometry.cos_sin`
+(trigonometry, shared with the other methods and checked against Pinocchio's)
+only; it reads the chain's joints, bodies, tip and gravity and nothing else.
 """
 
 from __future__ import annotations
@@ -147,6 +148,8 @@ from __future__ import annotations
 import functools
 
 import numpy as np
+
+from backhoe.geometry import cos_sin
 
 TAKES = "chain"
 # States per chunk: numpy's per-call overhead (about a hundred calls, some 60 µs per chunk)
@@ -159,6 +162,8 @@ CHUNK = 2048
 # Constant per chain: Q matrices and pseudo-inertias
 
 
+# Its own skew, not backhoe.geometry's: beyond cos_sin this kernel shares no mathematics with the
+# other methods, so that their agreement checks it
 def skew(u: np.ndarray) -> np.ndarray:
     """Cross-product matrix of u, shape (3, 3): skew(u) @ x = u × x."""
     x, y, z = u
@@ -254,24 +259,6 @@ def _constants(chain) -> _AlignedChain:
 # column b (r = 3: last row (0, 0, 0, 1) for transforms, 0 for generators and
 # accelerations, not stored).  Leading axes, where there are any, are the
 # motion (K) and the body (n), in that order.
-
-
-def cos_sin(q, out=None):
-    """cos q and sin q, from t = tan(q/2): cos = (1 - t²)/(1 + t²), sin = 2t/(1 + t²).
-
-    ``out``: a pair of arrays the shape of q to write them into, or None.
-
-    numpy evaluates ``tan`` with SIMD code and ``sin``, ``cos`` one element at
-    a time (about 1.5 against 5-15 ns per angle here); the result is within
-    3e-16 of ``np.cos``, ``np.sin``.
-    """
-    t = np.tan(0.5 * q)
-    u = 2.0 / (1.0 + t * t)
-    if out is None:
-        return u - 1.0, t * u
-    np.subtract(u, 1.0, out=out[0])
-    np.multiply(t, u, out=out[1])
-    return out
 
 
 def cross(a, b, out=None, scratch=None):

@@ -136,7 +136,8 @@ array and every view of it the recursions use (:class:`_TorqueWork`,
 (taken out of the chain's cache while a call uses it, so that calls in other
 threads make their own); a call then runs about 60 numpy operations for
 ``tau`` and 35 for ``M``, the same operations as for a chunk of 4096 states.
-``cos q`` and ``sin q`` come from ``tan(q/2)`` (:func:`cos_sin`).  The only
+``cos q`` and ``sin q`` come from ``tan(q/2)`` (:func:`backhoe.geometry.cos_sin`,
+trigonometry, the one function this kernel shares with the other methods).  The only
 Python loops are over joints and chunks; the chain's constants are built
 once per chain.
 """
@@ -148,6 +149,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from backhoe.geometry import cos_sin
 from backhoe.model.chain import Chain
 
 TAKES = "chain"
@@ -195,30 +197,11 @@ def load_rows(start):
 # Small helpers
 
 
+# Its own skew, not backhoe.geometry's: beyond cos_sin this kernel shares no mathematics with the
+# other methods, so that their agreement checks it
 def skew(x):
     """[x]×, the matrix of x × ., shape (3, 3), for x of shape (3,)."""
     return np.array([[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]])
-
-
-def cos_sin(q, out=None):
-    """cos q and sin q, from t = tan(q/2): cos = (1 - t²)/(1 + t²), sin = 2t/(1 + t²).
-
-    numpy evaluates ``tan`` with SIMD code and ``sin``, ``cos`` one element at
-    a time (about 1.5 against 5-15 ns per angle here); the result is within
-    3e-16 of ``np.cos``, ``np.sin``.  The results are C-contiguous whatever
-    the layout of ``q``, or written into ``out`` = (cos, sin) arrays.
-    """
-    if out is None:
-        out = (np.empty(np.shape(q)), np.empty(np.shape(q)))
-    u, t = out[0], out[1]                                 # no temporaries: u becomes cos, t sin
-    np.multiply(q, 0.5, out=t)
-    np.tan(t, out=t)
-    np.multiply(t, t, out=u)
-    u += 1.0
-    np.divide(2.0, u, out=u)
-    np.multiply(t, u, out=t)
-    u -= 1.0
-    return out
 
 
 def quadratic_map(f):

@@ -30,14 +30,14 @@ silently.
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from backhoe.exceptions import MISSING, ParameterError, ParameterFileError, UnknownNameError
+from backhoe.exceptions import ParameterError, ParameterFileError, UnknownNameError
 from backhoe.geometry import parallel_axis
+from backhoe.validation import json_number, json_object
 
 LINK_NAMES = ("swing", "boom", "arm", "bucket")  # also the names of the joints that turn them
 FILE_FORMAT = "backhoe-params/1"
@@ -182,36 +182,10 @@ def to_reading(params: ParameterSet, reading: Reading) -> ParameterSet:
 # Parsing and validation of the file form (a nested dict)
 
 
-def _require_mapping(value, field: str, keys) -> Mapping:
-    if not isinstance(value, Mapping):
-        raise ParameterError(field or "(top level)", value, f"an object with fields {', '.join(keys)}")
-    missing = [k for k in keys if k not in value]
-    if missing:
-        raise ParameterError(f"{field}.{missing[0]}" if field else missing[0], MISSING,
-                             "a value (every field is required)")
-    unknown = sorted(set(value) - set(keys))
-    if unknown:
-        prefix = f"{field}." if field else ""
-        raise ParameterError(prefix + unknown[0], value[unknown[0]],
-                             f"no such field (known fields: {', '.join(keys)})")
-    return value
-
-
-def _number(value, field: str, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(field, value, "a number")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ParameterError(field, value, "a finite number")
-    if positive and value <= 0.0:
-        raise ParameterError(field, value, "a number > 0")
-    return value
-
-
 def _vector(value, field: str, n: int) -> tuple:
     if not isinstance(value, (list, tuple)) or len(value) != n:
         raise ParameterError(field, value, f"a list of {n} numbers")
-    return tuple(_number(v, f"{field}[{i}]") for i, v in enumerate(value))
+    return tuple(json_number(v, f"{field}[{i}]") for i, v in enumerate(value))
 
 
 def _choice(value, field: str, choices) -> str:
@@ -221,25 +195,25 @@ def _choice(value, field: str, choices) -> str:
 
 
 def _parse_limits(value, field: str) -> JointLimits:
-    _require_mapping(value, field, LIMIT_KEYS)
-    lower = _number(value["lower"], f"{field}.lower")
-    upper = _number(value["upper"], f"{field}.upper")
+    json_object(value, field, LIMIT_KEYS)
+    lower = json_number(value["lower"], f"{field}.lower")
+    upper = json_number(value["upper"], f"{field}.upper")
     if upper <= lower:
         raise ParameterError(f"{field}.upper", upper, f"a number > lower ({lower})")
     return JointLimits(lower, upper,
-                       _number(value["velocity"], f"{field}.velocity", positive=True),
-                       _number(value["effort"], f"{field}.effort", positive=True))
+                       json_number(value["velocity"], f"{field}.velocity", positive=True),
+                       json_number(value["effort"], f"{field}.effort", positive=True))
 
 
 def _parse_link(value, field: str, name: str) -> LinkParams:
     keys = ("mass", "com", "inertia", "joint_limits") + (() if name == "swing" else ("length",))
-    _require_mapping(value, field, keys)
-    inertia = _require_mapping(value["inertia"], f"{field}.inertia", INERTIA_KEYS)
+    json_object(value, field, keys)
+    inertia = json_object(value["inertia"], f"{field}.inertia", INERTIA_KEYS)
     return LinkParams(
-        mass=_number(value["mass"], f"{field}.mass", positive=True),
+        mass=json_number(value["mass"], f"{field}.mass", positive=True),
         com=_vector(value["com"], f"{field}.com", 3),
-        inertia=tuple(_number(inertia[k], f"{field}.inertia.{k}") for k in INERTIA_KEYS),
-        length=0.0 if name == "swing" else _number(value["length"], f"{field}.length", positive=True),
+        inertia=tuple(json_number(inertia[k], f"{field}.inertia.{k}") for k in INERTIA_KEYS),
+        length=0.0 if name == "swing" else json_number(value["length"], f"{field}.length", positive=True),
         limits=_parse_limits(value["joint_limits"], f"{field}.joint_limits"))
 
 
@@ -256,19 +230,19 @@ def from_dict(data) -> ParameterSet:
         Naming the first offending field, its value and what was expected.
     """
     present = tuple(k for k in OPTIONAL_TOP_KEYS if isinstance(data, Mapping) and k in data)
-    _require_mapping(data, "", TOP_KEYS + present)
+    json_object(data, "", TOP_KEYS + present)
     if data["format"] != FILE_FORMAT:
         raise ParameterError("format", data["format"], repr(FILE_FORMAT))
     for key in ("name", "description"):
         if not isinstance(data[key], str):
             raise ParameterError(key, data[key], "a string")
-    reading = _require_mapping(data["reading"], "reading", ("com_from", "inertia_about"))
-    links = _require_mapping(data["links"], "links", LINK_NAMES)
+    reading = json_object(data["reading"], "reading", ("com_from", "inertia_about"))
+    links = json_object(data["links"], "links", LINK_NAMES)
     params = ParameterSet(
         name=data["name"], description=data["description"],
         reading=Reading(_choice(reading["com_from"], "reading.com_from", COM_FROM),
                         _choice(reading["inertia_about"], "reading.inertia_about", INERTIA_ABOUT)),
-        gravity=_number(data["gravity"], "gravity", positive=True),
+        gravity=json_number(data["gravity"], "gravity", positive=True),
         boom_foot=_vector(data["boom_foot"], "boom_foot", 2),
         links={n: _parse_link(links[n], f"links.{n}", n) for n in LINK_NAMES})
     if data.get("actuators") is None:

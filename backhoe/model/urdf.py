@@ -10,11 +10,10 @@ massless tip frame on a fixed joint.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from backhoe.exceptions import UnphysicalModelError
+from backhoe.geometry import rotation_taking_x_to, rpy_from_matrix
 from backhoe.model.chain import Chain
 from backhoe.model.consistency import chain_findings
 
@@ -31,30 +30,14 @@ def _nums(values) -> str:
     return " ".join(_num(v) for v in values)
 
 
-def rpy_from_matrix(rot: np.ndarray) -> np.ndarray:
-    """URDF roll-pitch-yaw (R = Rz(yaw) Ry(pitch) Rx(roll)), shape (3,), rad."""
-    pitch = math.atan2(-rot[2, 0], math.hypot(rot[0, 0], rot[1, 0]))
-    if math.hypot(rot[0, 0], rot[1, 0]) < 1e-12:  # gimbal lock: put everything in yaw
-        return np.array([0.0, pitch, math.atan2(-rot[0, 1], rot[1, 1])])
-    return np.array([math.atan2(rot[2, 1], rot[2, 2]), pitch, math.atan2(rot[1, 0], rot[0, 0])])
-
-
 def _origin(transform: np.ndarray) -> str:
     rpy = rpy_from_matrix(transform[:3, :3])
     return f'<origin xyz="{_nums(transform[:3, 3])}" rpy="{_nums(rpy)}"/>'
 
 
-def _align_x(vector: np.ndarray) -> np.ndarray:
-    """A rotation taking x onto ``vector``'s direction, shape (3, 3)."""
-    x = vector / np.linalg.norm(vector)
-    helper = np.array([0.0, 0.0, 1.0]) if abs(x[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    y = np.cross(helper, x)
-    y /= np.linalg.norm(y)
-    return np.column_stack([x, y, np.cross(x, y)])
-
-
 def _align_z(vector: np.ndarray) -> np.ndarray:
-    rot = _align_x(vector)
+    """A rotation taking z onto ``vector``'s direction, shape (3, 3)."""
+    rot = rotation_taking_x_to(vector)
     return rot[:, [1, 2, 0]]  # columns (y, z, x): the third column is the vector
 
 
@@ -75,7 +58,7 @@ def _visuals(chain: Chain, index: int) -> list:
     length = float(np.linalg.norm(reach))
     if length > 1e-9:
         box = np.eye(4)
-        box[:3, :3] = _align_x(reach)
+        box[:3, :3] = rotation_taking_x_to(reach)
         box[:3, 3] = 0.5 * reach
         lines.append(f'    <visual>{_origin(box)}<geometry><box size="{_nums((length, _WIDTH, _WIDTH))}"/>'
                      f'</geometry><material name="link{index % 2}"><color rgba="{color}"/></material></visual>')

@@ -49,7 +49,7 @@ import numpy as np
 
 from backhoe import api
 from backhoe.exceptions import BackhoeError
-from backhoe.geometry import frame_positions
+from backhoe.geometry import frame_positions, tip_position
 from backhoe.metrics import pairwise
 from backhoe.motion.trajectory import Cycle, paper_cycle, wrap_angle
 from backhoe.progress import Progress
@@ -101,8 +101,7 @@ class SoilProfile:
 
 def teeth_height(chain, cycle: Cycle, t) -> np.ndarray:
     """Height of the tip frame (the teeth) above the base frame's origin, m, shape of ``t``."""
-    q = cycle.trajectory.evaluate(t)[0]
-    return frame_positions(chain, q)[..., -1, 2]
+    return tip_position(chain, cycle.trajectory.evaluate(t)[0])[..., 2]
 
 
 def _bisect(height, above: float, below: float, iterations: int = 80) -> float:

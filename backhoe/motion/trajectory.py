@@ -105,6 +105,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from backhoe.exceptions import StateError
+from backhoe.geometry import wrap_angle
 from backhoe.model.params import LINK_NAMES
 
 _ORDER = 6  # quintic: six coefficients per segment
@@ -438,12 +439,6 @@ PAPER_TOTAL_MOTION_DEG = (117.64, 120.46, 157.52)
 PAPER_TOTAL_DURATION_S = (9.5, 10.3, 8.48)
 PAPER_MOTION_TO_BREAKOUT_DEG = (44.13, 107.69, 137.31)
 PAPER_TIME_TO_BREAKOUT_S = (3.97, 7.54, 6.8)
-
-
-def wrap_angle(angle):
-    """Angles in (-pi, pi], rad, same shape."""
-    angle = np.asarray(angle, dtype=float)
-    return angle - 2.0 * np.pi * np.ceil((angle - np.pi) / (2.0 * np.pi))
 
 
 @dataclass(frozen=True, eq=False)

@@ -20,6 +20,7 @@ import functools
 
 import numpy as np
 
+from backhoe.geometry import cos_sin
 from backhoe.paper import closed_form, printed
 from backhoe.paper.parameters import paper_parameters
 
@@ -139,16 +140,9 @@ def coefficients(chain) -> Coefficients:
 # The numpy path: the tables applied to rows of states (N, 4), swing first
 
 
-def _cos_sin(q):
-    """cos and sin of q from t = tan(q/2), as the compiled loop does: numpy's tan is 5 times cheaper."""
-    t = np.tan(np.multiply(q, 0.5))
-    scale = 2.0 / (1.0 + t * t)
-    return scale - 1.0, t * scale
-
-
 def _state_terms(q):
     """(relative terms (7, N), absolute terms (7, N), cos ψ, sin ψ) of states q (N, 4)."""
-    cos, sin = _cos_sin(np.ascontiguousarray(q.T))
+    cos, sin = cos_sin(np.ascontiguousarray(q.T))  # from tan(q/2), as the compiled loop does
     c_swing, c2, c3, c4 = cos
     s_swing, s2, s3, s4 = sin
     trig = {"3": (c3, s3), "4": (c4, s4), "34": (c3 * c4 - s3 * s4, s3 * c4 + c3 * s4), "2": (c2, s2)}

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from backhoe.geometry import body_frames
+from backhoe.geometry import tip_position
 from backhoe.motion.cycle import SoilProfile, soil_profile
 from backhoe.soil import soil_force_at
 
@@ -61,8 +61,7 @@ class SoilContact:
 
 def teeth_height(chain, q) -> np.ndarray:
     """Height of the tip frame (the teeth) above the base frame's origin, m, shape (...,)."""
-    rot, pos = body_frames(chain, q, bodies=chain.tip_body + 1)[-1]
-    return pos[..., 2] + rot[..., 2, :] @ np.asarray(chain.tip_origin, dtype=float)[:3, 3]
+    return tip_position(chain, q)[..., 2]
 
 
 def cycle_contact(chain, cycle) -> SoilContact:
