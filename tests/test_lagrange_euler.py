@@ -277,9 +277,12 @@ def test_gravity_at_rest_stretched_out_equals_hand_moments():
 # Independence
 
 
-def test_module_imports_numpy_only():
+def test_module_imports_numpy_and_cos_sin_only():
+    """Of backhoe, the neutral chain and geometry.cos_sin (trigonometry, shared on purpose: backhoe.geometry)."""
     imported = imported_modules(le)
-    assert imported <= {"__future__", "functools", "numpy", "backhoe.model.chain"}, imported
+    assert imported <= {"__future__", "functools", "numpy", "backhoe.model.chain", "backhoe.geometry"}, imported
+    from_geometry = {n for n, x in vars(le).items() if getattr(x, "__module__", None) == "backhoe.geometry"}
+    assert from_geometry <= {"cos_sin"}, from_geometry
 
 
 def test_importing_does_not_load_pinocchio():

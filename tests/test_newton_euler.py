@@ -234,9 +234,13 @@ def test_random_tip_force_on_ur5_is_minus_jacobian_transpose():
 # Independence
 
 
-def test_module_imports_only_numpy_and_chain():
+def test_module_imports_only_numpy_chain_and_cos_sin():
+    """Of backhoe, the neutral chain and geometry.cos_sin (trigonometry, shared on purpose: backhoe.geometry)."""
     imported = imported_modules(ne)
-    assert imported <= {"__future__", "dataclasses", "functools", "numpy", "backhoe.model.chain"}, imported
+    assert imported <= {"__future__", "dataclasses", "functools", "numpy", "backhoe.model.chain",
+                        "backhoe.geometry"}, imported
+    from_geometry = {n for n, x in vars(ne).items() if getattr(x, "__module__", None) == "backhoe.geometry"}
+    assert from_geometry <= {"cos_sin"}, from_geometry
 
 
 def test_runs_without_pinocchio_loaded():
