@@ -277,10 +277,14 @@ def test_gravity_at_rest_stretched_out_equals_hand_moments():
 # Independence
 
 
-def test_module_imports_numpy_only():
-    """numpy, and of backhoe only the neutral chain and the pool that lends scratch arrays (no mathematics)."""
+def test_module_imports_numpy_and_cos_sin_only():
+    """Of backhoe, the neutral chain, geometry.cos_sin (trigonometry, shared on purpose: backhoe.geometry)
+    and the pool that lends scratch arrays (no mathematics)."""
     imported = imported_modules(le)
-    assert imported <= {"__future__", "functools", "numpy", "backhoe.model.chain", "backhoe.workspaces"}, imported
+    allowed = {"__future__", "functools", "numpy", "backhoe.model.chain", "backhoe.geometry", "backhoe.workspaces"}
+    assert imported <= allowed, imported
+    from_geometry = {n for n, x in vars(le).items() if getattr(x, "__module__", None) == "backhoe.geometry"}
+    assert from_geometry <= {"cos_sin"}, from_geometry
 
 
 def test_importing_does_not_load_pinocchio():

@@ -44,7 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from backhoe.exceptions import BackhoeError
-from backhoe.geometry import frame_positions
+from backhoe.geometry import tip_position
 from backhoe.motion.trajectory import Cycle
 from backhoe.soil import PAPER_LOAD, SoilLoad, soil_force_at
 
@@ -93,8 +93,7 @@ class SoilProfile:
 
 def teeth_height(chain, cycle: Cycle, t) -> np.ndarray:
     """Height of the tip frame (the teeth) above the base frame's origin, m, shape of ``t``."""
-    q = cycle.trajectory.evaluate(t)[0]
-    return frame_positions(chain, q)[..., -1, 2]
+    return tip_position(chain, cycle.trajectory.evaluate(t)[0])[..., 2]
 
 
 def _bisect(height, above: float, below: float, iterations: int = 80) -> float:
