@@ -42,7 +42,7 @@ from __future__ import annotations
 import numpy as np
 
 from backhoe import api
-from backhoe.exceptions import StateError, UnknownNameError
+from backhoe.exceptions import UnknownNameError
 
 DEFAULT_FREQUENCY = 100.0  # rad/s, natural frequency of the error dynamics
 DEFAULT_DAMPING = 1.0     # critical damping: no overshoot of the reference
@@ -131,14 +131,3 @@ def controller(name: str):
     except (KeyError, TypeError):
         raise UnknownNameError("controller", str(name), CONTROLLERS) from None
 
-
-def gains(value, name: str, default: np.ndarray, nq: int) -> np.ndarray:
-    """User gains (a number, (nq,) or (..., nq)), or ``default`` when None; StateError if negative."""
-    if value is None:
-        return default
-    if np.ndim(value) == 0 and isinstance(value, (int, float, np.number)):
-        value = np.full(nq, float(value))
-    array = api.as_state(value, name, nq, per="one gain per joint (or one number for all)")
-    if np.any(array < 0.0):
-        raise StateError(name, array.tolist(), "gains >= 0")
-    return array

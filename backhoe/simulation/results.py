@@ -53,12 +53,26 @@ class Divergence:
         return f"{which} diverged at t = {self.time:.4f} s: joint {self.joint} {self.reason}; stopped there"
 
 
-@dataclass
+@dataclass(kw_only=True)
 class SimulationResult:
-    """A closed-loop run (see the module docstring for shapes).
+    """A closed-loop run (see the module docstring for shapes), built by keyword.
+
+    Its arrays are read-only views (a run's record is not edited in place).
 
     Attributes
     ----------
+    model_name : str
+    joint_names : tuple of str, length nq
+    method, controller : str
+        The dynamics method and the controller's name.
+    reference : str
+        What the run tracked.
+    dt : float
+        RK4 step, s.
+    kp, kd : ndarray, shape B + (nq,)
+        Gains in use (units of the controller).
+    payload : ndarray, shape B
+        Mass added at the bucket's COM, kg.
     time : ndarray, shape (T,)
         Recorded instants, s.
     q, v, a : ndarray, shape B + (T, nq)
@@ -84,8 +98,13 @@ class SimulationResult:
         Steps completed (all of them unless the trajectory diverged).
     saturations : list of SaturationEvent
     divergences : list of Divergence
+    torque_limits, soil : str
+        What limited the torques and what soil pushed, in words.
     cylinder_forces : ndarray, shape B + (T, 3), or None
         Boom, arm and bucket cylinder forces, N, where the model has cylinders.
+    gain_frequency : float or None
+        Natural frequency of the default gains in use, rad/s; None when both
+        gains were given.
     """
 
     model_name: str
@@ -118,7 +137,14 @@ class SimulationResult:
     torque_limits: str = "none"
     soil: str = "none"
     cylinder_forces: np.ndarray | None = None
-    gain_frequency: float | None = None  # rad/s of the default gains in use; None when both were given
+    gain_frequency: float | None = None
+
+    def __post_init__(self):
+        for name, value in vars(self).items():
+            if isinstance(value, np.ndarray):  # a view: no copy, and the caller's array keeps its flags
+                view = value.view()
+                view.setflags(write=False)
+                setattr(self, name, view)
 
     @property
     def batch_shape(self) -> tuple:

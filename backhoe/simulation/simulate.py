@@ -17,6 +17,13 @@ torque and for the plant separately: ABA is cheaper than M and a solve.  The sta
 ``(q, v, W)`` with ``W = ∫ tauᵀ v dt`` the actuators' work, integrated with
 the same order as the motion.
 
+Options
+-------
+Every choice of a run but its reference (controller, method, dt, gains,
+payload, initial state, soil, limits, ...) is a field of
+:class:`~backhoe.simulation.options.SimulationOptions`, checked there
+before any work; keywords to :func:`simulate` replace fields.
+
 Batches
 -------
 N trajectories run side by side on the batch axis: gains ``kp``, ``kd``
@@ -36,23 +43,22 @@ finish.  Its time series hold NaN from there on.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
-from backhoe import api, dynamics
+from backhoe import api
+from backhoe.actuation.api import cylinder_moment_arms, linkage, torque_limits_of_valid
+from backhoe.actuation.virtual_work import forces_from_torques
 from backhoe.exceptions import BackhoeError, StateError
 from backhoe.simulation import controllers
 from backhoe.simulation.energy import kinetic_energy, potential_energy
 from backhoe.simulation.integrators import rk4_step
+from backhoe.simulation.options import SimulationOptions
 from backhoe.simulation.payload import with_payload
 from backhoe.simulation.reference import reference_for
 from backhoe.simulation.results import Divergence, Recorder, SimulationResult
 from backhoe.simulation.soil_contact import SoilContact, cycle_contact
-
-DEFAULT_DT = 1e-3           # s
-DEFAULT_RECORD_DT = 0.01    # s between recorded samples
-DEFAULT_MAX_SPEED = 100.0   # rad/s: far beyond any excavator joint, reached only by a blow-up
-DEFAULT_LIMITS_DT = 0.01    # s between evaluations of the pose-dependent torque limits (held in between)
 
 
 class _Diverged(Exception):
@@ -62,59 +68,45 @@ class _Diverged(Exception):
         self.rows, self.stage, self.reasons = rows, stage, reasons
 
 
-def _check_dt(dt) -> float:
-    try:
-        dt = float(dt)
-    except (TypeError, ValueError):
-        raise StateError("dt", repr(dt), "a time step > 0 s") from None
-    if not math.isfinite(dt) or dt <= 0.0:
-        raise StateError("dt", repr(dt), "a time step > 0 s")
-    return dt
-
-
 def _limits_function(model, torque_limits):
     """(description, callable(model, q) -> (lower, upper) or None)."""
     if isinstance(torque_limits, str) and torque_limits == "cylinders":
         if getattr(model, "actuators", None) is None:
             return "none (the model declares no cylinders)", None
-        from backhoe.actuation.api import torque_limits_of_valid  # the loop's states are checked at every stage
-        return "cylinders at working pressure", torque_limits_of_valid
+        return "cylinders at working pressure", torque_limits_of_valid  # the loop checks its states itself
     if torque_limits is None:
         return "none", None
     if callable(torque_limits):
         return "given function", lambda m, q: torque_limits(q)
-    bounds = np.asarray(torque_limits, dtype=float)
-    if bounds.shape != (2, model.nq) or np.any(np.isnan(bounds)) or np.any(bounds[0] > bounds[1]):
-        raise StateError("torque_limits", f"shape {bounds.shape}" if bounds.shape != (2, model.nq)
-                         else bounds.tolist(), f"'cylinders', None, a function of q, or (lower, upper) of "
-                         f"shape (2, {model.nq}), N·m, lower <= upper")
+    bounds = torque_limits  # (2, nq), checked by SimulationOptions.validated
     return "given bounds", lambda m, q: (bounds[0], bounds[1])
 
 
 def _soil_for(model, reference, soil):
-    """(description, SoilContact or None)."""
+    """(description, SoilContact or None) of a soil option (checked by SimulationOptions)."""
     if isinstance(soil, SoilContact):
         return "given profile at the simulated teeth", soil
     if soil == "auto":
-        soil = "cycle" if reference.cycle is not None else None
-    if soil is None or soil == "none":
-        return "none", None
+        soil = "cycle" if reference.cycle is not None else "none"
     if soil == "cycle":
         if reference.cycle is None:
             raise BackhoeError(f"soil 'cycle' needs a digging cycle as the reference, got {reference.name}")
         return "the cycle's profile at the simulated teeth", cycle_contact(model.chain, reference.cycle)
-    raise BackhoeError(f"soil: got {soil!r}, expected 'auto', 'cycle', 'none' or a SoilContact")
+    return "none", None  # None or "none"
 
 
 class _Batch:
     """The per-trajectory parameters of the rows still running, grouped by model.
 
-    ``groups`` holds (model, its :class:`backhoe.api.Evaluator` for the run's
-    method, rows) of every model with rows running.
+    ``kp``, ``kd`` (N, nq), ``model_index`` and ``payload`` (N,) hold every
+    row of the batch of shape ``shape``; ``groups`` holds (model, its
+    :class:`backhoe.api.Evaluator` for the run's method, rows) of every model
+    with rows running.
     """
 
-    def __init__(self, models, model_index, kp, kd, method):
+    def __init__(self, models, model_index, kp, kd, method, shape, payload):
         self.models, self.model_index, self.kp, self.kd = models, model_index, kp, kd
+        self.shape, self.payload = shape, payload
         self.evaluators = [api.evaluator(method, m) for m in models]  # resolved once per run
         self.select(np.arange(len(model_index)))
 
@@ -132,15 +124,15 @@ class _Batch:
 class _ClosedLoop:
     """The right-hand side of the closed loop on the grid of half steps."""
 
-    def __init__(self, model, method, control, batch, grid, limits, contact):
+    def __init__(self, model, method, control, batch, grid, limits, contact, limits_every, max_speed):
         self.model, self.method, self.control, self.batch = model, method, control, batch
         self.q_ref, self.v_ref, self.a_ref, self.soil_factor = grid
         self.limits, self.contact = limits, contact
-        self.limits_every = 0  # steps between limit evaluations; 0: at every stage
+        self.limits_every = limits_every  # steps between limit evaluations; 0: at every stage
         self.held = None       # (lower, upper) of the latest evaluation, for the rows running
         self.in_ground = None  # (N,) teeth below the ground at the step's start; None: no soil this step
         self.nq = model.nq
-        self.max_speed = DEFAULT_MAX_SPEED
+        self.max_speed = max_speed  # rad/s
         self.first = None  # (tau_command, tau, a, force) of a step's first stage, for the record
         self._swing = None  # the swing angles (bytes) of the soil's full force held in _full_force
         self._full_force = None
@@ -267,9 +259,8 @@ class _ClosedLoop:
 
 
 def _broadcast_batch(kp, kd, payload, q0, v0):
-    """Every per-trajectory input flattened to (N, ...) rows, and the batch shape."""
-    payload = np.asarray(payload, dtype=float)
-    shapes = [np.shape(x)[:-1] for x in (kp, kd, q0, v0) if x is not None] + [payload.shape]
+    """The batch shape of the per-trajectory inputs and a function flattening one of them to (N, ...) rows."""
+    shapes = [np.shape(x)[:-1] for x in (kp, kd, q0, v0) if x is not None] + [np.shape(payload)]
     try:
         batch = np.broadcast_shapes(*shapes)
     except ValueError:
@@ -280,13 +271,10 @@ def _broadcast_batch(kp, kd, payload, q0, v0):
     def rows(x, width):
         return np.broadcast_to(x, batch + ((width,) if width else ())).reshape((n, width) if width else (n,))
 
-    return batch, n, rows
+    return batch, rows
 
 
-def simulate(model, reference=None, *, controller: str = "pd", method: str = api.FORWARD_DEFAULT_METHOD,
-             dt: float = DEFAULT_DT, kp=None, kd=None, frequency=None, payload=0.0, q0=None, v0=None, soil="auto",
-             torque_limits="cylinders", limits_dt: float = DEFAULT_LIMITS_DT, record_every=None,
-             max_speed: float = DEFAULT_MAX_SPEED):
+def simulate(model, reference=None, options: SimulationOptions | None = None, **overrides) -> SimulationResult:
     """Integrate the machine in closed loop along a reference motion.
 
     Parameters
@@ -295,40 +283,15 @@ def simulate(model, reference=None, *, controller: str = "pd", method: str = api
     reference : None, path, Cycle, Trajectory or Reference
         None: the digging cycle; a path: a CSV of q(t) (see
         :mod:`backhoe.simulation.reference`).
-    controller : {"pd", "computed-torque"}
-        See :mod:`backhoe.simulation.controllers`.
-    method : str
-        The dynamics of the plant and of the controller's model terms.
-    dt : float
-        RK4 step, s, > 0.  The run covers the reference's span in
-        ``ceil(span / dt)`` steps (the reference holds still after its end).
-    kp, kd : array, shape (nq,) or (..., nq), or a number, optional
-        Gains (units of the controller); default: the controller's.
-    frequency : float, optional
-        Natural frequency of the default gains, rad/s; default 100 rad/s,
-        lowered where RK4 at ``dt`` could not integrate the loop stably
-        (:mod:`backhoe.simulation.controllers`).
-    payload : float or array, shape (...)
-        Mass added at the bucket's COM, kg (:mod:`backhoe.simulation.payload`).
-    q0, v0 : array, shape (nq,) or (..., nq), optional
-        Initial state; default the reference's at its start.
-    soil : "auto", "cycle", "none" or SoilContact
-        "auto": the cycle's soil profile when the reference is the digging
-        cycle, none otherwise.
-    torque_limits : "cylinders", None, callable or array (2, nq)
-        "cylinders": :func:`backhoe.actuation.joint_torque_limits` where the
-        model declares cylinders (``model.actuators``), none otherwise; a
-        function of q (N, nq) giving (lower, upper); or constant bounds, N·m.
-    limits_dt : float
-        s between evaluations of pose-dependent limits, held in between (a
-        sample and hold at the rate of a limit scheduler: the cylinders'
-        moment arms change little in 10 ms, and evaluating them costs
-        several forward-dynamics calls); 0 evaluates them at every RK4 stage.
-    record_every : int, optional
-        Record the time series every this many steps (default: every
-        10 ms); measures use every step.
-    max_speed : float
-        rad/s; a joint faster than this stops its trajectory as diverged.
+    options : SimulationOptions, optional
+        How the run goes: controller, method, dt, gains, payload, initial
+        state, soil, torque limits, ... (see
+        :class:`~backhoe.simulation.options.SimulationOptions`); default
+        the defaults.
+    **overrides
+        Fields of :class:`SimulationOptions` replacing those of ``options``,
+        e.g. ``simulate(bh, controller="computed-torque", dt=0.01)``; a
+        keyword that is not a field raises TypeError listing the fields.
 
     Returns
     -------
@@ -336,57 +299,85 @@ def simulate(model, reference=None, *, controller: str = "pd", method: str = api
         Time series of shape ``B + (T, nq)``, ``B`` the broadcast batch shape
         of the gains, payload and initial states.
     """
-    dt = _check_dt(dt)
-    control = controllers.controller(controller)
-    dynamics.backend(method)  # UnknownNameError listing the available ones, before any work
+    options = SimulationOptions.of(options, **overrides).validated(model)
     ref = reference_for(model, reference)
-    traj = ref.trajectory
-    t0, span = traj.start, traj.duration
-    n_steps = max(1, math.ceil(span / dt - 1e-9))
-    if record_every is None:
-        record_every = max(1, round(DEFAULT_RECORD_DT / dt))
-    if int(record_every) != record_every or record_every < 1:
-        raise StateError("record_every", repr(record_every), "a whole number of steps >= 1")
-    if not (math.isfinite(float(max_speed)) and max_speed > 0):
-        raise StateError("max_speed", repr(max_speed), "a speed > 0 rad/s")
-    q_grid, v_grid, a_grid = traj.evaluate(t0 + 0.5 * dt * np.arange(2 * n_steps + 1))
+    grid = _reference_grid(ref.trajectory, options.dt)
+    control = controllers.controller(options.controller)
+    kp, kd, gain_frequency = _gains(model, control, options, grid.q)
+    q0 = grid.q[0] if options.q0 is None else options.q0
+    v0 = grid.v[0] if options.v0 is None else options.v0
+    batch, x = _batch(model, options, kp, kd, q0, v0)
+    loop, limits_text, soil_text = _closed_loop(model, ref, options, control, batch, grid)
+    recorder = Recorder(len(x), model.nq, grid.n_steps, options.steps_per_record(), grid.dt, grid.t0,
+                        model.joint_names, batch.shape)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # a blow-up stops its trajectory
+        divergences = _run(loop, recorder, batch, x, grid)
+    return _result(model, ref, control, options.method, recorder, batch, grid, divergences,
+                   limits_text=limits_text, soil_text=soil_text, gain_frequency=gain_frequency)
 
-    if frequency is not None and not (math.isfinite(float(frequency)) and frequency > 0.0):
-        raise StateError("frequency", repr(frequency), "a natural frequency > 0 rad/s")
-    default_kp, default_kd, omega = control.default_gains(model, method, q_grid, frequency, dt)
-    kp = controllers.gains(kp, "kp", default_kp, model.nq)
-    kd = controllers.gains(kd, "kd", default_kd, model.nq)
-    q0 = q_grid[0] if q0 is None else api.as_state(q0, "q0", model.nq)
-    v0 = v_grid[0] if v0 is None else api.as_state(v0, "v0", model.nq)
-    batch_shape, n, rows_of = _broadcast_batch(kp, kd, payload, q0, v0)
-    payload_rows = rows_of(np.asarray(payload, dtype=float), 0)
+
+@dataclass(frozen=True)
+class _Grid:
+    """The reference at the run's half steps ``t0 + k dt / 2``, k = 0 .. 2 n_steps: q, v, a (2 n_steps + 1, nq)."""
+
+    t0: float
+    dt: float
+    n_steps: int
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+
+    def times(self) -> np.ndarray:
+        """The half steps, s, (2 n_steps + 1,)."""
+        return self.t0 + 0.5 * self.dt * np.arange(2 * self.n_steps + 1)
+
+
+def _reference_grid(trajectory, dt: float) -> _Grid:
+    """The reference on the half steps of ``ceil(span / dt)`` steps of dt s over the trajectory's span."""
+    n_steps = max(1, math.ceil(trajectory.duration / dt - 1e-9))
+    t0 = trajectory.start
+    q, v, a = trajectory.evaluate(t0 + 0.5 * dt * np.arange(2 * n_steps + 1))
+    return _Grid(t0, dt, n_steps, q, v, a)
+
+
+def _gains(model, control, options, reference_q):
+    """(kp, kd, ω): the gains given, or the controller's defaults where not; ω (rad/s) of the defaults in use,
+    None when both gains were given."""
+    default_kp, default_kd, omega = control.default_gains(model, options.method, reference_q, options.frequency,
+                                                          options.dt)
+    kp = default_kp if options.kp is None else options.kp
+    kd = default_kd if options.kd is None else options.kd
+    return kp, kd, (None if options.kp is not None and options.kd is not None else omega)
+
+
+def _batch(model, options, kp, kd, q0, v0):
+    """(the batch of trajectories, their initial states (N, 2 nq + 1)): gains, payloads and initial states
+    broadcast to one batch shape, one model per payload; a state is (q, v, W = 0)."""
+    shape, rows_of = _broadcast_batch(kp, kd, options.payload, q0, v0)
+    payload_rows = rows_of(options.payload, 0)
     masses, model_index = np.unique(payload_rows, return_inverse=True)
     models = [with_payload(model, m) for m in masses]
-
-    limits_text, limits = _limits_function(model, torque_limits)
-    soil_text, contact = _soil_for(model, ref, soil)
-    factor = np.zeros(2 * n_steps + 1) if contact is None else contact.factor(
-        t0 + 0.5 * dt * np.arange(2 * n_steps + 1))
     batch = _Batch(models, model_index.reshape(-1), rows_of(kp, model.nq).copy(), rows_of(kd, model.nq).copy(),
-                   method)
-    loop = _ClosedLoop(model, method, control, batch, (q_grid, v_grid, a_grid, factor), limits, contact)
-    loop.max_speed = float(max_speed)
-    if not (math.isfinite(float(limits_dt)) and limits_dt >= 0.0):
-        raise StateError("limits_dt", repr(limits_dt), "a time >= 0 s")
-    loop.limits_every = 0 if limits_dt == 0.0 else max(1, round(limits_dt / dt))
-    recorder = Recorder(n, model.nq, n_steps, int(record_every), dt, t0, model.joint_names, batch_shape)
+                   options.method, shape, payload_rows)
+    n = len(payload_rows)
     x = np.concatenate([rows_of(q0, model.nq), rows_of(v0, model.nq), np.zeros((n, 1))], axis=1)
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # a blow-up stops its trajectory
-        divergences = _run(loop, recorder, batch, x, n_steps, dt, t0, q_grid)
-    result = _result(model, models, ref, control, method, dt, recorder, batch, batch_shape, q_grid, v_grid,
-                     divergences, limits_text, soil_text, payload_rows)
-    result.gain_frequency = None if (kp is not default_kp and kd is not default_kd) else omega
-    return result
+    return batch, x
 
 
-def _run(loop, recorder, batch, x, n_steps, dt, t0, q_grid):
-    """The time loop; returns the divergences."""
+def _closed_loop(model, ref, options, control, batch, grid):
+    """(the right-hand side of the loop, the description of its torque limits, that of its soil)."""
+    limits_text, limits = _limits_function(model, options.torque_limits)
+    soil_text, contact = _soil_for(model, ref, options.soil)
+    factor = np.zeros(2 * grid.n_steps + 1) if contact is None else contact.factor(grid.times())
+    loop = _ClosedLoop(model, options.method, control, batch, (grid.q, grid.v, grid.a, factor), limits, contact,
+                       limits_every=options.steps_per_limits(), max_speed=options.max_speed)
+    return loop, limits_text, soil_text
+
+
+def _run(loop, recorder, batch, x, grid):
+    """The time loop from the initial states x (N, 2 nq + 1); returns the divergences."""
     divergences, nq = [], loop.nq
+    n_steps, dt, t0, q_grid = grid.n_steps, grid.dt, grid.t0, grid.q
     rows = slice(None)  # all rows running: views, no gathering
     step = 0
     while step <= n_steps and len(batch.rows):
@@ -417,41 +408,53 @@ def _run(loop, recorder, batch, x, n_steps, dt, t0, q_grid):
     return divergences
 
 
-def _result(model, models, ref, control, method, dt, recorder, batch, batch_shape, q_grid, v_grid,
-            divergences, limits_text, soil_text, payload_rows):
+def _result(model, ref, control, method, recorder, batch, grid, divergences, *, limits_text, soil_text,
+            gain_frequency) -> SimulationResult:
+    """The run's :class:`SimulationResult`: the recorded series reshaped to the batch, energies, cylinder forces."""
     steps_recorded = np.array(recorder.steps_recorded)
-    time = recorder.t0 + dt * steps_recorded
-    nq = model.nq
+    time = recorder.t0 + grid.dt * steps_recorded
+    batch_shape, nq = batch.shape, model.nq
 
     def shaped(array):  # (T, N, ...) -> B + (T, ...)
         return np.moveaxis(array, 0, 1).reshape(batch_shape + (len(time),) + array.shape[2:])
 
+    def per_joint(array):  # (N, nq) -> B + (nq,)
+        return array.reshape(batch_shape + (nq,))
+
     s = recorder.series
-    kinetic = np.full(s["work"].shape, np.nan)
-    potential = np.full(s["work"].shape, np.nan)
+    kinetic, potential = _energies(batch, s, method)
     cylinder = _cylinder_forces(model, s)
-    for k, m in enumerate(models):
+    samples = np.maximum(recorder.samples, 1)[:, None]
+    return SimulationResult(
+        model_name=model.name, joint_names=tuple(model.joint_names), method=method, controller=control.name,
+        reference=ref.name, dt=grid.dt, kp=per_joint(batch.kp), kd=per_joint(batch.kd),
+        payload=batch.payload.reshape(batch_shape), time=time,
+        q=shaped(s["q"]), v=shaped(s["v"]), a=shaped(s["a"]),
+        q_ref=grid.q[2 * steps_recorded], v_ref=grid.v[2 * steps_recorded],
+        tau=shaped(s["tau"]), tau_command=shaped(s["tau_command"]), force=shaped(s["force"]),
+        error_max=per_joint(recorder.error_max), error_rms=per_joint(np.sqrt(recorder.error_sq / samples)),
+        tau_peak=per_joint(recorder.tau_peak),
+        kinetic=shaped(kinetic), potential=shaped(potential), actuator_work=shaped(s["work"]),
+        steps=recorder.steps.reshape(batch_shape),
+        saturations=sorted((e for e in recorder.events if e is not None),
+                           key=lambda e: (e.start, e.trajectory, e.joint)),
+        divergences=divergences, torque_limits=limits_text, soil=soil_text,
+        cylinder_forces=None if cylinder is None else shaped(cylinder), gain_frequency=gain_frequency)
+
+
+def _energies(batch, series, method):
+    """(kinetic, potential) energies (T, N), J, at the recorded samples of each row, by its model; NaN after
+    a trajectory stops."""
+    kinetic = np.full(series["work"].shape, np.nan)
+    potential = np.full(series["work"].shape, np.nan)
+    for k, m in enumerate(batch.models):
         rows = np.flatnonzero(batch.model_index == k)
-        q, v = s["q"][:, rows], s["v"][:, rows]
+        q, v = series["q"][:, rows], series["v"][:, rows]
         done = np.isfinite(q).all(axis=-1)
         kinetic[:, rows] = np.where(done, kinetic_energy(m, np.where(done[..., None], q, 0.0),
                                                          np.where(done[..., None], v, 0.0), method), np.nan)
         potential[:, rows] = np.where(done, potential_energy(m.chain, np.where(done[..., None], q, 0.0)), np.nan)
-    samples = np.maximum(recorder.samples, 1)[:, None]
-    return SimulationResult(
-        model.name, tuple(model.joint_names), method, control.name, ref.name, dt,
-        batch.kp.reshape(batch_shape + (nq,)), batch.kd.reshape(batch_shape + (nq,)),
-        payload_rows.reshape(batch_shape), time,
-        shaped(s["q"]), shaped(s["v"]), shaped(s["a"]), q_grid[2 * steps_recorded], v_grid[2 * steps_recorded],
-        shaped(s["tau"]), shaped(s["tau_command"]), shaped(s["force"]),
-        recorder.error_max.reshape(batch_shape + (nq,)),
-        np.sqrt(recorder.error_sq / samples).reshape(batch_shape + (nq,)),
-        recorder.tau_peak.reshape(batch_shape + (nq,)),
-        shaped(kinetic), shaped(potential), shaped(s["work"]),
-        recorder.steps.reshape(batch_shape),
-        sorted((e for e in recorder.events if e is not None), key=lambda e: (e.start, e.trajectory, e.joint)),
-        divergences,
-        limits_text, soil_text, None if cylinder is None else shaped(cylinder))
+    return kinetic, potential
 
 
 def _cylinder_forces(model, series):
@@ -464,8 +467,6 @@ def _cylinder_forces(model, series):
     """
     if getattr(model, "actuators", None) is None:
         return None
-    from backhoe.actuation.api import cylinder_moment_arms, linkage
-    from backhoe.actuation.virtual_work import forces_from_torques
     q, tau = series["q"], series["tau"]
     done = np.isfinite(q).all(axis=-1)  # (T, N): samples before any stop
     out = np.full(q.shape[:2] + (3,), np.nan)
