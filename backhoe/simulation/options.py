@@ -22,6 +22,7 @@ import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -125,12 +126,15 @@ class SimulationOptions:
         """These options checked against ``model``: gains and initial states of shape (..., nq) and finite
         (a number of gains spread to every joint), torque bounds of shape (2, nq) with lower <= upper."""
         nq = model.nq
-        per_gain = "one gain per joint (or one number for all)"
-        changes = {name: api.as_state(np.full(nq, float(value)) if value.ndim == 0 else value, name, nq,
-                                      per=per_gain)
-                   for name, value in (("kp", self.kp), ("kd", self.kd)) if value is not None}
-        changes.update({name: api.as_state(value, name, nq)
-                        for name, value in (("q0", self.q0), ("v0", self.v0)) if value is not None})
+        changes: dict[str, Any] = {}
+        for name in ("kp", "kd"):
+            gains = getattr(self, name)  # None or a float64 array (__post_init__)
+            if gains is not None:
+                spread = np.full(nq, float(gains)) if np.ndim(gains) == 0 else gains
+                changes[name] = api.as_state(spread, name, nq, per="one gain per joint (or one number for all)")
+        for name in ("q0", "v0"):
+            if getattr(self, name) is not None:
+                changes[name] = api.as_state(getattr(self, name), name, nq)
         if isinstance(self.torque_limits, np.ndarray):
             _check_bounds(self.torque_limits, nq)
         return dataclasses.replace(self, **changes) if changes else self
