@@ -5,7 +5,7 @@
 >>> tau = backhoe.inverse_dynamics(bh, q, v, a, method="newton_euler", tip_force=F)
 """
 
-from backhoe.actuation.api import (
+from backhoe.actuation.cylinders import (
     ActuatorState,
     CylinderState,
     actuator_state,

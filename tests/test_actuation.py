@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import backhoe
-from backhoe.actuation import kinematics
-from backhoe.actuation.api import linkage
+from backhoe.actuation.cylinders import linkage
 from backhoe.actuation.tool_forces import tool_forces_of
+from backhoe.model import linkage as kinematics  # the linkage's pose kinematics
 from backhoe.model import presets
 from backhoe.sampling import random_states
 

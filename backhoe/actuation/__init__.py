@@ -1,15 +1,15 @@
 """Hydraulic actuation: cylinders, the bucket four-bar, forces two ways, pressures, pin loads, ISO 6015 tool forces.
 
-Modules: :mod:`~backhoe.actuation.layout` (declarations, parsing, validation),
-:mod:`~backhoe.actuation.kinematics` (lengths, moment arms, four-bar, inverse),
+Modules: :mod:`~backhoe.model.actuators` (declarations, parsing, validation),
+:mod:`~backhoe.model.linkage` (lengths, moment arms, four-bar, inverse),
 :mod:`~backhoe.actuation.virtual_work` and :mod:`~backhoe.actuation.force_balance`
 (the two independent force formulations; :mod:`~backhoe.actuation.body_motion`
 gives the balance its inertial wrenches), :mod:`~backhoe.actuation.hydraulics`
 (pressures, flows, power), :mod:`~backhoe.actuation.tool_forces` (ISO 6015),
-:mod:`~backhoe.actuation.api` (the public functions).
+:mod:`~backhoe.actuation.cylinders` (the public functions).
 """
 
-from backhoe.actuation.api import (
+from backhoe.actuation.cylinders import (
     ActuatorState,
     CylinderState,
     actuator_state,

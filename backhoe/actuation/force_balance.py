@@ -31,10 +31,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from backhoe.actuation import kinematics
 from backhoe.actuation.body_motion import body_motion
 from backhoe.exceptions import ActuatorPoseError
 from backhoe.geometry import cos_sin, turn_planar
+from backhoe.model import linkage as kinematics  # the linkage's pose kinematics
 
 # Pin name -> (the point, the body whose load it is); letters as in the design notes.
 PIN_NAMES = ("boom_joint_B", "arm_joint_A", "bucket_joint_L", "boom_cylinder_base_C", "boom_cylinder_rod_D",

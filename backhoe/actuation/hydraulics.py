@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from backhoe.actuation.layout import Cylinder
+from backhoe.model.actuators import Cylinder
 
 
 def pressures(cylinder: Cylinder, force) -> tuple | None:

@@ -3,7 +3,7 @@
 The first formulation (docs/DESIGN.md, "Actuation conventions").  Each cylinder
 moves one joint only (the bucket's through the massless four-bar), so the
 joint torques of boom, arm and bucket from any inverse-dynamics method, with
-the moment arms of :mod:`backhoe.actuation.kinematics`, give the forces.  The
+the moment arms of :mod:`backhoe.model.linkage`, give the forces.  The
 swing torque is not carried by a cylinder.
 """
 

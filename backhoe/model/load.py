@@ -83,7 +83,7 @@ class Model:
 
     @property
     def actuators(self):
-        """The cylinders and bucket four-bar (backhoe.actuation.layout.Actuators), None when none are declared."""
+        """The cylinders and bucket four-bar (backhoe.model.actuators.Actuators), None when none are declared."""
         return None if self.params is None else self.params.actuators
 
     @cached_property

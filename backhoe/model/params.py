@@ -38,6 +38,7 @@ import numpy as np
 
 from backhoe.exceptions import ParameterError, ParameterFileError
 from backhoe.geometry import parallel_axis
+from backhoe.model import actuators, linkage
 from backhoe.validation import json_number, json_object
 
 LINK_NAMES = ("swing", "boom", "arm", "bucket")  # also the names of the joints that turn them
@@ -102,7 +103,7 @@ class ParameterSet:
     gravity: float
     boom_foot: tuple
     links: Mapping[str, LinkParams]
-    actuators: object = None  # backhoe.actuation.layout.Actuators, or None
+    actuators: object = None  # backhoe.model.actuators.Actuators, or None
 
     def __post_init__(self):  # a read-only view of its own copy: the caller's dict may change, this may not
         object.__setattr__(self, "links", MappingProxyType(dict(self.links)))
@@ -222,7 +223,7 @@ def _parse_link(value, field: str, name: str) -> LinkParams:
 
 
 TOP_KEYS = ("format", "name", "description", "reading", "gravity", "boom_foot", "links")
-OPTIONAL_TOP_KEYS = ("actuators",)  # cylinders and the bucket four-bar: backhoe.actuation.layout
+OPTIONAL_TOP_KEYS = ("actuators",)  # cylinders and the bucket four-bar: backhoe.model.actuators
 
 
 def from_dict(data) -> ParameterSet:
@@ -251,8 +252,7 @@ def from_dict(data) -> ParameterSet:
         links={n: _parse_link(links[n], f"links.{n}", n) for n in LINK_NAMES})
     if data.get("actuators") is None:
         return params
-    from backhoe.actuation import layout
-    return layout.attach(params, layout.from_dict(data["actuators"]))
+    return linkage.attach(params, actuators.from_dict(data["actuators"]))
 
 
 def to_dict(params: ParameterSet) -> dict:
@@ -272,9 +272,8 @@ def to_dict(params: ParameterSet) -> dict:
             **({} if params.actuators is None else {"actuators": _actuators_dict(params.actuators)})}
 
 
-def _actuators_dict(actuators) -> dict:
-    from backhoe.actuation import layout
-    return layout.to_dict(actuators)
+def _actuators_dict(declared) -> dict:
+    return actuators.to_dict(declared)
 
 
 def dumps(params: ParameterSet) -> str:

@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from backhoe.actuation import api as actuation
+from backhoe.actuation import cylinders as actuation
 from backhoe.actuation.force_balance import PIN_DOC, PIN_NAMES
-from backhoe.actuation.layout import CYLINDER_NAMES
 from backhoe.actuation.tool_forces import tool_forces
 from backhoe.fileio import OutputFile
+from backhoe.model.actuators import CYLINDER_NAMES
 from backhoe.reports.plot_toolforces import toolforces_figure_png
 from backhoe.reports.report import Report, table
 from backhoe.soil import PAPER_LOAD

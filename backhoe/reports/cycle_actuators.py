@@ -19,11 +19,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from backhoe.actuation import hydraulics
-from backhoe.actuation.api import linkage, pressure_findings, stroke_findings
-from backhoe.actuation.kinematics import lengths_and_moment_arms
-from backhoe.actuation.layout import CYLINDER_NAMES
+from backhoe.actuation.cylinders import linkage, pressure_findings, stroke_findings
 from backhoe.actuation.virtual_work import forces_from_torques
 from backhoe.exceptions import ActuatorPoseError
+from backhoe.model.actuators import CYLINDER_NAMES
+from backhoe.model.linkage import lengths_and_moment_arms
 
 
 @dataclass

@@ -48,7 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from backhoe import api
-from backhoe.actuation.api import cylinder_moment_arms, linkage, torque_limits_of_valid
+from backhoe.actuation.cylinders import cylinder_moment_arms, linkage, torque_limits_of_valid
 from backhoe.actuation.virtual_work import forces_from_torques
 from backhoe.exceptions import BackhoeError, StateError
 from backhoe.simulation import controllers

@@ -36,8 +36,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 
-import numpy as np
-
 from backhoe.exceptions import ParameterError
 from backhoe.validation import json_number, json_object
 
@@ -49,8 +47,6 @@ _CYLINDER_KEYS = ("base_pin", "rod_pin", "bore", "rod_diameter", "retracted_leng
 _OPTIONAL_CYLINDER_KEYS = ("back_pressure",)
 _FOUR_BAR_KEYS = ("J", "K", "length_JH", "length_HK", "assembly")
 _TOP_KEYS = ("cylinders", "four_bar")
-MIN_PIN_DISTANCE = 1e-6  # m: pins closer than this coincide
-_RANGE_SAMPLES = 2001  # joint angles sampled when checking a layout against a joint range
 STROKE_TOLERANCE = 1e-4  # m: 0.1 mm, a stroke end given to the mm and a limit to 0.1 mrad still agree
 
 
@@ -204,88 +200,3 @@ def to_dict(actuators: Actuators | None):
     return {"cylinders": {n: cylinder(actuators.cylinders[n]) for n in CYLINDER_NAMES},
             "four_bar": {"J": list(fb.J), "K": list(fb.K), "length_JH": fb.length_JH,
                          "length_HK": fb.length_HK, "assembly": fb.assembly}}
-
-
-# --------------------------------------------------------------------------
-# Validation against the links
-
-
-def _distinct(p, q, field: str, what: str):
-    if math.dist(p, q) < MIN_PIN_DISTANCE:
-        raise ParameterError(field, list(p), f"a pin apart from {what} at {list(q)} (they coincide)")
-
-
-def check_against_links(actuators: Actuators, geometry, limits: Mapping, field: str = "actuators"):
-    """Check a layout against the links: pins, four-bar closure, strokes over the joint limits.
-
-    Parameters
-    ----------
-    actuators : Actuators
-    geometry : LinkageGeometry
-        Joint positions of the links (see :mod:`backhoe.actuation.kinematics`).
-    limits : mapping joint name -> (lower, upper), rad
-
-    Raises
-    ------
-    ParameterError
-        For pins that coincide, a four-bar that cannot close somewhere in the
-        bucket's joint range, a cylinder that passes a dead point (its moment
-        arm changes sign) within its joint's range, or a stroke that does not
-        cover the length the cylinder needs over that range.
-    """
-    from backhoe.actuation import kinematics  # kinematics imports this module
-
-    cyl, fb = actuators.cylinders, actuators.four_bar
-    _distinct(cyl["boom"].base_pin, geometry.boom_pivot, f"{field}.cylinders.boom.base_pin", "the boom joint")
-    _distinct(cyl["boom"].rod_pin, (0.0, 0.0), f"{field}.cylinders.boom.rod_pin", "the boom joint")
-    _distinct(cyl["arm"].base_pin, geometry.arm_pivot, f"{field}.cylinders.arm.base_pin", "the arm joint")
-    _distinct(cyl["arm"].rod_pin, (0.0, 0.0), f"{field}.cylinders.arm.rod_pin", "the arm joint")
-    _distinct(fb.J, geometry.bucket_pivot, f"{field}.four_bar.J", "the bucket joint")
-    _distinct(fb.K, (0.0, 0.0), f"{field}.four_bar.K", "the bucket joint")
-    _distinct(cyl["bucket"].base_pin, fb.J, f"{field}.cylinders.bucket.base_pin", "the four-bar's J")
-    for name in CYLINDER_NAMES:
-        lower, upper = limits[JOINT_OF_CYLINDER[name]]
-        angles = np.linspace(lower, upper, _RANGE_SAMPLES)
-        if name == "bucket":
-            closes = kinematics.four_bar_closes(geometry, fb, angles)
-            if not np.any(closes):
-                raise ParameterError(f"{field}.four_bar", to_dict(actuators)["four_bar"],
-                                     f"a linkage that closes somewhere in the bucket range "
-                                     f"{lower:.4g}..{upper:.4g} rad (it closes nowhere)")
-            if not np.all(closes):
-                bad = angles[~closes]
-                raise ParameterError(f"{field}.four_bar", to_dict(actuators)["four_bar"],
-                                     f"a linkage that closes over the bucket range {lower:.4g}..{upper:.4g} rad "
-                                     f"(it cannot close at bucket angles {bad.min():.4g}..{bad.max():.4g} rad)")
-        lengths, arms = kinematics.length_and_arm(geometry, actuators, name, angles)
-        flips = np.flatnonzero(np.sign(arms[1:]) != np.sign(arms[:-1]))
-        if flips.size:
-            raise ParameterError(
-                f"{field}.cylinders.{name}", to_dict(actuators)["cylinders"][name],
-                f"a cylinder whose moment arm keeps its sign over the {JOINT_OF_CYLINDER[name]} joint limits "
-                f"{lower:.4g}..{upper:.4g} rad (it passes a dead point near {angles[flips[0]]:.4g} rad)")
-        low, high = float(lengths.min()), float(lengths.max())
-        c = cyl[name]
-        if low < c.retracted_length - STROKE_TOLERANCE or high > c.extended_length + STROKE_TOLERANCE:
-            raise ParameterError(
-                f"{field}.cylinders.{name}", [c.retracted_length, c.extended_length],
-                f"a stroke covering {low:.6g}..{high:.6g} m, the lengths over the {JOINT_OF_CYLINDER[name]} "
-                f"joint limits {lower:.4g}..{upper:.4g} rad (retracted_length..extended_length contradicts them)")
-
-
-def attach(params, actuators: Actuators, field: str = "actuators"):
-    """The parameter set with its actuators, after checking them against its links.
-
-    ``params`` is a :class:`~backhoe.model.params.ParameterSet`; the link
-    lengths, the boom foot and the joint limits come from it.
-    """
-    from dataclasses import replace
-
-    from backhoe.actuation.kinematics import LinkageGeometry
-
-    links = params.links
-    geometry = LinkageGeometry(tuple(params.boom_foot), (links["boom"].length, 0.0),
-                               (links["arm"].length, 0.0), (links["bucket"].length, 0.0))
-    limits = {n: (links[n].limits.lower, links[n].limits.upper) for n in CYLINDER_NAMES}
-    check_against_links(actuators, geometry, limits, field)
-    return replace(params, actuators=actuators)

@@ -26,15 +26,26 @@ Batched: angles of any shape ``(...)``; results ``(...)`` per cylinder or
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from backhoe.actuation.layout import CYLINDER_NAMES, Actuators, FourBar
-from backhoe.exceptions import ActuatorPoseError
+from backhoe.exceptions import ActuatorPoseError, ParameterError
 from backhoe.geometry import cos_sin, rotate_planar, turn_planar, wrap_angle
+from backhoe.model.actuators import (
+    CYLINDER_NAMES,
+    JOINT_OF_CYLINDER,
+    STROKE_TOLERANCE,
+    Actuators,
+    FourBar,
+    to_dict,
+)
 from backhoe.validation import sample_label, sample_name
 
+MIN_PIN_DISTANCE = 1e-6  # m: pins closer than this coincide
+RANGE_SAMPLES = 2001  # joint angles sampled when checking a layout against a joint range
 CLOSE_TOLERANCE = 1e-12  # relative: a four-bar at exactly its dead point still closes
 _CHUNK = 4096  # states per piece in the batched functions
 
@@ -303,3 +314,82 @@ def joint_angles_from_lengths(geometry, actuators: Actuators, lengths, reference
                                           f"{value:.6g} m{where}",
                                     "a length the linkage can reach")
     return np.stack(out, axis=-1)
+
+
+# --------------------------------------------------------------------------
+# The declaration checked against the links, over each joint's range
+
+
+def _distinct(p, q, field: str, what: str):
+    if math.dist(p, q) < MIN_PIN_DISTANCE:
+        raise ParameterError(field, list(p), f"a pin apart from {what} at {list(q)} (they coincide)")
+
+
+def check_against_links(actuators: Actuators, geometry, limits: Mapping, field: str = "actuators"):
+    """Check a layout against the links: pins, four-bar closure, strokes over the joint limits.
+
+    Parameters
+    ----------
+    actuators : Actuators
+    geometry : LinkageGeometry
+        Joint positions of the links (:class:`LinkageGeometry`).
+    limits : mapping joint name -> (lower, upper), rad
+
+    Raises
+    ------
+    ParameterError
+        For pins that coincide, a four-bar that cannot close somewhere in the
+        bucket's joint range, a cylinder that passes a dead point (its moment
+        arm changes sign) within its joint's range, or a stroke that does not
+        cover the length the cylinder needs over that range.
+    """
+    cyl, fb = actuators.cylinders, actuators.four_bar
+    _distinct(cyl["boom"].base_pin, geometry.boom_pivot, f"{field}.cylinders.boom.base_pin", "the boom joint")
+    _distinct(cyl["boom"].rod_pin, (0.0, 0.0), f"{field}.cylinders.boom.rod_pin", "the boom joint")
+    _distinct(cyl["arm"].base_pin, geometry.arm_pivot, f"{field}.cylinders.arm.base_pin", "the arm joint")
+    _distinct(cyl["arm"].rod_pin, (0.0, 0.0), f"{field}.cylinders.arm.rod_pin", "the arm joint")
+    _distinct(fb.J, geometry.bucket_pivot, f"{field}.four_bar.J", "the bucket joint")
+    _distinct(fb.K, (0.0, 0.0), f"{field}.four_bar.K", "the bucket joint")
+    _distinct(cyl["bucket"].base_pin, fb.J, f"{field}.cylinders.bucket.base_pin", "the four-bar's J")
+    for name in CYLINDER_NAMES:
+        lower, upper = limits[JOINT_OF_CYLINDER[name]]
+        angles = np.linspace(lower, upper, RANGE_SAMPLES)
+        if name == "bucket":
+            closes = four_bar_closes(geometry, fb, angles)
+            if not np.any(closes):
+                raise ParameterError(f"{field}.four_bar", to_dict(actuators)["four_bar"],
+                                     f"a linkage that closes somewhere in the bucket range "
+                                     f"{lower:.4g}..{upper:.4g} rad (it closes nowhere)")
+            if not np.all(closes):
+                bad = angles[~closes]
+                raise ParameterError(f"{field}.four_bar", to_dict(actuators)["four_bar"],
+                                     f"a linkage that closes over the bucket range {lower:.4g}..{upper:.4g} rad "
+                                     f"(it cannot close at bucket angles {bad.min():.4g}..{bad.max():.4g} rad)")
+        lengths, arms = length_and_arm(geometry, actuators, name, angles)
+        flips = np.flatnonzero(np.sign(arms[1:]) != np.sign(arms[:-1]))
+        if flips.size:
+            raise ParameterError(
+                f"{field}.cylinders.{name}", to_dict(actuators)["cylinders"][name],
+                f"a cylinder whose moment arm keeps its sign over the {JOINT_OF_CYLINDER[name]} joint limits "
+                f"{lower:.4g}..{upper:.4g} rad (it passes a dead point near {angles[flips[0]]:.4g} rad)")
+        low, high = float(lengths.min()), float(lengths.max())
+        c = cyl[name]
+        if low < c.retracted_length - STROKE_TOLERANCE or high > c.extended_length + STROKE_TOLERANCE:
+            raise ParameterError(
+                f"{field}.cylinders.{name}", [c.retracted_length, c.extended_length],
+                f"a stroke covering {low:.6g}..{high:.6g} m, the lengths over the {JOINT_OF_CYLINDER[name]} "
+                f"joint limits {lower:.4g}..{upper:.4g} rad (retracted_length..extended_length contradicts them)")
+
+
+def attach(params, actuators: Actuators, field: str = "actuators"):
+    """The parameter set with its actuators, after checking them against its links.
+
+    ``params`` is a :class:`~backhoe.model.params.ParameterSet`; the link
+    lengths, the boom foot and the joint limits come from it.
+    """
+    links = params.links
+    geometry = LinkageGeometry(tuple(params.boom_foot), (links["boom"].length, 0.0),
+                               (links["arm"].length, 0.0), (links["bucket"].length, 0.0))
+    limits = {n: (links[n].limits.lower, links[n].limits.upper) for n in CYLINDER_NAMES}
+    check_against_links(actuators, geometry, limits, field)
+    return replace(params, actuators=actuators)

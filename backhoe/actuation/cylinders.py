@@ -13,12 +13,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from backhoe import api
-from backhoe.actuation import hydraulics, kinematics
+from backhoe.actuation import hydraulics
 from backhoe.actuation.force_balance import force_balance
-from backhoe.actuation.layout import CYLINDER_NAMES, STROKE_TOLERANCE
 from backhoe.actuation.virtual_work import check_dead_points, forces_from_torques
 from backhoe.exceptions import NoActuatorsError, UnknownNameError
 from backhoe.metrics import max_relative_difference
+from backhoe.model import linkage as kinematics  # the linkage's pose kinematics
+from backhoe.model.actuators import CYLINDER_NAMES, STROKE_TOLERANCE
 from backhoe.validation import as_state, as_tip_force, broadcast_states, sample_label
 
 FORCE_BALANCE = "force_balance"
