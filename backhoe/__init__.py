@@ -5,6 +5,7 @@
 >>> tau = backhoe.inverse_dynamics(bh, q, v, a, method="newton_euler", tip_force=F)
 """
 
+from backhoe._version import __version__ as __version__
 from backhoe.actuation.cylinders import (
     ActuatorState,
     CylinderState,
@@ -52,4 +53,3 @@ __all__ = [
     "SoilLoad", "PAPER_LOAD", "KOIVO_ETA", "soil_force_at", "PAPER_Q", "PAPER_V", "PAPER_A", "PUBLISHED_TAU",
     "ResultError", "ReferenceFileError",
 ]
-__version__ = "0.1.0"  # the only place; pyproject.toml reads it (setuptools dynamic version)

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from backhoe import api
+from backhoe import api, dynamics
 from backhoe.actuation import hydraulics
 from backhoe.actuation.force_balance import force_balance
 from backhoe.actuation.virtual_work import check_dead_points, forces_from_torques
@@ -74,7 +74,6 @@ def cylinder_forces(model, q, v, a, tip_force=None, method: str = "newton_euler"
     if method == FORCE_BALANCE:  # the geometry check only: poses where the linkage closes and can hold
         check_dead_points(_lengths_and_arms(model, q)[1])
         return force_balance(model.chain, geometry, actuators, q, v, a, force).forces
-    from backhoe import dynamics
     if method not in dynamics.METHODS:
         raise UnknownNameError("method", method, tuple(dynamics.METHODS) + (FORCE_BALANCE,))
     tau = api.inverse_dynamics(model, q, v, a, method=method, tip_force=force)

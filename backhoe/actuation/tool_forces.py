@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from backhoe.actuation import hydraulics
+from backhoe.actuation.cylinders import linkage
 from backhoe.exceptions import BackhoeError
 from backhoe.geometry import rotate_planar
 from backhoe.model import linkage as kinematics  # the linkage's pose kinematics
@@ -94,7 +95,6 @@ def tool_forces_of(geometry, actuators, arm_range, bucket_range, samples: int = 
 
 def tool_forces(model, samples: int = DEFAULT_GRID) -> ToolForces:
     """ISO 6015 tool forces of a model over its arm and bucket joint limits."""
-    from backhoe.actuation.cylinders import linkage
     geometry, actuators = linkage(model)
     arm, bucket = (model.chain.joints[i].limits for i in geometry.joint_index[1:])
     return tool_forces_of(geometry, actuators, (arm.lower, arm.upper), (bucket.lower, bucket.upper), samples)

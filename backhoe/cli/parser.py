@@ -15,7 +15,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import NamedTuple
 
-from backhoe import __version__, soil
+from backhoe import soil
+from backhoe._version import __version__
 from backhoe.dynamics import paper
 from backhoe.model.presets import DEFAULT_PRESET, PRESETS
 

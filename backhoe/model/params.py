@@ -37,6 +37,7 @@ from types import MappingProxyType
 import numpy as np
 
 from backhoe.exceptions import ParameterError, ParameterFileError
+from backhoe.fileio import read_text
 from backhoe.geometry import parallel_axis
 from backhoe.model import actuators, linkage
 from backhoe.validation import json_number, json_object
@@ -283,7 +284,6 @@ def dumps(params: ParameterSet) -> str:
 
 def load(path) -> ParameterSet:
     """Read and validate a JSON parameter file."""
-    from backhoe.fileio import read_text
     text = read_text(path, lambda reason: ParameterFileError(str(path), reason))
     try:
         data = json.loads(text)

@@ -107,6 +107,7 @@ import numpy as np
 from backhoe.exceptions import StateError
 from backhoe.geometry import wrap_angle
 from backhoe.model.params import LINK_NAMES
+from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
 
 _ORDER = 6  # quintic: six coefficients per segment
 
@@ -470,7 +471,6 @@ def paper_cycle(joint_names=LINK_NAMES) -> Cycle:
     segments, start -> Table I's breakout state -> end, synchronised so that
     all three are at the breakout at the same instant (t = 7.54 s).
     """
-    from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V
     q_b = wrap_angle(PAPER_Q)
     v_b, a_b = np.asarray(PAPER_V, dtype=float), np.asarray(PAPER_A, dtype=float)
     t_breakout = max(PAPER_TIME_TO_BREAKOUT_S)

@@ -62,7 +62,7 @@ Checked term by term against the trace formulation by
    the second case of eq. (16) swaps Q_j and Q_k (harmless: all joints are
    revolute, every Q is the same matrix).
 7. **Eq. (14), the load vector**, is not -Jᵀ F: each joint's row keeps only
-   the moment arm of its own link (see :mod:`backhoe.paper.audit`).  It is
+   the moment arm of its own link (see :mod:`backhoe.reports.audit_data`).  It is
    kept as printed in :func:`backhoe.paper.eq14.paper_load_vector`, not used
    by method ``paper``.
 8. **Table I**: λ = θ234 - 3π - ρ evaluates to 54.65° from the tabulated

@@ -2,7 +2,7 @@
 
 Each function applies the one transcription of the print
 (:mod:`backhoe.paper.closed_form`) to numpy arrays; the audit
-(:mod:`backhoe.paper.audit`), :mod:`backhoe.paper.eq14` and the tests call
+(:mod:`backhoe.reports.audit_data`), :mod:`backhoe.paper.eq14` and the tests call
 them, and :mod:`backhoe.paper.coefficients` reads the coefficients of method
 ``paper`` off the same expressions.
 """

@@ -1,14 +1,14 @@
 """The ``backhoe audit`` report: the reproduction report on Patel & Prajapati (2014) laid out.
 
 The computations, and what each section holds, are in
-:mod:`backhoe.paper.audit` (:func:`~backhoe.paper.audit.audit_data`); this
+:mod:`backhoe.reports.audit_data` (:func:`~backhoe.reports.audit_data.audit_data`); this
 module turns them into the table text, the CSV rows and the
 :class:`~backhoe.reports.report.Report`.
 """
 
 from __future__ import annotations
 
-from backhoe.paper.audit import COMMAND, JOINTS, PUBLISHED, TERMS, TOTALS, audit_data
+from backhoe.reports.audit_data import COMMAND, JOINTS, PUBLISHED, TERMS, TOTALS, audit_data
 from backhoe.reports.report import Report, table
 
 

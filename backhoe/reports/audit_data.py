@@ -35,13 +35,15 @@ import math
 import numpy as np
 
 from backhoe import api
+from backhoe.metrics import pairwise
 from backhoe.model.consistency import chain_findings
 from backhoe.model.load import load_model
 from backhoe.paper.eq14 import printed_terms
 from backhoe.paper.parameters import paper_parameters
 from backhoe.paper.printed import tip_jacobian
 from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V, PUBLISHED_TAU
-from backhoe.soil import PAPER_LOAD
+from backhoe.sampling import random_states
+from backhoe.soil import PAPER_LOAD, soil_force_at
 
 READINGS = ("patel2014", "patel2014-literal")
 PUBLISHED = ("lagrange_euler", "koivo_newton_euler")
@@ -205,7 +207,6 @@ def load_vector_section(terms: dict, lengths) -> dict:
 
 
 def _paper_force() -> np.ndarray:
-    from backhoe.soil import soil_force_at
     model = load_model(READINGS[0])
     return soil_force_at(model.chain, _state()[0], PAPER_LOAD)
 
@@ -232,8 +233,6 @@ def le_vs_ne_section() -> dict:
 
 def paper_vs_pinocchio_section(samples: int = 100, seed: int = 0) -> dict:
     """Max relative difference of ``paper`` and ``pinocchio`` at seeded random states (physical preset)."""
-    from backhoe.metrics import pairwise
-    from backhoe.sampling import random_states
     model = load_model(READINGS[0])
     q, v, a, forces = random_states(model, samples, seed, swing_at_rest=True)
     out = {"samples": samples, "seed": seed, "model": model.name}
