@@ -200,3 +200,46 @@ def test_a_changed_mass_is_seen_by_every_method():
     for m in backhoe.METHODS:
         np.testing.assert_allclose(new[m][1:], new["pinocchio"][1:], rtol=1e-10)
     assert abs(new["pinocchio"][1] - old[1]) > 100.0  # 20 kg at metres from the boom joint: hundreds of N·m
+
+
+# --------------------------------------------------------------------------
+# One cache of derived data per chain and per model
+
+
+def test_derived_data_is_built_once_per_chain_and_afresh_for_a_changed_chain():
+    chain = backhoe.load_model("patel2014").chain
+    calls = []
+
+    def build(owner, scale):
+        calls.append((owner, scale))
+        return scale * owner.gravity
+
+    first = chain.derived(build, 2.0)
+    assert chain.derived(build, 2.0) is first and len(calls) == 1  # kept with the chain
+    chain.derived(build, 3.0)
+    assert len(calls) == 2                                            # other arguments: another value
+    changed = dataclasses.replace(chain, gravity=np.array([0.0, 0.0, -1.0]))
+    np.testing.assert_array_equal(changed.derived(build, 2.0), [0.0, 0.0, -2.0])  # nothing stale carried over
+    assert calls[-1][0] is changed
+
+
+def test_every_backend_derives_its_constants_through_the_chain_cache():
+    """Each method's constants live in the chain's (or model's) one cache, not in module-level caches."""
+    model = backhoe.load_model("patel2014")
+    q = np.zeros(model.nq)
+    for method in backhoe.METHODS:
+        backhoe.inverse_dynamics(model, q, q, q, method=method)
+    cached = [build for build, _ in model.chain._derived._values] + [build for build, _ in model._derived._values]
+    names = {getattr(b, "__module__", "") + "." + getattr(b, "__qualname__", "") for b in cached}
+    for module in ("lagrange_euler", "newton_euler", "paper", "pinocchio_"):
+        assert any(f"backhoe.dynamics.{module}." in n or f"backhoe.paper.coefficients." in n for n in names), \
+            (module, names)
+
+
+def test_a_failed_evaluator_is_not_cached():
+    """A method that cannot evaluate a model raises every time (the refusal is not kept as a value)."""
+    from conftest import erd_urdf
+    model = backhoe.load_model(urdf=erd_urdf("ur5"))
+    for _ in range(2):
+        with pytest.raises(backhoe.BackhoeError, match="cannot evaluate"):
+            backhoe.inverse_dynamics(model, np.zeros(6), np.zeros(6), np.zeros(6), method="paper")
