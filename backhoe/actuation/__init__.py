@@ -1,7 +1,8 @@
 """Hydraulic actuation: cylinders, the bucket four-bar, forces two ways, pressures, pin loads, ISO 6015 tool forces.
 
-Modules: :mod:`~backhoe.model.actuators` (declarations, parsing, validation),
-:mod:`~backhoe.model.linkage` (lengths, moment arms, four-bar, inverse),
+What is computed from the model's declaration (:mod:`~backhoe.model.actuators`:
+the cylinders and the four-bar; :mod:`~backhoe.model.linkage`: lengths, moment
+arms, the four-bar's pose, the inverse, and the declaration's checks).  Modules:
 :mod:`~backhoe.actuation.virtual_work` and :mod:`~backhoe.actuation.force_balance`
 (the two independent force formulations; :mod:`~backhoe.actuation.body_motion`
 gives the balance its inertial wrenches), :mod:`~backhoe.actuation.hydraulics`

@@ -1,4 +1,11 @@
-"""Cylinder kinematics, exact from the geometry: lengths, moment arms, the bucket four-bar, and the inverse.
+"""The linkage's pose kinematics, exact from the geometry: lengths, moment arms, the bucket four-bar, the inverse.
+
+Part of the model, beside the declaration (:mod:`backhoe.model.actuators`):
+checking a declaration against its links (:func:`check_against_links`: does
+the four-bar close over the bucket's range, does a cylinder pass a dead
+point, does each stroke cover its joint's range) needs exactly this, and a
+model is validated when it is built.  What is computed *from* it (forces
+two ways, pressures, pin loads, tool forces) lives in :mod:`backhoe.actuation`.
 
 Planar, in the boom plane, coordinates ``(x, z)``.  A point ``p`` of a link
 at joint angle ``theta`` is ``pivot + R(theta) p`` in the parent link's
