@@ -232,7 +232,7 @@ def test_every_backend_derives_its_constants_through_the_chain_cache():
     cached = [build for build, _ in model.chain._derived._values] + [build for build, _ in model._derived._values]
     names = {getattr(b, "__module__", "") + "." + getattr(b, "__qualname__", "") for b in cached}
     for module in ("lagrange_euler", "newton_euler", "paper", "pinocchio_"):
-        assert any(f"backhoe.dynamics.{module}." in n or f"backhoe.paper.coefficients." in n for n in names), \
+        assert any(f"backhoe.dynamics.{module}." in n or "backhoe.paper.coefficients." in n for n in names), \
             (module, names)
 
 

@@ -23,10 +23,11 @@ cylinders (an electric one with ball screws) gives ``bore``,
 and pressures only where a bore is given.
 
 Every other field is required and unknown fields are errors, like the rest of
-the parameter file.  The declaration is checked against the links it moves (coinciding pins, a four-bar that cannot close, strokes that
-contradict the joint limits): :func:`backhoe.model.linkage.check_against_links`,
-called by the parameter-set parser, since it needs the link lengths, the
-limits and the linkage's kinematics.
+the parameter file.  The declaration is checked against the links it moves
+(coinciding pins, a four-bar that cannot close, strokes that contradict the
+joint limits) by :func:`backhoe.model.linkage.check_against_links`, called by
+the parameter-set parser: it needs the link lengths, the limits and the
+linkage's kinematics.
 """
 
 from __future__ import annotations
