@@ -231,9 +231,10 @@ def test_every_backend_derives_its_constants_through_the_chain_cache():
         backhoe.inverse_dynamics(model, q, q, q, method=method)
     cached = [build for build, _ in model.chain._derived._values] + [build for build, _ in model._derived._values]
     names = {getattr(b, "__module__", "") + "." + getattr(b, "__qualname__", "") for b in cached}
-    for module in ("lagrange_euler", "newton_euler", "paper", "pinocchio_"):
-        assert any(f"backhoe.dynamics.{module}." in n or "backhoe.paper.coefficients." in n for n in names), \
-            (module, names)
+    expected = {"lagrange_euler": "backhoe.dynamics.lagrange_euler.", "newton_euler": "backhoe.dynamics.newton_euler.",
+                "paper": "backhoe.paper.coefficients.Coefficients", "pinocchio": "backhoe.dynamics.pinocchio_."}
+    for method, prefix in expected.items():
+        assert any(n.startswith(prefix) for n in names), (method, sorted(names))
 
 
 def test_a_failed_evaluator_is_not_cached():
