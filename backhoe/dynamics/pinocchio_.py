@@ -56,6 +56,8 @@ class PinModel:
         self.has_unbounded = any(self.is_unbounded)
         # the tip frame's origin in its joint's frame, as a translation-only placement
         self.tip_in_joint = pin.SE3(np.eye(3), model.frames[self.tip_id].placement.translation.copy())
+        self.upper = np.triu(np.ones((model.nv, model.nv), dtype=bool))  # where crba writes M
+        self.upper.setflags(write=False)
         self.weightless = pin.Model(model)  # the same model without gravity: h by RNEA at a = 0
         self.weightless.gravity.linear = np.zeros(3)
         self.workspaces = WorkspacePool(lambda _: _Workspace(self))
@@ -148,11 +150,9 @@ def _per_state(step, model, q, v, third, tip_force):
     return out.reshape(q.shape)
 
 
-def _symmetric(upper: np.ndarray) -> np.ndarray:
-    """M from the upper triangle that CRBA fills (the C++; Python's 4.1 fills both), (N, n, n), in place."""
-    below = np.tril_indices(upper.shape[-1], -1)
-    upper[:, below[0], below[1]] = upper[:, below[1], below[0]]
-    return upper
+def _symmetric(pm: PinModel, upper: np.ndarray) -> np.ndarray:
+    """M from the upper triangle that CRBA fills (the C++; Python's 4.1 fills both), (N, n, n)."""
+    return np.where(pm.upper, upper, upper.swapaxes(-1, -2))
 
 
 def _for_each_config(model, q, function):
@@ -173,8 +173,17 @@ def inverse_dynamics(model, q, v, a, tip_force=None):
 
 def mass_matrix(model, q):
     """M(q) by CRBA, symmetrised (the C++ fills the upper triangle), shape (B..., nq, nq)."""
-    upper = _for_each_config(model, q, lambda pm, work, config: pin.crba(pm.model, work.data, config))
-    return _symmetric(upper.reshape((-1,) + q.shape[-1:] * 2)).reshape(q.shape + q.shape[-1:])
+    pm = state_of(model)
+    configs = pm.configs(_as_rows(q))
+    upper = np.empty((configs.shape[0],) + q.shape[-1:] * 2)
+    work = pm.workspaces.take(None)
+    try:
+        mdl, data, crba = pm.model, work.data, pin.crba
+        for k, config in enumerate(configs):
+            upper[k] = crba(mdl, data, config)
+    finally:
+        pm.workspaces.give(None, work)
+    return _symmetric(pm, upper).reshape(q.shape + q.shape[-1:])
 
 
 def gravity(model, q):
@@ -234,7 +243,7 @@ def _mass_and_tip_jacobian(pm: PinModel, work: _Workspace, configs, nv: int):
         pin.computeJointJacobians(mdl, data, config)  # the kinematics the Jacobian is read from
         jacobian[k] = pin.getFrameJacobian(mdl, data, tip, frame)
         mass[k] = pin.crba(mdl, data, config)
-    return _symmetric(mass), jacobian
+    return _symmetric(pm, mass), jacobian
 
 
 def all_quantities(model, q, v, a, tip_force) -> dict:
