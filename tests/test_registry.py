@@ -1,14 +1,15 @@
-"""The backend registry: the explicit protocol, availability by importability, unknown names."""
+"""The backend registry: the explicit protocol, declared capabilities, availability by importability, unknown names."""
 
 from __future__ import annotations
 
+import re
 import sys
 
 import pytest
 
 import backhoe
 from backhoe import dynamics
-from backhoe.dynamics.base import Backend, PartialBackend
+from backhoe.dynamics.base import FORWARD_DYNAMICS, FUSED, PARTIAL, Backend, has_forward_dynamics, has_fused, is_partial
 
 
 @pytest.fixture
@@ -27,7 +28,43 @@ def test_every_backend_module_satisfies_the_protocol(name):
     module = dynamics.backend(name)
     assert isinstance(module, Backend)
     assert module.TAKES in ("chain", "model")
-    assert isinstance(module, PartialBackend) == (name == "paper")
+    assert is_partial(module) == (name == "paper")
+
+
+# What each backend is written to offer (docs/DESIGN.md): Pinocchio's ABA, L-E's fused pass, the paper's 3 joints.
+DECLARED = {"lagrange_euler": {FUSED}, "newton_euler": set(), "pinocchio": {FORWARD_DYNAMICS}, "paper": {PARTIAL}}
+
+
+@pytest.mark.parametrize("name", dynamics.METHODS)
+def test_every_backend_declares_its_capabilities(name):
+    module = dynamics.backend(name)
+    assert module.CAPABILITIES == DECLARED[name]
+    assert has_forward_dynamics(module) == (name == "pinocchio")
+    assert has_fused(module) == (name == "lagrange_euler")
+    assert backhoe.api.evaluator(name, backhoe.load_model()).has_own_forward_dynamics == (name == "pinocchio")
+
+
+FOUR_FUNCTIONS = "".join(f"def {f}(chain, q, v=None, a=None, tip_force=None):\n    pass\n"
+                         for f in ("inverse_dynamics", "mass_matrix", "gravity", "velocity_term"))
+
+
+@pytest.mark.parametrize(("source", "message"), [
+    ('CAPABILITIES = frozenset({"forward_dynamics"})\n',
+     "declares 'forward_dynamics' but defines no forward_dynamics"),
+    ("CAPABILITIES = frozenset()\ndef forward_dynamics(chain, q, v, tau, tip_force=None):\n    pass\n",
+     "defines forward_dynamics but does not declare 'forward_dynamics' in CAPABILITIES"),
+    ('CAPABILITIES = frozenset({"partial"})\nSUPPORTS_TEXT = "x"\nEVALUATED_JOINTS = ("boom",)\nsupports = 1\n',
+     "declares 'partial' but its supports is not callable"),
+    ('CAPABILITIES = frozenset({"aba"})\n', "CAPABILITIES names 'aba', expected one of"),
+    ('CAPABILITIES = {"forward_dynamics"}\n', "CAPABILITIES is {'forward_dynamics'}, expected a frozenset"),
+])
+def test_a_declaration_that_disagrees_with_the_module_is_refused(fresh_registry, tmp_path, source, message):
+    (tmp_path / "declared_backend.py").write_text('TAKES = "chain"\n' + source + FOUR_FUNCTIONS)
+    fresh_registry.syspath_prepend(str(tmp_path))
+    fresh_registry.setitem(dynamics._MODULES, "paper", "declared_backend")
+    with pytest.raises(TypeError, match="declared_backend: .*" + re.escape(message)):
+        dynamics.available_methods()
+    sys.modules.pop("declared_backend", None)
 
 
 def test_the_partial_backend_names_what_it_evaluates():

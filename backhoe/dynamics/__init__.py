@@ -1,9 +1,11 @@
 """Registry of inverse-dynamics implementations: name -> backend module.
 
 Every backend module satisfies :class:`backhoe.dynamics.base.Backend` (the
-four functions, their shapes and units, and ``TAKES``); one that evaluates
-only some models or joints (``paper``) also satisfies
-:class:`~backhoe.dynamics.base.PartialBackend`.  Modules are imported on
+four functions, their shapes and units, ``TAKES`` and ``CAPABILITIES``), and
+its declared capabilities agree with what it defines
+(:func:`backhoe.dynamics.base.capability_errors`): ``paper`` is partial (it
+evaluates only some models and joints), ``pinocchio`` has its own forward
+dynamics, ``lagrange_euler`` a fused M and inverse dynamics.  Modules are imported on
 first use; a method is available when its module imports (Pinocchio is an
 installed dependency; ``paper`` imports with or without its compiled loop).
 """
@@ -12,28 +14,38 @@ from __future__ import annotations
 
 import functools
 import importlib
+from types import ModuleType
 
-from backhoe.dynamics.base import Backend, PartialBackend
+from backhoe.dynamics.base import Backend, capability_errors, is_partial
 from backhoe.exceptions import UnknownNameError
+from backhoe.model.chain import Chain
+from backhoe.model.load import Model
 
 METHODS = ("lagrange_euler", "newton_euler", "pinocchio", "paper")
 _MODULES = {name: f"{__name__}.{'pinocchio_' if name == 'pinocchio' else name}" for name in METHODS}
 
 
 @functools.cache
-def _imported(name: str):
-    """The backend module of a registered method, or None when importing it fails."""
+def _imported(name: str) -> Backend | None:
+    """The backend module of a registered method, or None when importing it fails.
+
+    Raises TypeError when the module does not satisfy the protocol or its
+    ``CAPABILITIES`` disagree with what it defines.
+    """
     try:
-        module = importlib.import_module(_MODULES[name])
+        module: ModuleType = importlib.import_module(_MODULES[name])
     except ImportError:
         return None
     if not isinstance(module, Backend):
         raise TypeError(f"{_MODULES[name]} does not satisfy backhoe.dynamics.base.Backend")
+    errors = capability_errors(module)
+    if errors:
+        raise TypeError(f"{_MODULES[name]}: " + "; ".join(errors))
     return module
 
 
 @functools.lru_cache(maxsize=1)
-def available_methods() -> tuple:
+def available_methods() -> tuple[str, ...]:
     """The registered methods whose module imports, in :data:`METHODS` order."""
     return tuple(n for n in METHODS if _imported(n) is not None)
 
@@ -49,18 +61,24 @@ def backend(name: str) -> Backend:
     return module
 
 
-def model_argument(name: str, model):
+def model_argument(name: str, model: Model) -> Chain | Model:
     """What the backend of ``name`` takes from a loaded model."""
     return model.chain if backend(name).TAKES == "chain" else model
 
 
-def supports(name: str, model) -> bool:
+def supports(name: str, model: Model) -> bool:
     """Whether method ``name`` can evaluate ``model`` (``paper`` needs the backhoe's shape)."""
     module = backend(name)
-    return bool(module.supports(model.chain)) if isinstance(module, PartialBackend) else True
+    return bool(module.supports(model.chain)) if is_partial(module) else True
 
 
-def evaluated_joints(name: str, model) -> tuple:
+def supports_text(name: str) -> str:
+    """What method ``name`` needs of a model, for an error message ("" when it evaluates every model)."""
+    module = backend(name)
+    return module.SUPPORTS_TEXT if is_partial(module) else ""
+
+
+def evaluated_joints(name: str, model: Model) -> tuple[str, ...]:
     """The joint names method ``name`` evaluates on ``model`` (all of them unless it is partial)."""
     module = backend(name)
-    return tuple(module.EVALUATED_JOINTS) if isinstance(module, PartialBackend) else tuple(model.joint_names)
+    return tuple(module.EVALUATED_JOINTS) if is_partial(module) else tuple(model.joint_names)

@@ -153,6 +153,8 @@ from backhoe.geometry import cos_sin
 from backhoe.workspaces import WorkspacePool
 
 TAKES = "chain"
+# backhoe.dynamics.base.FUSED: M and K motions from one kinematics (mass_matrix_and_inverse_dynamics)
+CAPABILITIES = frozenset({"mass_matrix_and_inverse_dynamics"})
 # States per chunk: numpy's per-call overhead (about a hundred calls, some 60 µs per chunk)
 # spread over many states, against the cache (every array holds all bodies).  At 100,000
 # states 2048 measured faster than 512 and 1024, and than 3072.

@@ -154,6 +154,7 @@ from backhoe.model.chain import Chain
 from backhoe.workspaces import WorkspacePool
 
 TAKES = "chain"
+CAPABILITIES: frozenset[str] = frozenset()  # the four functions only (backhoe.dynamics.base)
 
 # States per pass: large enough to spread numpy's per-call overhead over many
 # states, small enough for the bodies' rows to stay in cache.

@@ -59,6 +59,8 @@ except ImportError:  # optional: the install had no C compiler, or a source tree
 PATH = "numpy" if _paper_kernel is None else "compiled"
 
 TAKES = "chain"
+# backhoe.dynamics.base.PARTIAL: the backhoe's shape only (supports), boom, arm and bucket only
+CAPABILITIES = frozenset({"partial"})
 SUPPORTS_TEXT = ("the printed closed form needs a chain of the backhoe's shape: joints swing "
                  "(about +z), boom, arm, bucket (about -y), arm, bucket and tip origins pure "
                  "translations along x, the tip on the bucket, gravity along -z")

@@ -34,6 +34,8 @@ from backhoe.model.pinocchio_model import pinocchio_model
 from backhoe.workspaces import WorkspacePool
 
 TAKES = "model"
+# backhoe.dynamics.base.FORWARD_DYNAMICS: its own forward dynamics, Pinocchio's ABA
+CAPABILITIES = frozenset({"forward_dynamics"})
 _NO_MOMENT = np.zeros(3)
 _NO_MOMENT.setflags(write=False)
 
