@@ -36,20 +36,27 @@ from backhoe.exceptions import (
 )
 from backhoe.model.load import Model, load_model
 from backhoe.model.params import ParameterSet
-from backhoe.paper.eq14 import paper_load_vector
 from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V, PUBLISHED_TAU
-from backhoe.simulation import SimulationResult, simulate
+from backhoe.simulation import SimulationOptions, SimulationResult, simulate
 from backhoe.soil import KOIVO_ETA, PAPER_LOAD, SoilLoad, soil_force, soil_force_at
 
+# The public names, by layer (docs/DESIGN.md, "Layout"), from the bottom up.
 __all__ = [
-    "load_model", "Model", "ParameterSet", "inverse_dynamics", "mass_matrix", "gravity",
-    "velocity_term", "soil_force", "paper_load_vector", "METHODS", "available_methods",
-    "BackhoeError", "ParameterError", "ParameterFileError", "URDFError", "StateError",
-    "UnknownNameError", "UnphysicalModelError",
+    # the model
+    "load_model", "Model", "ParameterSet",
+    # the dynamics, by any registered method
+    "inverse_dynamics", "forward_dynamics", "mass_matrix", "gravity", "velocity_term", "METHODS", "available_methods",
+    # actuation: the hydraulic cylinders and the forces at the teeth
     "cylinder_lengths", "cylinder_velocities", "cylinder_moment_arms", "cylinder_forces",
     "joint_angles_from_lengths", "joint_torque_limits", "stroke_findings", "actuator_state",
-    "ActuatorState", "CylinderState", "tool_forces", "ToolForces", "NoActuatorsError", "ActuatorPoseError",
-    "forward_dynamics", "simulate", "SimulationResult",
-    "SoilLoad", "PAPER_LOAD", "KOIVO_ETA", "soil_force_at", "PAPER_Q", "PAPER_V", "PAPER_A", "PUBLISHED_TAU",
-    "ResultError", "ReferenceFileError",
+    "ActuatorState", "CylinderState", "tool_forces", "ToolForces",
+    # motion and soil: the load at the teeth
+    "soil_force", "soil_force_at", "SoilLoad", "PAPER_LOAD", "KOIVO_ETA",
+    # simulation in closed loop
+    "simulate", "SimulationOptions", "SimulationResult",
+    # the paper's published state and torques
+    "PAPER_Q", "PAPER_V", "PAPER_A", "PUBLISHED_TAU",
+    # exceptions
+    "BackhoeError", "ParameterError", "ParameterFileError", "URDFError", "StateError", "UnknownNameError",
+    "UnphysicalModelError", "NoActuatorsError", "ActuatorPoseError", "ResultError", "ReferenceFileError",
 ]

@@ -7,6 +7,9 @@ what was wrong and what was expected, so that the CLI can print it as is.
 
 from __future__ import annotations
 
+import os
+from collections.abc import Iterable
+
 
 class BackhoeError(Exception):
     """Base class of every error caused by user input."""
@@ -35,19 +38,26 @@ class ParameterError(BackhoeError, ValueError):
         The parameter file, when the set came from one.
     """
 
-    def __init__(self, field: str, value: object, expected: str, path=None):
+    def __init__(self, field: str, value: object, expected: str, path: str | None = None):
         self.field, self.value, self.expected, self.path = field, value, expected, path
         shown = "missing" if value is MISSING else ("null" if value is None else repr(value))
         where = f"parameter file {path}: " if path else ""
         super().__init__(f"{where}{field}: got {shown}, expected {expected}")
 
-    def in_file(self, path) -> ParameterError:
+    def in_file(self, path: str | os.PathLike[str]) -> ParameterError:
         """The same error, naming the file it came from."""
         return ParameterError(self.field, self.value, self.expected, str(path))
 
 
 class ParameterFileError(BackhoeError, OSError):
-    """A parameter file cannot be read or parsed."""
+    """A parameter file cannot be read or parsed.
+
+    Attributes
+    ----------
+    path : str
+    reason : str
+        Why, e.g. ``"no such file"``.
+    """
 
     def __init__(self, path: str, reason: str):
         self.path, self.reason = path, reason
@@ -55,7 +65,14 @@ class ParameterFileError(BackhoeError, OSError):
 
 
 class URDFError(BackhoeError, ValueError):
-    """A URDF cannot be read, or does not describe a supported chain."""
+    """A URDF cannot be read, or does not describe a supported chain.
+
+    Attributes
+    ----------
+    source : str
+        The file, or what the URDF text came from.
+    reason : str
+    """
 
     def __init__(self, source: str, reason: str):
         self.source, self.reason = source, reason
@@ -63,7 +80,16 @@ class URDFError(BackhoeError, ValueError):
 
 
 class StateError(BackhoeError, ValueError):
-    """A joint state (q, v, a) or a force has the wrong shape or values."""
+    """A joint state (q, v, a), a force or an option has the wrong shape or values.
+
+    Attributes
+    ----------
+    name : str
+        The field, e.g. ``"q"`` or ``"tip_force"``.
+    value : object
+        What was found (or a description of it, such as its shape).
+    expected : str
+    """
 
     def __init__(self, name: str, value: object, expected: str):
         self.name, self.value, self.expected = name, value, expected
@@ -72,21 +98,37 @@ class StateError(BackhoeError, ValueError):
 
 
 class UnknownNameError(BackhoeError, KeyError):
-    """A preset, method or frame name that does not exist."""
+    """A preset, method or frame name that does not exist.
 
-    def __init__(self, kind: str, name: str, available):
+    Attributes
+    ----------
+    kind : str
+        ``"preset"``, ``"method"``, ...
+    name : str
+        The name asked for.
+    available : tuple of str
+        The names there are.
+    """
+
+    def __init__(self, kind: str, name: str, available: Iterable[str]):
         self.kind, self.name, self.available = kind, name, tuple(available)
         super().__init__(
             f"unknown {kind} {name!r}; available: {', '.join(self.available)}")
 
     def __str__(self) -> str:  # KeyError would add quotes around the message
-        return self.args[0]
+        return str(self.args[0])
 
 
 class UnphysicalModelError(BackhoeError, ValueError):
-    """Refusal to write a URDF from a physically inconsistent model."""
+    """Refusal to write a URDF from a physically inconsistent model.
 
-    def __init__(self, findings):
+    Attributes
+    ----------
+    findings : tuple
+        The inconsistencies found (each printable as one sentence).
+    """
+
+    def __init__(self, findings: Iterable[object]):
         self.findings = tuple(findings)
         super().__init__(self.advice("allow_unphysical=True"))
 
@@ -116,7 +158,14 @@ class ResultError(BackhoeError, ArithmeticError):
 
 
 class NoActuatorsError(BackhoeError, ValueError):
-    """Actuator quantities asked of a model that declares no cylinders."""
+    """Actuator quantities asked of a model that declares no cylinders.
+
+    Attributes
+    ----------
+    model_name : str
+    source : str
+        Where the model came from ("" when unknown).
+    """
 
     def __init__(self, model_name: str, source: str = ""):
         self.model_name, self.source = model_name, source
@@ -126,7 +175,16 @@ class NoActuatorsError(BackhoeError, ValueError):
 
 
 class ActuatorPoseError(BackhoeError, ValueError):
-    """A pose the linkage cannot take: the four-bar cannot close, or no pose has a given cylinder length."""
+    """A pose the linkage cannot take: the four-bar cannot close, or no pose has a given cylinder length.
+
+    Attributes
+    ----------
+    cylinder : str
+        ``"boom"``, ``"arm"`` or ``"bucket"``.
+    problem : str
+        What went wrong, with the samples named.
+    expected : str
+    """
 
     def __init__(self, cylinder: str, problem: str, expected: str):
         self.cylinder, self.problem, self.expected = cylinder, problem, expected
@@ -134,7 +192,13 @@ class ActuatorPoseError(BackhoeError, ValueError):
 
 
 class ReferenceFileError(BackhoeError, ValueError):
-    """A reference-motion CSV (``simulate --reference``) cannot be read or is malformed."""
+    """A reference-motion CSV (``simulate --reference``) cannot be read or is malformed.
+
+    Attributes
+    ----------
+    path : str
+    reason : str
+    """
 
     def __init__(self, path: str, reason: str):
         self.path, self.reason = path, reason

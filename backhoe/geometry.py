@@ -175,7 +175,7 @@ def _build_joint_terms(chain) -> tuple:
     return tuple(terms)
 
 
-def body_frames(chain, q, bodies: int = None) -> list:
+def body_frames(chain, q, bodies: int | None = None) -> list:
     """World (rotation, origin) of the first ``bodies`` bodies of a chain (all by default).
 
     Parameters

@@ -18,16 +18,23 @@ again by ``numpy.linalg.solve``, which raises for a singular M.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
 CHOLESKY_FROM = 256  # systems per call from which the batched Cholesky is the cheaper
 
 
-try:  # the gufunc behind numpy.linalg.solve: the same LAPACK call without ~4 µs of Python checks per call
-    from numpy.linalg._umath_linalg import solve1 as _lapack_solve
-except ImportError:  # a numpy without it: the public function alone
-    _lapack_solve = None
+def _private_lapack_solve() -> Callable[[np.ndarray, np.ndarray], np.ndarray] | None:
+    """The gufunc behind numpy.linalg.solve: the same LAPACK call without ~4 µs of Python checks per call."""
+    try:
+        from numpy.linalg._umath_linalg import solve1
+    except ImportError:  # a numpy without it: the public function alone
+        return None
+    return solve1
+
+
+_lapack_solve = _private_lapack_solve()
 
 
 def solve(mass, rhs) -> np.ndarray:

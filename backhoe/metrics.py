@@ -121,11 +121,11 @@ class DiscrepancyTally:
 
     def summary(self) -> dict:
         """quantity -> 'a vs b' -> {"abs", "magnitude", "scale", "rel"} (see the module docstring)."""
-        unit_size = {}
+        unit_size: dict[str, float] = {}
         for (quantity, _), value in self._magnitude.items():
             unit = self.units[quantity]
             unit_size[unit] = _larger(unit_size.get(unit, 0.0), value)
-        out = {}
+        out: dict[str, dict[str, dict[str, float]]] = {}
         for quantity, unit in self.units.items():
             out[quantity] = {}
             for a, b in self.pairs:

@@ -121,7 +121,7 @@ def _block(model, ranges: SampleRanges, seed: int, index: int):
 
 
 def random_states(model, samples: int, seed: int, swing_at_rest: bool = False, first: int = 0,
-                  ranges: SampleRanges = None):
+                  ranges: SampleRanges | None = None):
     """States ``first`` to ``first + samples - 1`` of the seeded sequence.
 
     Parameters

@@ -16,8 +16,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from backhoe.exceptions import StateError
 from backhoe.geometry import body_frames
@@ -36,7 +38,16 @@ ETA_RANGE = (0.0, math.pi / 2)                  # rad
 
 @dataclass(frozen=True)
 class SoilLoad:
-    """Resistive force magnitude Fr [N] >= 0, digging angle rho [rad] in [-pi, pi], eta [rad] in [0, pi/2].
+    """A soil load at the teeth: its magnitude and the two angles that turn it in the boom plane.
+
+    Attributes
+    ----------
+    resistive_force : float
+        Fr, N, >= 0.
+    digging_angle : float
+        rho, rad, in [-pi, pi]: the direction of t from the forward axis, towards up.
+    eta : float
+        rad, in [0, pi/2]: Ft = Fr cos(eta) along t, Fn = Fr sin(eta) along n.
 
     Raises
     ------
@@ -48,17 +59,19 @@ class SoilLoad:
     digging_angle: float
     eta: float = KOIVO_ETA
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         _check_range("resistive_force", self.resistive_force, RESISTIVE_FORCE_MIN, math.inf, "N, a magnitude")
         _check_range("digging_angle", self.digging_angle, *DIGGING_ANGLE_RANGE, "rad")
         _check_range("eta", self.eta, *ETA_RANGE, "rad")
 
     @property
     def tangential(self) -> float:
+        """Ft = Fr cos(eta), N."""
         return self.resistive_force * math.cos(self.eta)
 
     @property
     def normal(self) -> float:
+        """Fn = Fr sin(eta), N."""
         return self.resistive_force * math.sin(self.eta)
 
 
@@ -75,18 +88,25 @@ def _check_range(name: str, value, low: float, high: float, unit: str) -> None:
 PAPER_LOAD = SoilLoad(7626.0, math.radians(75.82), KOIVO_ETA)  # Table I
 
 
-def soil_force(forward_axis, load: SoilLoad) -> np.ndarray:
-    """World force on the bucket at the teeth, shape (..., 3), N.
+def soil_force(forward_axis: npt.ArrayLike, load: SoilLoad) -> np.ndarray:
+    """World force on the bucket at the teeth.
 
     Parameters
     ----------
-    forward_axis : array, shape (..., 3)
+    forward_axis : array_like, shape (..., 3)
         e_f, the swing frame's forward axis (horizontal unit vector).
+    load : SoilLoad
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        F = Ft t + Fn n, world frame, N.
     """
     return resolved_force(forward_axis, load.resistive_force, load.digging_angle, load.eta)
 
 
-def resolved_force(forward_axis, resistive_force, digging_angle, eta) -> np.ndarray:
+def resolved_force(forward_axis: npt.ArrayLike, resistive_force: npt.ArrayLike, digging_angle: npt.ArrayLike,
+                   eta: npt.ArrayLike) -> np.ndarray:
     """F = Ft t + Fn n for arrays of Fr [N], rho [rad], eta [rad] of shape (...,); returns (..., 3)."""
     e_f = np.asarray(forward_axis, dtype=float)
     e_u = np.array([0.0, 0.0, 1.0])
@@ -96,7 +116,7 @@ def resolved_force(forward_axis, resistive_force, digging_angle, eta) -> np.ndar
     return fr * np.cos(eta) * tangent + fr * np.sin(eta) * normal
 
 
-def forward_axis(chain, q) -> np.ndarray:
+def forward_axis(chain: Any, q: npt.ArrayLike) -> np.ndarray:
     """e_f: the first body's x axis, made horizontal, shape (..., 3).
 
     For the backhoe this is the swing frame's forward axis
@@ -110,6 +130,21 @@ def forward_axis(chain, q) -> np.ndarray:
     return np.where(norm > 1e-9, x_axis / safe, np.array([1.0, 0.0, 0.0]))
 
 
-def soil_force_at(chain, q, load: SoilLoad) -> np.ndarray:
-    """The soil force for states q of a chain, shape (..., 3), N."""
+def soil_force_at(chain: Any, q: npt.ArrayLike, load: SoilLoad) -> np.ndarray:
+    """The soil force for states q of a chain.
+
+    Parameters
+    ----------
+    chain : Chain
+        A model's chain (``model.chain``).  Typed ``Any``: this module sits
+        below the model layer and may not import it.
+    q : array_like, shape (..., nq)
+        Joint angles, rad.
+    load : SoilLoad
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        World frame, N, on the bucket at the teeth.
+    """
     return soil_force(forward_axis(chain, q), load)

@@ -21,9 +21,11 @@ The bottom layer: it imports numpy, the standard library and
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any, Literal, overload
 
 import numpy as np
+import numpy.typing as npt
 
 from backhoe.exceptions import MISSING, ParameterError, ResultError, StateError
 
@@ -62,7 +64,8 @@ def non_finite_entries(array: np.ndarray) -> str:
     return shown + (", ..." if bad.sum() > SHOWN_ENTRIES else "")
 
 
-def finite_result(result: np.ndarray, quantity: str, method: str, inputs) -> np.ndarray:
+def finite_result(result: np.ndarray, quantity: str, method: str,
+                  inputs: Iterable[npt.ArrayLike | None]) -> np.ndarray:
     """``result`` itself if every entry is finite; ResultError naming ``quantity`` otherwise.
 
     Finite inputs (checked on the way in) give a non-finite result only when
@@ -91,7 +94,7 @@ def finite_result(result: np.ndarray, quantity: str, method: str, inputs) -> np.
 # States and forces
 
 
-def as_state(value, name: str, n: int, per: str = "one value per joint") -> np.ndarray:
+def as_state(value: npt.ArrayLike, name: str, n: int, per: str = "one value per joint") -> np.ndarray:
     """``value`` as a float64 array of shape (..., n), every entry finite.
 
     Parameters
@@ -124,7 +127,7 @@ def as_state(value, name: str, n: int, per: str = "one value per joint") -> np.n
     return array
 
 
-def broadcast_states(named: dict, n: int) -> tuple:
+def broadcast_states(named: Mapping[str, npt.ArrayLike], n: int) -> tuple[tuple[int, ...], list[np.ndarray]]:
     """Named states, each validated by :func:`as_state`, broadcast to one batch shape.
 
     Parameters
@@ -151,12 +154,12 @@ def broadcast_states(named: dict, n: int) -> tuple:
     try:
         batch = np.broadcast_shapes(*(a.shape[:-1] for a in arrays.values()))
     except ValueError:
-        shapes = ", ".join(f"{k} {a.shape}" for k, a in arrays.items())
-        raise StateError("state", shapes, "batch shapes that broadcast together") from None
+        listed = ", ".join(f"{k} {a.shape}" for k, a in arrays.items())
+        raise StateError("state", listed, "batch shapes that broadcast together") from None
     return batch, [np.broadcast_to(a, batch + (n,)) for a in arrays.values()]
 
 
-def as_tip_force(tip_force, batch: tuple):
+def as_tip_force(tip_force: npt.ArrayLike | None, batch: tuple[int, ...]) -> np.ndarray | None:
     """The force on the last body at the tip frame, world frame, N, shape ``batch + (3,)``; None stays None.
 
     ``tip_force`` is ``(3,)`` (one force for every state) or of the states'
@@ -178,16 +181,16 @@ def as_tip_force(tip_force, batch: tuple):
 # Samples of a batch
 
 
-def sample_name(index) -> str:
+def sample_name(index: int | Sequence[int] | np.ndarray) -> str:
     """``"sample 3"`` for an index (3,) into a 1-D batch, ``"sample (1, 2)"`` for (1, 2) into a 2-D one.
 
     ``index``: a sequence of ints (a row of ``np.argwhere``) or one int.
     """
-    index = tuple(int(k) for k in np.atleast_1d(index))
-    return f"sample {index[0] if len(index) == 1 else index}"
+    ints = tuple(int(k) for k in np.atleast_1d(index))
+    return f"sample {ints[0] if len(ints) == 1 else ints}"
 
 
-def sample_label(index, batched: bool) -> str:
+def sample_label(index: int | Sequence[int] | np.ndarray, batched: bool) -> str:
     """The prefix ``"sample i: "`` of a message about one sample of a batch; ``""`` for a single state.
 
     Parameters
@@ -205,7 +208,11 @@ def sample_label(index, batched: bool) -> str:
 # Fields of a JSON document
 
 
-def json_number(value, field: str, positive: bool = False, nullable: bool = False):
+@overload
+def json_number(value: object, field: str, positive: bool = ..., nullable: Literal[False] = ...) -> float: ...
+@overload
+def json_number(value: object, field: str, positive: bool = ..., *, nullable: bool) -> float | None: ...
+def json_number(value: object, field: str, positive: bool = False, nullable: bool = False) -> float | None:
     """A JSON number as a float; None for null where ``nullable``.
 
     Parameters
@@ -230,15 +237,15 @@ def json_number(value, field: str, positive: bool = False, nullable: bool = Fals
     alternative = " or null" if nullable else ""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(field, value, "a number" + alternative)
-    value = float(value)
-    if not math.isfinite(value):
-        raise ParameterError(field, value, "a finite number")
-    if positive and value <= 0.0:
-        raise ParameterError(field, value, "a number > 0" + alternative)
-    return value
+    number = float(value)
+    if not math.isfinite(number):
+        raise ParameterError(field, number, "a finite number")
+    if positive and number <= 0.0:
+        raise ParameterError(field, number, "a number > 0" + alternative)
+    return number
 
 
-def json_object(value, field: str, required, optional=()) -> Mapping:
+def json_object(value: object, field: str, required: Sequence[str], optional: Sequence[str] = ()) -> Mapping[str, Any]:
     """``value`` itself if it is a JSON object with every ``required`` field and no field not listed.
 
     Parameters

@@ -18,9 +18,13 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable, Hashable
+from typing import Generic, TypeVar
+
+K = TypeVar("K", bound=Hashable)  # what a workspace is made for (e.g. a chunk size)
+W = TypeVar("W")  # a workspace
 
 
-class WorkspacePool:
+class WorkspacePool(Generic[K, W]):
     """Workspaces by key, each lent to one caller at a time.
 
     Parameters
@@ -38,13 +42,13 @@ class WorkspacePool:
     Use ``work = pool.take(key)`` then ``try: ... finally: pool.give(key, work)``.
     """
 
-    def __init__(self, build: Callable[[Hashable], object], max_keys: int = 8, per_key: int = 2):
+    def __init__(self, build: Callable[[K], W], max_keys: int = 8, per_key: int = 2):
         self._build = build
         self._max_keys, self._per_key = max_keys, per_key
-        self._free: dict = {}
+        self._free: dict[K, list[W]] = {}
         self._lock = threading.Lock()
 
-    def take(self, key: Hashable):
+    def take(self, key: K) -> W:
         """A workspace for ``key`` that no other caller holds: a free one, else a new one."""
         with self._lock:
             free = self._free.get(key)
@@ -52,7 +56,7 @@ class WorkspacePool:
                 return free.pop()
         return self._build(key)
 
-    def give(self, key: Hashable, work) -> None:
+    def give(self, key: K, work: W) -> None:
         """Hand ``work`` back; the caller must not touch it afterwards."""
         with self._lock:
             if key not in self._free and len(self._free) >= self._max_keys:
@@ -61,7 +65,7 @@ class WorkspacePool:
             if len(free) < self._per_key:
                 free.append(work)
 
-    def free_count(self, key: Hashable) -> int:
+    def free_count(self, key: K) -> int:
         """How many free workspaces the pool holds for ``key`` (for tests)."""
         with self._lock:
             return len(self._free.get(key, ()))

@@ -352,8 +352,8 @@ PAPER_PATH_MODULES = ["backhoe.dynamics.paper", "backhoe.paper.coefficients", "b
 def test_reads_only_the_neutral_chain(name):
     """No module of method paper imports another method (or anything beyond numpy and these)."""
     import importlib
-    allowed = {"__future__", "functools", "dataclasses", "math", "numpy", "backhoe.dynamics", "backhoe.model.params",
-               "backhoe.paper"} | set(PAPER_PATH_MODULES)
+    allowed = {"__future__", "functools", "dataclasses", "math", "types", "numpy", "backhoe.dynamics",
+               "backhoe.model.params", "backhoe.paper"} | set(PAPER_PATH_MODULES)
     assert imported_modules(importlib.import_module(name)) <= allowed
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import numpy.typing as npt
 
 from backhoe import api, dynamics
 from backhoe.actuation import hydraulics
@@ -19,54 +20,148 @@ from backhoe.actuation.virtual_work import check_dead_points, forces_from_torque
 from backhoe.exceptions import NoActuatorsError, UnknownNameError
 from backhoe.metrics import max_relative_difference
 from backhoe.model import linkage as kinematics  # the linkage's pose kinematics
-from backhoe.model.actuators import CYLINDER_NAMES, STROKE_TOLERANCE
+from backhoe.model.actuators import CYLINDER_NAMES, STROKE_TOLERANCE, Actuators
+from backhoe.model.chain import Chain
+from backhoe.model.load import Model
 from backhoe.validation import as_state, as_tip_force, broadcast_states, sample_label
 
 FORCE_BALANCE = "force_balance"
 
 
-def _geometry(chain) -> kinematics.LinkageGeometry:
+def _geometry(chain: Chain) -> kinematics.LinkageGeometry:
     return chain.derived(kinematics.geometry_of_chain)
 
 
-def linkage(model):
+def linkage(model: Model) -> tuple[kinematics.LinkageGeometry, Actuators]:
     """(LinkageGeometry, Actuators) of a model; NoActuatorsError when it declares none."""
-    actuators = getattr(model, "actuators", None)
+    actuators = model.actuators
     if actuators is None:
         raise NoActuatorsError(model.name, model.chain.source)
     return _geometry(model.chain), actuators
 
 
-def _lengths_and_arms(model, q):
+def _lengths_and_arms(model: Model, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     geometry, actuators = linkage(model)
     return kinematics.lengths_and_moment_arms(geometry, actuators, q, model.joint_names)
 
 
-def cylinder_lengths(model, q) -> np.ndarray:
-    """Pin-to-pin cylinder lengths, shape (..., 3), m."""
+def cylinder_lengths(model: Model, q: npt.ArrayLike) -> np.ndarray:
+    """Pin-to-pin cylinder lengths of boom, arm and bucket.
+
+    Parameters
+    ----------
+    model : Model
+        A loaded model that declares actuators (the presets do).
+    q : array_like, shape (..., nq)
+        Joint angles, rad.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        m, boom, arm, bucket.
+
+    Raises
+    ------
+    NoActuatorsError
+        A model without actuators.
+    StateError
+        A state that is not numbers of shape ``(..., nq)``, or not finite.
+    ActuatorPoseError
+        A pose where the bucket four-bar cannot close (the samples are named).
+    """
     _, (q,) = broadcast_states({"q": q}, model.nq)
     return _lengths_and_arms(model, q)[0]
 
 
-def cylinder_moment_arms(model, q) -> np.ndarray:
-    """Moment arms dl_c/dq_c of boom, arm and bucket cylinders (each on its own joint), shape (..., 3), m."""
+def cylinder_moment_arms(model: Model, q: npt.ArrayLike) -> np.ndarray:
+    """Moment arms dl_c/dq_c of the boom, arm and bucket cylinders, each on its own joint.
+
+    Parameters
+    ----------
+    model : Model
+        A loaded model that declares actuators (the presets do).
+    q : array_like, shape (..., nq)
+        Joint angles, rad.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        m (per rad), boom, arm, bucket.
+
+    Raises
+    ------
+    NoActuatorsError
+        A model without actuators.
+    StateError
+        A state that is not numbers of shape ``(..., nq)``, or not finite.
+    ActuatorPoseError
+        A pose where the bucket four-bar cannot close (the samples are named).
+    """
     _, (q,) = broadcast_states({"q": q}, model.nq)
     return _lengths_and_arms(model, q)[1]
 
 
-def cylinder_velocities(model, q, v) -> np.ndarray:
-    """Cylinder rates l' = (dl/dq) q', shape (..., 3), m/s (> 0 extends)."""
+def cylinder_velocities(model: Model, q: npt.ArrayLike, v: npt.ArrayLike) -> np.ndarray:
+    """Cylinder rates l' = (dl/dq) q' of boom, arm and bucket.
+
+    Parameters
+    ----------
+    model : Model
+        A loaded model that declares actuators (the presets do).
+    q, v : array_like, shape (..., nq)
+        Joint angles (rad) and velocities (rad/s), broadcast against each other.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        m/s, > 0 extends.
+
+    Raises
+    ------
+    NoActuatorsError
+        A model without actuators.
+    StateError
+        A state that is not numbers of shape ``(..., nq)``, or not finite.
+    ActuatorPoseError
+        A pose where the bucket four-bar cannot close (the samples are named).
+    """
     _, (q, v) = broadcast_states({"q": q, "v": v}, model.nq)
     geometry, _ = linkage(model)
     return _lengths_and_arms(model, q)[1] * v[..., list(geometry.joint_index)]
 
 
-def cylinder_forces(model, q, v, a, tip_force=None, method: str = "newton_euler") -> np.ndarray:
-    """Cylinder forces, shape (..., 3), N, > 0 pushes the pins apart.
+def cylinder_forces(model: Model, q: npt.ArrayLike, v: npt.ArrayLike, a: npt.ArrayLike,
+                    tip_force: npt.ArrayLike | None = None, method: str = "newton_euler") -> np.ndarray:
+    """Cylinder forces of boom, arm and bucket that produce the motion.
 
-    ``method`` is an inverse-dynamics method (virtual work on its torques,
-    see :mod:`backhoe.actuation.virtual_work`) or ``"force_balance"`` (the
-    equilibrium of every body, :mod:`backhoe.actuation.force_balance`).
+    Parameters
+    ----------
+    model : Model
+        A loaded model that declares actuators (the presets do).
+    q, v, a : array_like, shape (..., nq)
+        Joint angles (rad), velocities (rad/s), accelerations (rad/s²), broadcast against each other.
+    tip_force : array_like, shape (3,) or (..., 3), optional
+        The force acting on the bucket at the tip frame, world frame, N.
+    method : str
+        An inverse-dynamics method (virtual work on its torques, see
+        :mod:`backhoe.actuation.virtual_work`) or ``"force_balance"`` (the
+        equilibrium of every body, :mod:`backhoe.actuation.force_balance`).
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        N, > 0 pushes the pins apart.
+
+    Raises
+    ------
+    NoActuatorsError
+        A model without actuators.
+    StateError
+        A state that is not numbers of shape ``(..., nq)``, or not finite.
+    ActuatorPoseError
+        A pose where the bucket four-bar cannot close (the samples are named).
+    UnknownNameError
+        An unknown ``method``.
     """
     batch, (q, v, a) = broadcast_states({"q": q, "v": v, "a": a}, model.nq)
     force = as_tip_force(tip_force, batch)
@@ -80,11 +175,32 @@ def cylinder_forces(model, q, v, a, tip_force=None, method: str = "newton_euler"
     return forces_from_torques(tau, _lengths_and_arms(model, q)[1], geometry.joint_index)
 
 
-def joint_angles_from_lengths(model, lengths) -> np.ndarray:
-    """Boom, arm and bucket angles from cylinder lengths (..., 3) m (what stroke sensors give), shape (..., 3), rad.
+def joint_angles_from_lengths(model: Model, lengths: npt.ArrayLike) -> np.ndarray:
+    """Boom, arm and bucket angles from cylinder lengths (what stroke sensors give).
 
     The branch of each inverse is the one the linkage is in at the middle
     of the joint ranges; angles are wrapped to within pi of it.
+
+    Parameters
+    ----------
+    model : Model
+        A loaded model that declares actuators (the presets do).
+    lengths : array_like, shape (..., 3)
+        Pin-to-pin lengths of the boom, arm and bucket cylinders, m.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        rad, boom, arm, bucket.
+
+    Raises
+    ------
+    NoActuatorsError
+        A model without actuators.
+    StateError
+        A state that is not numbers of shape ``(..., nq)``, or not finite.
+    ActuatorPoseError
+        A pose where the bucket four-bar cannot close (the samples are named).
     """
     geometry, actuators = linkage(model)
     lengths = as_state(lengths, "lengths", 3, per="cylinder lengths of boom, arm, bucket in m")
@@ -93,18 +209,39 @@ def joint_angles_from_lengths(model, lengths) -> np.ndarray:
     return kinematics.joint_angles_from_lengths(geometry, actuators, lengths, references)
 
 
-def joint_torque_limits(model, q) -> tuple:
-    """(lower, upper) joint torques each cylinder can deliver at pose q, each (..., nq), N·m.
+def joint_torque_limits(model: Model, q: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """The joint torques each cylinder can deliver at pose q.
 
     Pushing at the working pressure on the head side and pulling at it on
     the rod side, minus the back pressure; +-inf for joints without a
     cylinder (the swing) and for cylinders declared without a bore.
+
+    Parameters
+    ----------
+    model : Model
+        A loaded model that declares actuators (the presets do).
+    q : array_like, shape (..., nq)
+        Joint angles, rad.
+
+    Returns
+    -------
+    lower, upper : ndarray, shape (..., nq)
+        N·m.
+
+    Raises
+    ------
+    NoActuatorsError
+        A model without actuators.
+    StateError
+        A state that is not numbers of shape ``(..., nq)``, or not finite.
+    ActuatorPoseError
+        A pose where the bucket four-bar cannot close (the samples are named).
     """
     _, (q,) = broadcast_states({"q": q}, model.nq)
     return torque_limits_of_valid(model, q)
 
 
-def torque_limits_of_valid(model, q) -> tuple:
+def torque_limits_of_valid(model: Model, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """:func:`joint_torque_limits` of float64 states q (..., nq) already validated (a simulation's)."""
     geometry, actuators = linkage(model)
     arms = _lengths_and_arms(model, q)[1]
@@ -119,12 +256,37 @@ def torque_limits_of_valid(model, q) -> tuple:
     return lower, upper
 
 
-def stroke_findings(model, q, limit: int = 10) -> list:
-    """One line per sample and cylinder outside its stroke (cylinder, joint, angle, length), at most ``limit``."""
+def stroke_findings(model: Model, q: npt.ArrayLike, limit: int = 10) -> list[str]:
+    """The samples where a cylinder is outside its stroke.
+
+    Parameters
+    ----------
+    model : Model
+        A loaded model that declares actuators (the presets do).
+    q : array_like, shape (..., nq)
+        Joint angles, rad.
+    limit : int
+        The most lines given (one more then says how many were left out).
+
+    Returns
+    -------
+    list of str
+        One line per sample and cylinder (cylinder, length in m, joint, angle in rad); empty when all are in stroke.
+
+    Raises
+    ------
+    NoActuatorsError
+        A model without actuators.
+    StateError
+        A state that is not numbers of shape ``(..., nq)``, or not finite.
+    ActuatorPoseError
+        A pose where the bucket four-bar cannot close (the samples are named).
+    """
     _, (q,) = broadcast_states({"q": q}, model.nq)
     geometry, actuators = linkage(model)
     lengths = _lengths_and_arms(model, q)[0]
-    out, count = [], 0
+    out: list[str] = []
+    count = 0
     for k, (name, joint) in enumerate(zip(CYLINDER_NAMES, geometry.joint_index)):
         c = actuators.cylinders[name]
         outside = (lengths[..., k] < c.retracted_length - STROKE_TOLERANCE) | \
@@ -144,16 +306,36 @@ def stroke_findings(model, q, limit: int = 10) -> list:
 
 @dataclass
 class CylinderState:
-    """One cylinder at the states: arrays (...), SI units; pressures and flow None without a bore."""
+    """One cylinder at the states (batch shape ``...``); pressures and flow None without a bore.
+
+    Attributes
+    ----------
+    name : str
+        ``"boom"``, ``"arm"`` or ``"bucket"``.
+    length : ndarray, shape (...)
+        Pin to pin, m.
+    velocity : ndarray, shape (...)
+        m/s, > 0 extends.
+    moment_arm : ndarray, shape (...)
+        dl/dq of its joint, m.
+    force : ndarray, shape (...)
+        N, > 0 pushes the pins apart.
+    pressure_head, pressure_rod : ndarray, shape (...), or None
+        Pa.
+    flow : ndarray, shape (...), or None
+        Oil into the cylinder, m³/s.
+    power : ndarray, shape (...)
+        F l', W.
+    """
 
     name: str
     length: np.ndarray
     velocity: np.ndarray
     moment_arm: np.ndarray
     force: np.ndarray
-    pressure_head: object
-    pressure_rod: object
-    flow: object
+    pressure_head: np.ndarray | None
+    pressure_rod: np.ndarray | None
+    flow: np.ndarray | None
     power: np.ndarray
 
 
@@ -161,24 +343,65 @@ class CylinderState:
 class ActuatorState:
     """Everything the actuation layer computes at states (..., nq).
 
-    ``forces`` by virtual work on ``method``'s torques, ``forces_balance`` by
-    the force balance, both (..., 3) N; ``pins`` name -> (..., 3) N (world,
-    in-plane, from the balance; see :data:`backhoe.actuation.force_balance.PIN_DOC`);
-    ``max_rel_diff`` the largest relative difference of the two force sets;
-    ``findings`` the samples out of stroke.
+    Attributes
+    ----------
+    method : str
+        The inverse-dynamics method of ``forces``.
+    cylinders : dict of str to CylinderState
+        ``"boom"``, ``"arm"``, ``"bucket"``.
+    forces : ndarray, shape (..., 3)
+        N, by virtual work on ``method``'s torques.
+    forces_balance : ndarray, shape (..., 3)
+        N, by the force balance.
+    pins : dict of str to ndarray, shape (..., 3)
+        Pin loads, N (world, in-plane, from the balance; see
+        :data:`backhoe.actuation.force_balance.PIN_DOC`).
+    max_rel_diff : float
+        The largest relative difference of the two force sets.
+    findings : list of str
+        The samples out of stroke or beyond the working pressure.
     """
 
     method: str
-    cylinders: dict
+    cylinders: dict[str, CylinderState]
     forces: np.ndarray
     forces_balance: np.ndarray
-    pins: dict
+    pins: dict[str, np.ndarray]
     max_rel_diff: float
-    findings: list = field(default_factory=list)
+    findings: list[str] = field(default_factory=list)
 
 
-def actuator_state(model, q, v, a, tip_force=None, method: str = "newton_euler") -> ActuatorState:
-    """Lengths, rates, moment arms, forces (two ways), pressures, flows, power and pin loads."""
+def actuator_state(model: Model, q: npt.ArrayLike, v: npt.ArrayLike, a: npt.ArrayLike,
+                   tip_force: npt.ArrayLike | None = None, method: str = "newton_euler") -> ActuatorState:
+    """Lengths, rates, moment arms, forces (two ways), pressures, flows, power and pin loads.
+
+    Parameters
+    ----------
+    model : Model
+        A loaded model that declares actuators (the presets do).
+    q, v, a : array_like, shape (..., nq)
+        Joint angles (rad), velocities (rad/s), accelerations (rad/s²), broadcast against each other.
+    tip_force : array_like, shape (3,) or (..., 3), optional
+        The force acting on the bucket at the tip frame, world frame, N.
+    method : str
+        The inverse-dynamics method whose torques give the forces by virtual work.
+
+    Returns
+    -------
+    ActuatorState
+        Arrays of the batch shape ``...``.
+
+    Raises
+    ------
+    NoActuatorsError
+        A model without actuators.
+    StateError
+        A state that is not numbers of shape ``(..., nq)``, or not finite.
+    ActuatorPoseError
+        A pose where the bucket four-bar cannot close (the samples are named).
+    UnknownNameError
+        An unknown ``method``.
+    """
     batch, (q, v, a) = broadcast_states({"q": q, "v": v, "a": a}, model.nq)
     force = as_tip_force(tip_force, batch)
     geometry, actuators = linkage(model)
@@ -186,7 +409,7 @@ def actuator_state(model, q, v, a, tip_force=None, method: str = "newton_euler")
     rates = arms * v[..., list(geometry.joint_index)]
     forces = cylinder_forces(model, q, v, a, force, method=method)
     balance = force_balance(model.chain, geometry, actuators, q, v, a, force)
-    cylinders = {}
+    cylinders: dict[str, CylinderState] = {}
     for k, name in enumerate(CYLINDER_NAMES):
         c = actuators.cylinders[name]
         p = hydraulics.pressures(c, forces[..., k])
@@ -199,13 +422,17 @@ def actuator_state(model, q, v, a, tip_force=None, method: str = "newton_euler")
                          max_relative_difference(forces, balance.forces), findings)
 
 
-def pressure_findings(model, forces, limit: int = 10) -> list:
+def pressure_findings(model: Model, forces: npt.ArrayLike, limit: int = 10) -> list[str]:
     """One line per sample and cylinder whose force needs more than the working pressure can give."""
     _, actuators = linkage(model)
     forces = np.asarray(forces, dtype=float)
-    out, count = [], 0
+    out: list[str] = []
+    count = 0
     for k, name in enumerate(CYLINDER_NAMES):
         c = actuators.cylinders[name]
+        areas = hydraulics.bore_areas(c)
+        if areas is None or c.working_pressure is None:  # no bore: no pressure to exceed
+            continue
         pull, push = hydraulics.force_range(c)
         beyond = (forces[..., k] > push) | (forces[..., k] < pull)
         for where in np.argwhere(np.atleast_1d(beyond)):
@@ -213,7 +440,7 @@ def pressure_findings(model, forces, limit: int = 10) -> list:
             if len(out) < limit:
                 index = tuple(int(i) for i in where)
                 value = float(np.atleast_1d(forces[..., k])[index])
-                side, area = ("head", c.area_head) if value > 0 else ("rod", c.area_rod)
+                side, area = ("head", areas[0]) if value > 0 else ("rod", areas[1])
                 out.append(f"{sample_label(index, forces.ndim > 1)}{name} cylinder force {value:.6g} N is beyond what "
                            f"{c.working_pressure / 1e5:g} bar can give ({pull:.6g}..{push:.6g} N; it needs about "
                            f"{abs(value) / area / 1e5:.4g} bar on the {side} side)")

@@ -206,7 +206,8 @@ def force_balance(chain, geometry, actuators, q, v, a, tip_force=None) -> Balanc
     forces, pins = np.empty((n, 3)), {name: np.empty((n, 3)) for name in PIN_NAMES}
     for start in range(0, n, _CHUNK):
         part = slice(start, start + _CHUNK)
-        f, p = _chunk(chain, geometry, actuators, *(x[part] for x in flat),
+        q_part, v_part, a_part = (x[part] for x in flat)
+        f, p = _chunk(chain, geometry, actuators, q_part, v_part, a_part,
                       None if force is None else force[part], start)
         forces[part] = f
         for name in PIN_NAMES:

@@ -16,43 +16,56 @@ and no flow: the functions return None for it.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from backhoe.model.actuators import Cylinder
 
 
-def pressures(cylinder: Cylinder, force) -> tuple | None:
+def bore_areas(cylinder: Cylinder) -> tuple[float, float] | None:
+    """(A_head, A_rod), m²; None without a bore (the declaration gives bore and rod diameter both or neither)."""
+    head, rod = cylinder.area_head, cylinder.area_rod
+    return None if head is None or rod is None else (head, rod)
+
+
+def pressures(cylinder: Cylinder, force: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray] | None:
     """(p_head, p_rod), arrays like ``force`` (N), in Pa; None without a bore."""
-    if not cylinder.has_bore:
+    areas = bore_areas(cylinder)
+    if areas is None:
         return None
+    area_head, area_rod = areas
     force = np.asarray(force, dtype=float)
     back = cylinder.back_pressure
-    head = np.where(force > 0.0, (force + back * cylinder.area_rod) / cylinder.area_head, back)
-    rod = np.where(force < 0.0, (-force + back * cylinder.area_head) / cylinder.area_rod, back)
+    head = np.where(force > 0.0, (force + back * area_rod) / area_head, back)
+    rod = np.where(force < 0.0, (-force + back * area_head) / area_rod, back)
     return head, rod
 
 
-def flow(cylinder: Cylinder, rate) -> np.ndarray | None:
+def flow(cylinder: Cylinder, rate: npt.ArrayLike) -> np.ndarray | None:
     """Oil flow into the cylinder, m³/s, from its rate l' (m/s); None without a bore."""
-    if not cylinder.has_bore:
+    areas = bore_areas(cylinder)
+    if areas is None:
         return None
+    area_head, area_rod = areas
     rate = np.asarray(rate, dtype=float)
-    return np.where(rate > 0.0, cylinder.area_head * rate, -cylinder.area_rod * rate)
+    return np.where(rate > 0.0, area_head * rate, -area_rod * rate)
 
 
-def power(force, rate) -> np.ndarray:
+def power(force: npt.ArrayLike, rate: npt.ArrayLike) -> np.ndarray:
     """Hydraulic (mechanical) power F l', W."""
     return np.asarray(force, dtype=float) * np.asarray(rate, dtype=float)
 
 
-def force_range(cylinder: Cylinder) -> tuple:
+def force_range(cylinder: Cylinder) -> tuple[float, float]:
     """(most pulling, most pushing) force at the working pressure, N; (-inf, inf) without a bore.
 
     Pushing: working pressure on the head side against the back pressure on
     the rod side; pulling: the other way round.
     """
-    if not cylinder.has_bore:
-        return -np.inf, np.inf
+    areas = bore_areas(cylinder)
     p, back = cylinder.working_pressure, cylinder.back_pressure
-    push = p * cylinder.area_head - back * cylinder.area_rod
-    pull = p * cylinder.area_rod - back * cylinder.area_head
+    if areas is None or p is None:  # no bore: bore, rod and pressure are declared all or none
+        return -np.inf, np.inf
+    area_head, area_rod = areas
+    push = p * area_head - back * area_rod
+    pull = p * area_rod - back * area_head
     return -pull, push

@@ -31,6 +31,7 @@ from backhoe.actuation.cylinders import linkage
 from backhoe.exceptions import BackhoeError
 from backhoe.geometry import rotate_planar
 from backhoe.model import linkage as kinematics  # the linkage's pose kinematics
+from backhoe.model.load import Model
 
 DEFAULT_GRID = 181  # angles per joint range
 
@@ -39,10 +40,28 @@ DEFAULT_GRID = 181  # angles per joint range
 class ToolForces:
     """The tool-force envelope.
 
-    ``arm_angles`` (n_a,), ``bucket_angles`` (n_b,) rad; ``bucket_force``
-    (n_b,) N, ``arm_force`` (n_a, n_b) N; the maxima (N) and their poses
-    (rad, the arm's as (arm, bucket)); the working pressures (Pa); the arm
-    force's maximum with the bucket at its largest tip radius and its pose.
+    Attributes
+    ----------
+    arm_angles : ndarray, shape (n_a,)
+        The arm joint angles of the grid, rad.
+    bucket_angles : ndarray, shape (n_b,)
+        The bucket joint angles of the grid, rad.
+    bucket_force : ndarray, shape (n_b,)
+        Bucket-cylinder tool force, N.
+    arm_force : ndarray, shape (n_a, n_b)
+        Arm-cylinder tool force, N.
+    bucket_max : float
+        The rated breakout force, N, at ``bucket_max_angle`` (rad).
+    bucket_max_angle : float
+    arm_max : float
+        The rated tearout force, N, at ``arm_max_angles`` (arm, bucket), rad.
+    arm_max_angles : tuple of float
+    bucket_working_pressure, arm_working_pressure : float
+        Pa.
+    arm_max_full_radius : float
+        The arm force's maximum with the bucket at its largest tip radius, N,
+        at ``arm_max_full_radius_angles`` (arm, bucket), rad.
+    arm_max_full_radius_angles : tuple of float
     """
 
     arm_angles: np.ndarray
@@ -52,11 +71,11 @@ class ToolForces:
     bucket_max: float
     bucket_max_angle: float
     arm_max: float
-    arm_max_angles: tuple
+    arm_max_angles: tuple[float, float]
     bucket_working_pressure: float
     arm_working_pressure: float
     arm_max_full_radius: float
-    arm_max_full_radius_angles: tuple
+    arm_max_full_radius_angles: tuple[float, float]
 
 
 def _push_force(cylinder, name: str) -> float:
@@ -93,8 +112,27 @@ def tool_forces_of(geometry, actuators, arm_range, bucket_range, samples: int = 
                       float(arm_force[ifar, far]), (float(beta[ifar]), float(gamma[far])))
 
 
-def tool_forces(model, samples: int = DEFAULT_GRID) -> ToolForces:
-    """ISO 6015 tool forces of a model over its arm and bucket joint limits."""
+def tool_forces(model: Model, samples: int = DEFAULT_GRID) -> ToolForces:
+    """ISO 6015 tool forces of a model over its arm and bucket joint limits.
+
+    Parameters
+    ----------
+    model : Model
+        A loaded model that declares actuators with bores (the presets do).
+    samples : int
+        Angles per joint range, limits included.
+
+    Returns
+    -------
+    ToolForces
+
+    Raises
+    ------
+    NoActuatorsError
+        A model without actuators.
+    BackhoeError
+        An arm or bucket cylinder without a bore, or a bucket range where the four-bar cannot close.
+    """
     geometry, actuators = linkage(model)
     arm, bucket = (model.chain.joints[i].limits for i in geometry.joint_index[1:])
     return tool_forces_of(geometry, actuators, (arm.lower, arm.upper), (bucket.lower, bucket.upper), samples)

@@ -46,7 +46,13 @@ def _imported(name: str) -> Backend | None:
 
 @functools.lru_cache(maxsize=1)
 def available_methods() -> tuple[str, ...]:
-    """The registered methods whose module imports, in :data:`METHODS` order."""
+    """The registered methods whose module imports.
+
+    Returns
+    -------
+    tuple of str
+        In :data:`METHODS` order (every one of them in a complete install).
+    """
     return tuple(n for n in METHODS if _imported(n) is not None)
 
 

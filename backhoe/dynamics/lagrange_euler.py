@@ -399,7 +399,7 @@ class _Workspace:
 
 
 # Workspaces by (n, K, N), each lent to one call at a time (calls in other threads never share one).
-_WORKSPACES = WorkspacePool(lambda key: _Workspace(*key))
+_WORKSPACES: WorkspacePool[tuple[int, int, int], _Workspace] = WorkspacePool(lambda key: _Workspace(*key))
 
 
 class _Kinematics:

@@ -252,7 +252,7 @@ def _turn(pairs, swapped, cos, signed_sin, scratch):
 class _JointMaps:
     """The constant linear maps of joint i and body i (module docstring), in aligned frames, on stack rows."""
 
-    R0T: np.ndarray         # (3, 3) R0ᵀ, {i-1} -> {i} at q = 0; None when the identity (exactly 1 in the maps)
+    R0T: np.ndarray | None  # (3, 3) R0ᵀ, {i-1} -> {i} at q = 0; None when the identity (exactly 1 in the maps)
     outward_frame: np.ndarray  # (3, 4) [z | R0ᵀ] on (rate, x, y, z) components of the parent's (F, w, dw)
     outward_dv: np.ndarray  # (3, 16) on the parent's rows 6..21: R0ᵀ (dv + dw × p + w × (w × p))
     inward: np.ndarray      # (6, rows) on inward_rows of body i: (f_i, n_i) in load order
@@ -288,7 +288,7 @@ def encode_composite(first_moment, inertia):
                      first_moment[2], 0.5 * (i[0, 0] + i[1, 1]), i[2, 2]])
 
 
-def decode_composite(x):
+def decode_composite(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(σ, I) of :func:`encode_composite`."""
     first_moment = np.array([x[0], x[3], x[6]])
     xx, yy = x[7] + x[2], x[7] - x[2]
@@ -296,7 +296,8 @@ def decode_composite(x):
     return first_moment, inertia
 
 
-def _moved(first_moment, inertia, R0, p):
+def _moved(first_moment: np.ndarray, inertia: np.ndarray, R0: np.ndarray,
+           p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Linear part of moving (σ, I) about {i}'s origin into {i-1}: R0 σ; R0 I R0ᵀ - (σ pᵀ + p σᵀ) + 2 (p·σ) 1."""
     first_moment = R0 @ first_moment
     moved = R0 @ inertia @ R0.T

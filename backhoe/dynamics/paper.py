@@ -45,15 +45,20 @@ decided once, by trying to import the loop (:data:`PATH`).
 
 from __future__ import annotations
 
+from types import ModuleType
+
 import numpy as np
 
 from backhoe.model.params import LINK_NAMES
 from backhoe.paper import coefficients as _tables
 
+_paper_kernel: ModuleType | None  # the compiled loop (its types: _paper_kernel.pyi), or None
 try:
-    from backhoe.dynamics import _paper_kernel
+    from backhoe.dynamics import _paper_kernel as _compiled_loop
 except ImportError:  # optional: the install had no C compiler, or a source tree not built in place
     _paper_kernel = None
+else:
+    _paper_kernel = _compiled_loop
 
 # "compiled" (the loop of _paper_kernel.c) or "numpy" (backhoe.paper.coefficients)
 PATH = "numpy" if _paper_kernel is None else "compiled"

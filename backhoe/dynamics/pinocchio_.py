@@ -60,7 +60,7 @@ class PinModel:
         self.tip_in_joint = pin.SE3(np.eye(3), model.frames[self.tip_id].placement.translation.copy())
         self.weightless = pin.Model(model)  # the same model without gravity: h by RNEA at a = 0
         self.weightless.gravity.linear = np.zeros(3)
-        self.workspaces = WorkspacePool(lambda _: _Workspace(self))
+        self.workspaces: WorkspacePool[None, _Workspace] = WorkspacePool(lambda _: _Workspace(self))
 
     def config(self, q: np.ndarray) -> np.ndarray:
         """Pinocchio configuration of joint angles q (nq,), shape (nq_pin,)."""

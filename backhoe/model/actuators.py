@@ -81,7 +81,7 @@ class Cylinder:
     @property
     def area_rod(self) -> float | None:
         """Annulus area on the rod side, pi (D² - d²)/4, m² (None without a bore)."""
-        if self.bore is None:
+        if self.bore is None or self.rod_diameter is None:  # both or neither (from_dict checks)
             return None
         return math.pi * (self.bore ** 2 - self.rod_diameter ** 2) / 4.0
 
@@ -143,7 +143,7 @@ def _parse_cylinder(value, field: str, name: str) -> Cylinder:
         odd = nulls[0] if len(nulls) == 1 else next(k for k in given if k not in nulls)
         raise ParameterError(f"{field}.{odd}", given[odd],
                              "bore, rod_diameter and working_pressure all numbers, or all null (no bores)")
-    if bore is not None and rod >= bore:
+    if bore is not None and rod is not None and rod >= bore:  # past the check above, both or neither
         raise ParameterError(f"{field}.rod_diameter", rod, f"a number < bore ({bore} m)")
     retracted = json_number(value["retracted_length"], f"{field}.retracted_length", positive=True)
     extended = json_number(value["extended_length"], f"{field}.extended_length", positive=True)
@@ -188,8 +188,8 @@ def to_dict(actuators: Actuators | None):
     """The file form (inverse of :func:`from_dict`); None for no actuators."""
     if actuators is None:
         return None
-    def cylinder(c: Cylinder) -> dict:
-        out = {"base_pin": list(c.base_pin)}
+    def cylinder(c: Cylinder) -> dict[str, object]:
+        out: dict[str, object] = {"base_pin": list(c.base_pin)}
         if c.rod_pin is not None:
             out["rod_pin"] = list(c.rod_pin)
         out.update(bore=c.bore, rod_diameter=c.rod_diameter, retracted_length=c.retracted_length,

@@ -88,7 +88,7 @@ def _triangle(cs, pivot, fixed, moving):
     return length, (dz * rx - dx * rz) / length
 
 
-def triangle_pins(geometry: LinkageGeometry, actuators: Actuators, name: str):
+def triangle_pins(geometry: LinkageGeometry, actuators: Actuators, name: str) -> tuple[tuple, tuple, tuple | None]:
     """(pivot, fixed pin, moving pin) of the boom or arm cylinder, in the parent frame / child frame."""
     c = actuators.cylinders[name]
     pivot = geometry.boom_pivot if name == "boom" else geometry.arm_pivot

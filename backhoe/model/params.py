@@ -40,6 +40,7 @@ from backhoe.exceptions import ParameterError, ParameterFileError
 from backhoe.fileio import read_text
 from backhoe.geometry import parallel_axis
 from backhoe.model import actuators, linkage
+from backhoe.model.actuators import Actuators
 from backhoe.validation import json_number, json_object
 
 LINK_NAMES = ("swing", "boom", "arm", "bucket")  # also the names of the joints that turn them
@@ -94,19 +95,30 @@ class LinkParams:
 class ParameterSet:
     """A complete, validated parameter set.
 
-    ``boom_foot`` is the boom joint's position in the swing frame,
-    (forward, up) in m.  ``gravity`` is |g| in m/s².
+    Attributes
+    ----------
+    name, description : str
+    reading : Reading
+        How the links' numbers are to be read (their frames and reference points).
+    gravity : float
+        |g|, m/s².
+    boom_foot : tuple of float
+        The boom joint's position in the swing frame, (forward, up), m.
+    links : Mapping of str to LinkParams
+        ``swing, boom, arm, bucket``; read-only.
+    actuators : Actuators or None
+        The cylinders and the bucket four-bar, None when none are declared.
     """
 
     name: str
     description: str
     reading: Reading
     gravity: float
-    boom_foot: tuple
+    boom_foot: tuple[float, float]
     links: Mapping[str, LinkParams]
-    actuators: object = None  # backhoe.model.actuators.Actuators, or None
+    actuators: Actuators | None = None
 
-    def __post_init__(self):  # a read-only view of its own copy: the caller's dict may change, this may not
+    def __post_init__(self) -> None:  # a read-only view of its own copy: the caller's dict may change, this may not
         object.__setattr__(self, "links", MappingProxyType(dict(self.links)))
 
     def distal_offset(self, name: str) -> np.ndarray:
@@ -251,9 +263,8 @@ def from_dict(data) -> ParameterSet:
         gravity=json_number(data["gravity"], "gravity", positive=True),
         boom_foot=_vector(data["boom_foot"], "boom_foot", 2),
         links={n: _parse_link(links[n], f"links.{n}", n) for n in LINK_NAMES})
-    if data.get("actuators") is None:
-        return params
-    return linkage.attach(params, actuators.from_dict(data["actuators"]))
+    declared = actuators.from_dict(data.get("actuators"))
+    return params if declared is None else linkage.attach(params, declared)
 
 
 def to_dict(params: ParameterSet) -> dict:

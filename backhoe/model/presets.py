@@ -61,13 +61,14 @@ from __future__ import annotations
 
 import copy
 import math
+from typing import Any
 
 from backhoe.exceptions import UnknownNameError
 from backhoe.model import params as _params
 from backhoe.model.presets_exactmpc import exactmpc
 
 # Table I, per link: mass [kg], (x̄, ȳ) [m], Izz [kg·m²], length a_i [m].
-TABLE_I = {
+TABLE_I: dict[str, dict[str, Any]] = {
     "boom": {"mass": 51.664, "com": (0.566861, 0.375865), "izz": 8.809856, "length": 1.34658},
     "arm": {"mass": 32.450, "com": (0.312503, 0.264238), "izz": 5.875598, "length": 0.72296},
     "bucket": {"mass": 22.007, "com": (0.400734, 0.150509), "izz": 2.343296, "length": 0.547},

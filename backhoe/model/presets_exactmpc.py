@@ -62,7 +62,7 @@ BOOM_CYLINDER_BASE_FROM_B = (0.135, -0.264)  # m, C from B in the source
 
 
 def _no_bore(base_pin, rod_pin, retracted, extended) -> dict:
-    out = {"base_pin": list(base_pin)}
+    out: dict[str, object] = {"base_pin": list(base_pin)}
     if rod_pin is not None:
         out["rod_pin"] = list(rod_pin)
     out.update(bore=None, rod_diameter=None, retracted_length=retracted, extended_length=extended,

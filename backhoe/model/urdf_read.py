@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import io
 import logging
+from typing import Any
 from xml.etree import ElementTree
 
 import numpy as np
@@ -132,7 +133,8 @@ def _tree(robot, source: str):
     one root: a closed loop is refused here, before anything walks the tree.
     """
     names = {link.name for link in robot.links}
-    children, parent_joint = {}, {}
+    children: dict[str, list[Any]] = {}  # link -> its yourdfpy joints (yourdfpy is untyped)
+    parent_joint: dict[str, Any] = {}
     for joint in robot.joints:
         for role, link in (("parent", joint.parent), ("child", joint.child)):
             if link not in names:
@@ -179,7 +181,8 @@ def _reachable(root: str, children) -> set:
 
 def _loop_through(link: str, parent_joint) -> list:
     """The joints of the closed loop met by following parents up from ``link``, in loop order."""
-    path, seen = [], {}
+    path: list[Any] = []  # yourdfpy joints
+    seen: dict[str, int] = {}
     while link not in seen:
         seen[link] = len(path)
         joint = parent_joint[link]
@@ -210,7 +213,9 @@ def from_urdf_string(xml: str, tip_frame: str | None = None, source: str = "<xml
     children, root = _tree(robot, source)
 
     # Walk the tree: each link rides on a moving body (-1: the base) at a fixed placement.
-    joints, body_parts, body_names = [], [], []
+    joints: list[Joint] = []
+    body_parts: list[list[Any]] = []  # per body, the inertials of its links
+    body_names: list[str] = []
     placement = {root: (-1, np.eye(4))}
     stack = [root]
     while stack:

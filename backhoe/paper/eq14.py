@@ -38,7 +38,7 @@ def paper_load_vector(theta, lengths, load: SoilLoad) -> np.ndarray:
                      a4 * (-ft * np.sin(lam) + fn * np.cos(lam))], axis=-1)
 
 
-def printed_terms(chain, q, v, a, load: SoilLoad = None,
+def printed_terms(chain, q, v, a, load: SoilLoad | None = None,
                   printed_velocity_vector: bool = False) -> dict:
     """The terms of eq. (43) for joints 2-4, each shape (..., 3), N·m.
 

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cache
+from typing import Any
 
 import sympy as sp
 
@@ -261,7 +262,7 @@ def _reduce(monom: tuple, coeff, n_par: int) -> dict:
     terms = {monom[:n_par] + tuple(monom[n_par:]): coeff}
     for k in range(len(LINKS)):
         ic, is_ = n_par + 2 * k, n_par + 2 * k + 1
-        out = {}
+        out: dict[tuple, Any] = {}
         for mon, co in terms.items():
             half, rest = divmod(mon[is_], 2)
             for j in range(half + 1):  # (1 - C²)^half = Σ_j binom(half, j) (-C²)^j
@@ -282,7 +283,7 @@ def canonical(expr) -> dict:
     """
     gens = _parameters() + _trig_symbols()
     n_par = len(_parameters())
-    out = {}
+    out: dict[tuple, Any] = {}
     for monom, coeff in sp.Poly(sp.expand(expr), *gens).as_dict().items():
         for key, value in _reduce(monom, coeff, n_par).items():
             out[key] = out.get(key, 0) + value
@@ -299,7 +300,7 @@ def _subtract(x: dict, y: dict, scale=1) -> dict:
 def _grouped(poly: dict) -> dict:
     """parameter exponents -> {trigonometric exponents: coefficient}."""
     n_par = len(_parameters())
-    out = {}
+    out: dict[tuple, dict[tuple, Any]] = {}
     for monom, coeff in poly.items():
         out.setdefault(monom[:n_par], {})[monom[n_par:]] = coeff
     return out

@@ -47,7 +47,7 @@ def actuators_report(model, q, v, a, tip_force, label: str, method: str = "newto
             "tip_force": None if tip_force is None else [float(x) for x in tip_force],
             "method": method, "cylinders": cylinders, "force_balance": balance, "pins": pins,
             "pin_meaning": dict(PIN_DOC), "max_rel_diff": state.max_rel_diff, "findings": state.findings}
-    rows = [["item", "quantity", "unit", "value"]]
+    rows: list[list[object]] = [["item", "quantity", "unit", "value"]]
     for name in CYLINDER_NAMES:
         rows += [[name, f, unit, cylinders[name][f]] for f, unit in CYLINDER_FIELDS]
         rows.append([name, "force_balance", "N", balance[name]])
@@ -109,12 +109,13 @@ def toolforces_report(model, samples: int, plot=None) -> Report:
         text += (f"\nthe paper's breakout force is {PAPER_LOAD.resistive_force:g} N (the soil force of Table I, from "
                  f"the authors' digging-force calculation); the cylinder layout we chose for its machine gives a "
                  f"bucket-cylinder tool force of at most {result.bucket_max:.0f} N, {ratio:.2f} times that\n")
-    files = ()
+    files: tuple[OutputFile, ...] = ()
     if plot is not None:
         files = (OutputFile(str(plot), toolforces_figure_png(result, model.name,
                                                              PAPER_LOAD.resistive_force if paper else None)),)
         data["files"] = {"plot": files[0].path}
-    rows = [["arm_angle_rad", "bucket_angle_rad", "bucket_cylinder_tool_force_N", "arm_cylinder_tool_force_N"]]
+    rows: list[list[object]] = [["arm_angle_rad", "bucket_angle_rad", "bucket_cylinder_tool_force_N",
+                                 "arm_cylinder_tool_force_N"]]
     for i, beta in enumerate(result.arm_angles):
         rows += [[float(beta), float(gamma), float(result.bucket_force[j]), float(result.arm_force[i, j])]
                  for j, gamma in enumerate(result.bucket_angles)]

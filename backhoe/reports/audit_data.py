@@ -35,9 +35,11 @@ import math
 import numpy as np
 
 from backhoe import api
+from backhoe.exceptions import BackhoeError
 from backhoe.metrics import pairwise
 from backhoe.model.consistency import chain_findings
-from backhoe.model.load import load_model
+from backhoe.model.load import Model, load_model
+from backhoe.model.params import ParameterSet
 from backhoe.paper.eq14 import printed_terms
 from backhoe.paper.parameters import paper_parameters
 from backhoe.paper.printed import tip_jacobian
@@ -158,10 +160,17 @@ def least_squares_force(model, base: np.ndarray, published: np.ndarray) -> dict:
 
 def least_squares(model, terms: dict) -> dict:
     """model variant -> published name -> :func:`least_squares_force`."""
-    return {variant: {name: least_squares_force(model, sum(terms[t] for t in parts),
+    return {variant: {name: least_squares_force(model, sum((terms[t] for t in parts), np.zeros(3)),
                                                 np.array(PUBLISHED_TAU[name]))
                       for name in PUBLISHED}
             for variant, parts in LSQ_MODELS.items()}
+
+
+def _parameter_set(model: Model) -> ParameterSet:
+    """The parameter set of a preset's model (a preset always has one)."""
+    if model.params is None:
+        raise BackhoeError(f"model {model.name!r} has no parameter set (it was read from a URDF)")
+    return model.params
 
 
 def reading_section(name: str) -> dict:
@@ -169,7 +178,7 @@ def reading_section(name: str) -> dict:
     pp = paper_parameters(model.chain)
     terms = reading_terms(model)
     tot = totals(terms)
-    return {"reading": model.params.description,
+    return {"reading": _parameter_set(model).description,
             "paper_parameters": {"a": pp.length, "m": pp.mass, "x_bar": pp.x_bar,
                                  "y_bar": pp.y_bar, "izz": pp.izz, "g": pp.g},
             "terms": terms, "totals": tot,

@@ -52,7 +52,7 @@ def evaluate_chunk(model, method: str, q, v, a, forces) -> dict:
             "velocity_term": api.velocity_term(model, q, v, method=method)}
 
 
-def check_tally(model, methods, samples: int, seed: int, chunk: int = None, progress=None,
+def check_tally(model, methods, samples: int, seed: int, chunk: int | None = None, progress=None,
                 ranges=None) -> DiscrepancyTally:
     """The discrepancy metrics of ``methods`` over ``samples`` seeded random states, chunk by chunk.
 
@@ -103,7 +103,7 @@ def _csv_rows(quantities: dict, rtol: float) -> list:
                        for k, per in quantities.items() for pair, p in per.items()]
 
 
-def check_report(model, methods, samples: int, seed: int, rtol: float, chunk: int = None,
+def check_report(model, methods, samples: int, seed: int, rtol: float, chunk: int | None = None,
                  progress=None) -> Report:
     """Every quantity of every method on seeded random states; failed when a pair exceeds rtol.
 

@@ -15,6 +15,7 @@ CSV columns, appended after the torques (SI):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -92,8 +93,13 @@ def summary(act, time) -> dict | None:
     loaded pressure over the working pressure (over the samples), with times."""
     if not isinstance(act, CycleActuators):
         return None if act is None else {"error": act}
+    return _summary_of(act, time)
+
+
+def _summary_of(act: CycleActuators, time) -> dict[str, Any]:
     ratio = act.loaded_pressure_ratio
-    out = {"method": act.method, "findings": act.findings, "cylinders": {}}
+    cylinders: dict[str, dict[str, float]] = {}
+    out = {"method": act.method, "findings": act.findings, "cylinders": cylinders}
     for k, n in enumerate(CYLINDER_NAMES):
         forces, times = act.forces[:, k], np.asarray(time, dtype=float)
         if act.breakout_forces is not None:
@@ -104,7 +110,7 @@ def summary(act, time) -> dict | None:
         if n in ratio:
             j = int(np.argmax(ratio[n]))
             entry.update(peak_pressure_over_working=float(ratio[n][j]), peak_pressure_time_s=float(time[j]))
-        out["cylinders"][n] = entry
+        cylinders[n] = entry
     return out
 
 
@@ -112,7 +118,7 @@ def table_text(act, time) -> str:
     """Lines for the cycle's table: peak forces and pressures."""
     if not isinstance(act, CycleActuators):
         return "" if act is None else f"\nnote: cylinders not evaluated along the cycle: {act}\n"
-    data = summary(act, time)["cylinders"]
+    data = _summary_of(act, time)["cylinders"]
     lines = [f"\ncylinders (virtual work on {act.method}): peak force, peak loaded-side pressure / working pressure"]
     for n, e in data.items():
         pressure = (f"{e['peak_pressure_over_working']:.2f} of {e['working_pressure_Pa'] / 1e5:g} bar at "

@@ -130,7 +130,7 @@ def peak_torques(result: CycleResult) -> dict:
     return out
 
 
-def evaluate_cycle(model, methods, samples: int, cycle: Cycle = None, load: SoilLoad = PAPER_LOAD,
+def evaluate_cycle(model, methods, samples: int, cycle: Cycle | None = None, load: SoilLoad = PAPER_LOAD,
                    ground_z: float = PAPER_GROUND_Z, progress=None) -> CycleResult:
     """Torques of every method at ``samples`` equally spaced times of the cycle.
 

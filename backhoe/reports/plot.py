@@ -14,6 +14,7 @@ chain) gives the arm's joints and teeth to draw.
 from __future__ import annotations
 
 import io
+from typing import Any
 
 import numpy as np
 
@@ -82,7 +83,7 @@ def cycle_figure_png(result, chain, poses: int = 6, actuators=None) -> bytes:
     fig.suptitle(f"{result.cycle_title}: model {result.model_name}", fontsize=13, fontweight="bold")
     fig.text(0.5, 0.935, result.subtitle, ha="center", va="center", fontsize=9.5, color="#333333")
 
-    axes = []
+    axes: list[Any] = []  # matplotlib Axes (imported on use, above)
     for row, j in enumerate(moving):
         ax = fig.add_subplot(grid[row, 0], sharex=axes[0] if axes else None)
         axes.append(ax)

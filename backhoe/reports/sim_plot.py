@@ -11,6 +11,7 @@ matplotlib).
 from __future__ import annotations
 
 import io
+from typing import Any
 
 import numpy as np
 
@@ -18,10 +19,11 @@ from backhoe.reports.plot import require_matplotlib
 
 FIGURE_SIZE_IN = (14.0, 9.5)
 DPI = 110
-_REFERENCE = dict(color="#9ecae1", lw=4.5)
-_SIMULATED = dict(color="#08306b", lw=1.2)
-_COMMAND = dict(color="#e6550d", lw=1.0, ls=(0, (4, 2)))
-_SATURATED = dict(color="#fcbba1", alpha=0.8, lw=0, zorder=0)
+# matplotlib keyword arguments of each kind of line (Any: they go to plot() and axvspan() as **kwargs)
+_REFERENCE: dict[str, Any] = dict(color="#9ecae1", lw=4.5)
+_SIMULATED: dict[str, Any] = dict(color="#08306b", lw=1.2)
+_COMMAND: dict[str, Any] = dict(color="#e6550d", lw=1.0, ls=(0, (4, 2)))
+_SATURATED: dict[str, Any] = dict(color="#fcbba1", alpha=0.8, lw=0, zorder=0)
 
 
 def simulation_figure_png(result, title: str, subtitle: str) -> bytes:
@@ -40,7 +42,7 @@ def simulation_figure_png(result, title: str, subtitle: str) -> bytes:
     grid = fig.add_gridspec(rows, 3, hspace=0.14, wspace=0.2, left=0.06, right=0.985, top=0.9, bottom=0.065)
     fig.suptitle(title, fontsize=13, fontweight="bold")
     fig.text(0.5, 0.935, subtitle, ha="center", va="center", fontsize=9.5, color="#333333")
-    axes = []
+    axes: list[Any] = []  # matplotlib Axes (imported on use, above)
     for row, j in enumerate(moving):
         angle, error, torque = (fig.add_subplot(grid[row, c], sharex=axes[0] if axes else None) for c in range(3))
         axes += [angle, error, torque]

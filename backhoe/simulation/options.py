@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike
 
 from backhoe import api, dynamics
 from backhoe.exceptions import StateError
+from backhoe.model.load import Model
 from backhoe.simulation import controllers
 from backhoe.simulation.soil_contact import SoilContact
 
@@ -102,12 +103,12 @@ class SimulationOptions:
     record_every: int | None = None
     max_speed: float = DEFAULT_MAX_SPEED
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name, check in _CHECKS.items():  # in field order: the first bad field is the one reported
             object.__setattr__(self, name, check(name, getattr(self, name)))
 
     @classmethod
-    def of(cls, options: SimulationOptions | None = None, **overrides) -> SimulationOptions:
+    def of(cls, options: SimulationOptions | None = None, **overrides: Any) -> SimulationOptions:
         """``options`` (default: the defaults) with the fields given by keyword replaced.
 
         Raises TypeError for a keyword that is not a field, listing the fields.
@@ -122,7 +123,7 @@ class SimulationOptions:
             raise TypeError(f"options: got {type(options).__name__}, expected a SimulationOptions or None")
         return dataclasses.replace(options, **overrides) if overrides else options
 
-    def validated(self, model) -> SimulationOptions:
+    def validated(self, model: Model) -> SimulationOptions:
         """These options checked against ``model``: gains and initial states of shape (..., nq) and finite
         (a number of gains spread to every joint), torque bounds of shape (2, nq) with lower <= upper."""
         nq = model.nq

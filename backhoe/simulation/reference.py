@@ -21,10 +21,12 @@ import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TypeAlias
 
 import numpy as np
 
 from backhoe.exceptions import BackhoeError, ReferenceFileError
+from backhoe.model.load import Model
 from backhoe.motion.trajectory import Cycle, JointPath, Trajectory, paper_cycle, through_waypoints
 
 MAX_SPLINE_ROWS = 500
@@ -39,7 +41,11 @@ class Reference:
     cycle: Cycle | None = None
 
 
-def reference_for(model, reference=None) -> Reference:
+# What simulate() accepts as its reference: None (the digging cycle), a CSV path, a Cycle, a Trajectory, a Reference.
+ReferenceInput: TypeAlias = "str | Path | Cycle | Trajectory | Reference | None"
+
+
+def reference_for(model: Model, reference: ReferenceInput = None) -> Reference:
     """The :class:`Reference` of ``reference``: None (the digging cycle), a CSV path, a Cycle or a Trajectory."""
     if reference is None:
         cycle = paper_cycle()

@@ -25,7 +25,7 @@ class SaturationEvent:
     end the interval.
     """
 
-    trajectory: tuple
+    trajectory: tuple[int, ...]
     joint: str
     start: float
     end: float
@@ -43,7 +43,7 @@ class SaturationEvent:
 class Divergence:
     """A trajectory stopped at ``time`` (s) because ``joint`` left the bounds (``reason``)."""
 
-    trajectory: tuple
+    trajectory: tuple[int, ...]
     time: float
     joint: str
     reason: str
@@ -108,7 +108,7 @@ class SimulationResult:
     """
 
     model_name: str
-    joint_names: tuple
+    joint_names: tuple[str, ...]
     method: str
     controller: str
     reference: str
@@ -132,14 +132,14 @@ class SimulationResult:
     potential: np.ndarray
     actuator_work: np.ndarray
     steps: np.ndarray
-    saturations: list = field(default_factory=list)
-    divergences: list = field(default_factory=list)
+    saturations: list[SaturationEvent] = field(default_factory=list)
+    divergences: list[Divergence] = field(default_factory=list)
     torque_limits: str = "none"
     soil: str = "none"
     cylinder_forces: np.ndarray | None = None
     gain_frequency: float | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name, value in vars(self).items():
             if isinstance(value, np.ndarray):  # a view: no copy, and the caller's array keeps its flags
                 view = value.view()
@@ -147,11 +147,13 @@ class SimulationResult:
                 setattr(self, name, view)
 
     @property
-    def batch_shape(self) -> tuple:
+    def batch_shape(self) -> tuple[int, ...]:
+        """B, the batch shape of the run (``()`` for one trajectory)."""
         return self.steps.shape
 
     @property
     def diverged(self) -> bool:
+        """Whether some trajectory of the batch stopped as diverged."""
         return bool(self.divergences)
 
     def energy_balance(self) -> np.ndarray:

@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -51,12 +52,13 @@ from backhoe import api
 from backhoe.actuation.cylinders import cylinder_moment_arms, linkage, torque_limits_of_valid
 from backhoe.actuation.virtual_work import forces_from_torques
 from backhoe.exceptions import BackhoeError, StateError
+from backhoe.model.load import Model
 from backhoe.simulation import controllers
 from backhoe.simulation.energy import kinetic_energy, potential_energy
 from backhoe.simulation.integrators import rk4_step
 from backhoe.simulation.options import SimulationOptions
 from backhoe.simulation.payload import with_payload
-from backhoe.simulation.reference import reference_for
+from backhoe.simulation.reference import ReferenceInput, reference_for
 from backhoe.simulation.results import Divergence, Recorder, SimulationResult
 from backhoe.simulation.soil_contact import SoilContact, cycle_contact
 
@@ -274,7 +276,8 @@ def _broadcast_batch(kp, kd, payload, q0, v0):
     return batch, rows
 
 
-def simulate(model, reference=None, options: SimulationOptions | None = None, **overrides) -> SimulationResult:
+def simulate(model: Model, reference: ReferenceInput = None, options: SimulationOptions | None = None,
+             **overrides: Any) -> SimulationResult:
     """Integrate the machine in closed loop along a reference motion.
 
     Parameters
@@ -297,7 +300,19 @@ def simulate(model, reference=None, options: SimulationOptions | None = None, **
     -------
     SimulationResult
         Time series of shape ``B + (T, nq)``, ``B`` the broadcast batch shape
-        of the gains, payload and initial states.
+        of the gains, payload and initial states.  A trajectory that diverged
+        is reported in ``divergences``, not raised.
+
+    Raises
+    ------
+    TypeError
+        A keyword that is not a field of SimulationOptions.
+    StateError
+        An option out of its range or of the wrong shape, naming the field.
+    UnknownNameError
+        An unknown controller or method.
+    BackhoeError, ReferenceFileError
+        A reference that does not fit the model, or a CSV that cannot be read.
     """
     options = SimulationOptions.of(options, **overrides).validated(model)
     ref = reference_for(model, reference)
