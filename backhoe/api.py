@@ -71,6 +71,8 @@ class Evaluator:
             self._block = (..., self.joints, self.joints) if isinstance(self.joints, slice) else \
                 (..., self.joints[:, None], self.joints)
         self.has_own_forward_dynamics = has_forward_dynamics(self.backend)  # declared: Pinocchio's ABA
+        backend = self.backend
+        self._fused = backend.mass_matrix_and_inverse_dynamics if has_fused(backend) else None  # declared: L-E
 
     def evaluate(self, function: str, *args: np.ndarray | None) -> np.ndarray:
         """The backend's ``function`` (a name of :class:`~backhoe.dynamics.base.Backend`) of the model and
@@ -104,9 +106,8 @@ class Evaluator:
         -------
         (M (B..., nq, nq) kg·m², tau (K, B..., nq) N·m)
         """
-        backend = self.backend
-        if has_fused(backend):
-            mass, tau = backend.mass_matrix_and_inverse_dynamics(self.argument, q, v, a, tip_force)
+        if self._fused is not None:
+            mass, tau = self._fused(self.argument, q, v, a, tip_force)
         else:
             mass = self.backend.mass_matrix(self.argument, q)
             configurations = np.empty(v.shape)  # q repeated for each motion (cheaper than broadcast_to for few)

@@ -49,7 +49,7 @@ class CycleActuators:
 def cycle_actuators(model, result):
     """The cylinders along a cycle result: CycleActuators; None when the model declares no actuators;
     the error's text (str) when the linkage cannot take some pose of the cycle (the torques still stand)."""
-    if getattr(model, "actuators", None) is None:
+    if model.actuators is None:
         return None
     geometry, actuators = linkage(model)
     method = result.methods[0]

@@ -69,7 +69,7 @@ def _summary(result) -> dict:
 
 def _cylinders(model, result, payload) -> dict:
     """Peak force and pressures per cylinder over the run, and the actuation layer's findings; {} without cylinders."""
-    if getattr(model, "actuators", None) is None:
+    if model.actuators is None:
         return {}
     valid = np.isfinite(result.q).all(axis=-1)
     state = actuator_state(with_payload(model, payload), result.q[valid], result.v[valid], result.a[valid],

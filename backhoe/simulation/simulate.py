@@ -73,7 +73,7 @@ class _Diverged(Exception):
 def _limits_function(model, torque_limits):
     """(description, callable(model, q) -> (lower, upper) or None)."""
     if isinstance(torque_limits, str) and torque_limits == "cylinders":
-        if getattr(model, "actuators", None) is None:
+        if model.actuators is None:
             return "none (the model declares no cylinders)", None
         return "cylinders at working pressure", torque_limits_of_valid  # the loop checks its states itself
     if torque_limits is None:
@@ -480,7 +480,7 @@ def _cylinder_forces(model, series):
     arms depend on the linkage only, not on a payload.  NaN after a
     trajectory stops.
     """
-    if getattr(model, "actuators", None) is None:
+    if model.actuators is None:
         return None
     q, tau = series["q"], series["tau"]
     done = np.isfinite(q).all(axis=-1)  # (T, N): samples before any stop
