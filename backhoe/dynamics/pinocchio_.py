@@ -34,6 +34,8 @@ from backhoe.model.pinocchio_model import pinocchio_model
 from backhoe.workspaces import WorkspacePool
 
 TAKES = "model"
+# backhoe.dynamics.base.FORWARD_DYNAMICS: its own forward dynamics, Pinocchio's ABA
+CAPABILITIES = frozenset({"forward_dynamics"})
 _NO_MOMENT = np.zeros(3)
 _NO_MOMENT.setflags(write=False)
 
@@ -60,7 +62,7 @@ class PinModel:
         self.upper.setflags(write=False)
         self.weightless = pin.Model(model)  # the same model without gravity: h by RNEA at a = 0
         self.weightless.gravity.linear = np.zeros(3)
-        self.workspaces = WorkspacePool(lambda _: _Workspace(self))
+        self.workspaces: WorkspacePool[None, _Workspace] = WorkspacePool(lambda _: _Workspace(self))
 
     def config(self, q: np.ndarray) -> np.ndarray:
         """Pinocchio configuration of joint angles q (nq,), shape (nq_pin,)."""
