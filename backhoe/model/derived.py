@@ -25,7 +25,7 @@ class DerivedData:
 
     __slots__ = ("_values",)
 
-    def __init__(self):
+    def __init__(self) -> None:
         self._values: dict = {}
 
     def get(self, owner, build, args: tuple = ()):
