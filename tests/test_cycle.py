@@ -48,9 +48,9 @@ def test_soil_profile_contact_is_where_the_teeth_are_below_ground(model):
     assert profile.contact_start < profile.breakout_time < profile.contact_end
     # the crossings are on the ground plane
     for t in (profile.contact_start, profile.contact_end):
-        assert cy.teeth_height(model.chain, cycle, np.array(t)) == pytest.approx(profile.ground_z, abs=1e-9)
+        assert cy.teeth_height_at(model.chain, cycle, np.array(t)) == pytest.approx(profile.ground_z, abs=1e-9)
     t = np.linspace(cycle.trajectory.start, cycle.trajectory.end, 2001)
-    z = cy.teeth_height(model.chain, cycle, t)
+    z = cy.teeth_height_at(model.chain, cycle, t)
     inside = (t > profile.contact_start) & (t < profile.contact_end)
     assert np.all(z[inside] < profile.ground_z)
 

@@ -7,12 +7,12 @@ import pytest
 from conftest import load_named
 
 import backhoe
+from backhoe.geometry import tip_position
 from backhoe.motion.trajectory import paper_cycle, point_to_point
 from backhoe.simulation.controllers import PDGravity
 from backhoe.simulation.energy import kinetic_energy, potential_energy
 from backhoe.simulation.integrators import rk4_step
 from backhoe.simulation.reference import hermite_path, read_reference_csv
-from backhoe.simulation.soil_contact import teeth_height
 
 JOINTS = ("swing", "boom", "arm", "bucket")
 SLOW_GAINS = dict(kp=30.0 ** 2, kd=2 * 30.0)  # computed torque at 30 rad/s: accurate at dt = 10 ms
@@ -132,7 +132,7 @@ def test_soil_force_follows_the_simulated_teeth(bh):
     run = backhoe.simulate(bh, controller="pd", dt=0.01, kp=kp, kd=kd, torque_limits=None)
     contact = cycle_contact(bh.chain, cycle)
     pushing = np.linalg.norm(run.force, axis=-1) > 0.0
-    below = teeth_height(bh.chain, run.q) < 0.0
+    below = tip_position(bh.chain, run.q)[..., 2] < 0.0  # the teeth below the ground
     assert np.array_equal(pushing, below & (contact.factor(run.time) > 0.0))
     assert pushing.any() and not pushing.all()
 

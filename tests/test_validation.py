@@ -333,13 +333,11 @@ def test_tip_position_is_the_last_frame_position_bit_for_bit(chain):
     np.testing.assert_array_equal(tip, geometry.frame_positions(chain, q)[..., -1, :])
 
 
-def test_both_teeth_heights_are_the_tip_position(chain):
-    from backhoe.motion.cycle import teeth_height as cycle_teeth_height
+def test_the_teeth_height_along_the_cycle_is_the_tip_position(chain):
+    from backhoe.motion.cycle import teeth_height_at
     from backhoe.motion.trajectory import paper_cycle
-    from backhoe.simulation.soil_contact import teeth_height
 
     cycle = paper_cycle()
     t = np.linspace(0.0, 2.0 * cycle.breakout_time, 11)
     q = cycle.trajectory.evaluate(t)[0]
-    np.testing.assert_array_equal(cycle_teeth_height(chain, cycle, t), geometry.tip_position(chain, q)[:, 2])
-    np.testing.assert_array_equal(teeth_height(chain, q), geometry.tip_position(chain, q)[:, 2])
+    np.testing.assert_array_equal(teeth_height_at(chain, cycle, t), geometry.tip_position(chain, q)[:, 2])

@@ -91,7 +91,7 @@ class SoilProfile:
         return self.factor(t)[..., None] * soil_force_at(chain, q, self.load)
 
 
-def teeth_height(chain, cycle: Cycle, t) -> np.ndarray:
+def teeth_height_at(chain, cycle: Cycle, t) -> np.ndarray:
     """Height of the tip frame (the teeth) above the base frame's origin, m, shape of ``t``."""
     return tip_position(chain, cycle.trajectory.evaluate(t)[0])[..., 2]
 
@@ -117,20 +117,20 @@ def soil_profile(chain, cycle: Cycle, load: SoilLoad = PAPER_LOAD,
     traj, t_b = cycle.trajectory, cycle.breakout_time
 
     def height(t):
-        return float(teeth_height(chain, cycle, np.array(t))) - ground_z
+        return float(teeth_height_at(chain, cycle, np.array(t))) - ground_z
 
     if not height(t_b) < 0.0:
         raise BackhoeError(f"the teeth are {height(t_b):.3f} m above the ground plane z = {ground_z:g} m "
                            f"at the breakout (t = {t_b:g} s); expected them in the ground")
     before = np.linspace(traj.start, t_b, grid)
-    z = teeth_height(chain, cycle, before) - ground_z
+    z = teeth_height_at(chain, cycle, before) - ground_z
     above = np.flatnonzero(z >= 0.0)
     t_in = traj.start if above.size == 0 else _bisect(height, before[above[-1]], before[above[-1] + 1])
     after = np.linspace(t_b, traj.end, grid)
-    z = teeth_height(chain, cycle, after) - ground_z
+    z = teeth_height_at(chain, cycle, after) - ground_z
     above = np.flatnonzero(z >= 0.0)
     t_out = traj.end if above.size == 0 else _bisect(height, after[above[0]], after[above[0] - 1])
     return SoilProfile(load, float(ground_z), float(t_in), float(t_b), float(t_out))
 
 
-__all__ = ["SoilProfile", "soil_profile", "teeth_height"]
+__all__ = ["SoilProfile", "soil_profile", "teeth_height_at"]

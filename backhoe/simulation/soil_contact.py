@@ -45,7 +45,7 @@ class SoilContact:
 
     def below(self, chain, q) -> np.ndarray:
         """Whether the teeth of states q (N, nq) are below the ground, (N,) bool."""
-        return teeth_height(chain, q) < self.profile.ground_z
+        return tip_position(chain, q)[..., 2] < self.profile.ground_z  # the teeth's height, m
 
     def force(self, chain, factor: float, q, below, full=None) -> np.ndarray:
         """World force on the bucket at the teeth, (N, 3) N, for states q (N, nq) at a time of factor s,
@@ -57,11 +57,6 @@ class SoilContact:
     def full_force(self, chain, q) -> np.ndarray:
         """The load at s = 1, (N, 3) N: a function of the first body's frame only, i.e. of q[:, 0]."""
         return soil_force_at(chain, q, self.profile.load)
-
-
-def teeth_height(chain, q) -> np.ndarray:
-    """Height of the tip frame (the teeth) above the base frame's origin, m, shape (...,)."""
-    return tip_position(chain, q)[..., 2]
 
 
 def cycle_contact(chain, cycle) -> SoilContact:
