@@ -254,7 +254,7 @@ def paper_vs_pinocchio_section(samples: int = 100, seed: int = 0) -> dict:
 def symbolic_section():
     """The term-by-term symbolic check, summarised per group; None without sympy."""
     try:
-        from backhoe.paper import symbolic
+        from backhoe.paper import symbolic  # lazy, for speed: it imports sympy (optional, seconds to load)
     except ImportError:
         return None
     data = symbolic.check_report()

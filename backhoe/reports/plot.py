@@ -62,7 +62,7 @@ def cycle_figure_png(result, chain, poses: int = 6, actuators=None) -> bytes:
     ``result`` is a :class:`backhoe.reports.cycle_eval.CycleResult`.
     """
     require_matplotlib()
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.backends.backend_agg import FigureCanvasAgg  # lazy, for speed: matplotlib is optional and slow to import
     from matplotlib.figure import Figure
 
     time = result.time
@@ -136,7 +136,7 @@ def cycle_figure_png(result, chain, poses: int = 6, actuators=None) -> bytes:
 
 
 def _draw_poses(ax, result, chain, poses: int):
-    import matplotlib.cm as cm
+    import matplotlib.cm as cm  # lazy, for speed: matplotlib is optional and slow to import
 
     profile = result.soil
     fine = np.linspace(result.time[0], result.time[-1], 600)

@@ -20,7 +20,7 @@ FIGURE_SIZE_IN = (13.0, 5.6)
 def toolforces_figure_png(result, model_name: str, reference_force=None) -> bytes:
     """PNG bytes of a :class:`backhoe.actuation.tool_forces.ToolForces`; ``reference_force`` (N) drawn if given."""
     require_matplotlib()
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.backends.backend_agg import FigureCanvasAgg  # lazy, for speed: matplotlib is optional and slow to import
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=FIGURE_SIZE_IN, dpi=DPI)
@@ -60,7 +60,7 @@ def _bucket_panel(ax, result, reference_force):
 
 def _arm_panel(fig, ax, result):
     beta, gamma = np.degrees(result.arm_angles), np.degrees(result.bucket_angles)
-    from matplotlib.ticker import MaxNLocator
+    from matplotlib.ticker import MaxNLocator  # lazy, for speed: matplotlib is optional and slow to import
     levels = MaxNLocator(nbins=14).tick_values(0.0, result.arm_max / 1e3)
     filled = ax.contourf(gamma, beta, result.arm_force / 1e3, levels=levels, cmap="viridis")
     ax.contour(gamma, beta, result.arm_force / 1e3, levels=levels[::2], colors="white", linewidths=0.4)
