@@ -62,7 +62,8 @@ def cycle_figure_png(result, chain, poses: int = 6, actuators=None) -> bytes:
     ``result`` is a :class:`backhoe.reports.cycle_eval.CycleResult`.
     """
     require_matplotlib()
-    from matplotlib.backends.backend_agg import FigureCanvasAgg  # lazy, for speed: matplotlib is optional and slow to import
+    # lazy, for speed: matplotlib is optional and slow to import
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     time = result.time

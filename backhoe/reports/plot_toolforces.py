@@ -20,7 +20,8 @@ FIGURE_SIZE_IN = (13.0, 5.6)
 def toolforces_figure_png(result, model_name: str, reference_force=None) -> bytes:
     """PNG bytes of a :class:`backhoe.actuation.tool_forces.ToolForces`; ``reference_force`` (N) drawn if given."""
     require_matplotlib()
-    from matplotlib.backends.backend_agg import FigureCanvasAgg  # lazy, for speed: matplotlib is optional and slow to import
+    # lazy, for speed: matplotlib is optional and slow to import
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=FIGURE_SIZE_IN, dpi=DPI)

@@ -29,7 +29,8 @@ _SATURATED: dict[str, Any] = dict(color="#fcbba1", alpha=0.8, lw=0, zorder=0)
 def simulation_figure_png(result, title: str, subtitle: str) -> bytes:
     """A PNG of one run (a :class:`~backhoe.simulation.results.SimulationResult` of one trajectory)."""
     require_matplotlib()
-    from matplotlib.backends.backend_agg import FigureCanvasAgg  # lazy, for speed: matplotlib is optional and slow to import
+    # lazy, for speed: matplotlib is optional and slow to import
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     time, joints = result.time, list(result.joint_names)
