@@ -34,9 +34,11 @@ from backhoe.model import presets
 # Determinism across processes
 
 
-def cli(argv, cwd, hash_seed: int) -> subprocess.CompletedProcess:
+def cli(argv, cwd, hash_seed: int, script: str | None = None) -> subprocess.CompletedProcess:
+    """``backhoe ARGV`` in a child process (``python -m backhoe.cli``, or ``python -c SCRIPT ARGV``)."""
     env = dict(os.environ, PYTHONHASHSEED=str(hash_seed))
-    result = subprocess.run([sys.executable, "-m", "backhoe.cli", *map(str, argv)], cwd=cwd, env=env,
+    start = ["-m", "backhoe.cli"] if script is None else ["-c", script]
+    result = subprocess.run([sys.executable, *start, *map(str, argv)], cwd=cwd, env=env,
                             capture_output=True, timeout=300)
     # 1 is `check` finding a disagreement: other tests judge that; here only the bytes matter.
     assert result.returncode in (0, 1), result.stderr.decode()
@@ -63,8 +65,7 @@ STDOUT_COMMANDS = {
     "urdf stdout": ["urdf"],
     "params stdout": ["params", "--preset", "patel2014-literal"],
     "cycle csv": ["cycle", "--samples", "40", "--format", "csv"],
-    "audit json": ["audit", "--format", "json"],
-}
+}  # `audit --format json`: test_audit_json_is_byte_identical_across_processes
 
 
 @pytest.mark.slow  # processes
@@ -72,21 +73,65 @@ STDOUT_COMMANDS = {
 def test_stdout_is_byte_identical_across_processes(tmp_path, capsys, monkeypatch, name):
     """A fresh process and this one (another hash seed, warm caches) print the same bytes.
 
-    One child process per command, not two: the audit's sympy check alone takes seconds.
+    One child process per command, not two.
     """
     _same_here_and_in_a_process(STDOUT_COMMANDS[name], tmp_path, capsys, monkeypatch)
 
 
-def _same_here_and_in_a_process(argv, folder, capsys, monkeypatch):
-    """``backhoe ARGV`` prints the same bytes in a child process and in this one."""
+def _same_here_and_in_a_process(argv, folder, capsys, monkeypatch, script: str | None = None):
+    """``backhoe ARGV`` prints the same bytes in a child process (see :func:`cli`) and in this one."""
     other_seed = 2 if os.environ.get("PYTHONHASHSEED") == "1" else 1  # never this process's seed
-    first = cli(argv, folder, hash_seed=other_seed)
+    first = cli(argv, folder, hash_seed=other_seed, script=script)
     monkeypatch.chdir(folder)
     code = main(list(map(str, argv)))
     out, err = capsys.readouterr()
     assert first.stdout, f"empty output of {argv}"
     assert first.stdout == out.encode("utf-8"), argv
     assert (first.returncode, first.stderr) == (code, err.encode("utf-8")), argv
+
+
+# The audit's sympy proof (backhoe.paper.symbolic.check) is most of `backhoe audit`'s time: a child
+# that redid it made this the slowest test of the suite.  This child reuses this process's proof
+# (its verdicts and differing terms, plain strings, pickled) and recomputes all the rest: every
+# numeric section, the proof's summary per group, the findings and the JSON text.  So that the
+# proof's own machinery (canonical forms, the differing terms in order, their text) still runs under
+# the other hash seed, the child also compares a small pair of expressions and writes the result.
+_PROBE = textwrap.dedent("""
+    s = symbolic.symbols()
+    printed = (s["m2"] * s["g"] * s["a2"] * symbolic.c("23") + s["xbar3"] * s["S3"] * s["C4"]
+               + s["Izz4"] * symbolic.s("234"))
+    derived = (-s["m2"] * s["g"] * s["a2"] * symbolic.c("23") + s["Izz2"] * s["S2"] ** 2
+               + 2 * s["xbar3"] * s["S3"] * s["C4"])
+    probe = json.dumps(symbolic.compare_expressions("probe", printed, derived).as_dict())
+""")
+
+_AUDIT_WITH_THIS_PROOF = textwrap.dedent("""
+    import json, pickle, sys
+    from backhoe.paper import symbolic
+    with open("proof.pickle", "rb") as handle:
+        proof = pickle.load(handle)
+    symbolic.check = lambda: proof
+""") + _PROBE + textwrap.dedent("""
+    with open("probe.json", "w", encoding="utf-8") as handle:
+        handle.write(probe)
+    from backhoe.cli import main
+    sys.exit(main(sys.argv[1:]))
+""")
+
+
+@pytest.mark.slow  # a process: imports and the audit's numbers, about a second
+def test_audit_json_is_byte_identical_across_processes(tmp_path, capsys, monkeypatch):
+    import json
+    import pickle
+    symbolic = pytest.importorskip("backhoe.paper.symbolic")
+    (tmp_path / "proof.pickle").write_bytes(pickle.dumps(symbolic.check()))
+    _same_here_and_in_a_process(["audit", "--format", "json"], tmp_path, capsys, monkeypatch,
+                                script=_AUDIT_WITH_THIS_PROOF)
+    here = {"json": json, "symbolic": symbolic}
+    exec(_PROBE, here)
+    assert [d["monomial"] for d in json.loads(here["probe"])["differences"]] == [
+        "Izz2", "Izz4", "a2*g*m2", "xbar3"]  # one term on each side only, one of each text form
+    assert (tmp_path / "probe.json").read_text(encoding="utf-8") == here["probe"]
 
 
 @pytest.mark.slow  # processes
