@@ -24,7 +24,8 @@ from backhoe.paper.state import PAPER_A, PAPER_Q, PAPER_V, PUBLISHED_TAU
 from backhoe.reports import audit
 from backhoe.soil import PAPER_LOAD
 
-pytestmark = pytest.mark.slow  # the audit runs the sympy check (seconds, once per session)
+# the audit runs the sympy check (seconds, once per process: with the other tests that need it, on one worker)
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("sympy_proof")]
 
 Q, V, A = (np.array(x) for x in (PAPER_Q, PAPER_V, PAPER_A))
 LINKS = ("boom", "arm", "bucket")

@@ -148,6 +148,7 @@ def test_chunked_metrics_equal_the_one_shot_ones(model):
         assert p["abs"] == chunked.summary()["tau"][name]["abs"]
 
 
+@pytest.mark.slow  # a second or more: three checks of 2 blocks and more, every method
 def test_json_is_byte_identical_across_chunk_sizes(model):
     samples = 2 * BLOCK + 700
     texts = {chunk: render(check.check_report(model, METHODS, samples, 11, 1e-9, chunk=chunk), "json")
@@ -290,6 +291,7 @@ def _check_process(*argv, stderr_tty: bool):
     return out, b"".join(chunks).decode()
 
 
+@pytest.mark.slow  # three processes
 def test_progress_line_on_a_terminal_only():
     out, err = _check_process("--samples", "3000", stderr_tty=True)
     assert "check: 3,000/3,000 states (100%)" in err

@@ -120,6 +120,7 @@ _AUDIT_WITH_THIS_PROOF = textwrap.dedent("""
 
 
 @pytest.mark.slow  # a process: imports and the audit's numbers, about a second
+@pytest.mark.xdist_group("sympy_proof")  # this process's proof, shared with the audit's tests
 def test_audit_json_is_byte_identical_across_processes(tmp_path, capsys, monkeypatch):
     import json
     import pickle

@@ -130,7 +130,8 @@ def _fragments(data) -> dict:
     }
 
 
-@pytest.mark.slow  # the audit's sympy check (cached: computed once per session)
+@pytest.mark.slow  # the audit's sympy check (computed once per process)
+@pytest.mark.xdist_group("sympy_proof")
 def test_the_audit_table_matches_backhoe_audit(audit_json):
     rows, expected = _audit_rows(), _fragments(audit_json)
     assert set(rows) == set(expected), "a row of the README's audit table that this test does not check"

@@ -27,7 +27,7 @@ from backhoe.paper import printed as numeric  # noqa: E402
 from backhoe.paper.parameters import paper_parameters  # noqa: E402
 
 symbolic = pytest.importorskip("backhoe.paper.symbolic")
-pytestmark = pytest.mark.slow  # sympy
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("sympy_proof")]  # sympy: the proof once per process
 
 
 @pytest.fixture(scope="module")
