@@ -90,6 +90,7 @@ def _assert_same(alone: dict, threaded: dict):
         assert np.array_equal(alone[key], threaded[key]), f"{key}: a thread got other numbers than alone"
 
 
+@pytest.mark.slow  # 2 s: 8 threads x 3 runs x every method and function
 def test_eight_threads_on_one_model_get_what_one_thread_gets(shared_model):
     seeds = list(range(THREADS))
     alone = {s: _work(shared_model, s) for s in seeds}
@@ -99,6 +100,7 @@ def test_eight_threads_on_one_model_get_what_one_thread_gets(shared_model):
             _assert_same(alone[s], threaded[s])
 
 
+@pytest.mark.slow  # 2 s: 16 closed-loop runs
 def test_eight_threads_simulating_one_model_get_what_one_thread_gets(shared_model):
     from backhoe.motion.trajectory import point_to_point
     start, end = np.array([0.0, 0.2, -1.0, -0.5]), np.array([0.3, 0.5, -1.5, -1.2])
