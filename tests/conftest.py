@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.metadata
 import os
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +12,11 @@ import pytest
 
 import backhoe
 from backhoe.dynamics.pinocchio_ import state_of
+
+# pytest caches its assertion-rewritten test modules as .pyc files (tests/__pycache__, ignored by git), but
+# only where bytecode may be written; with PYTHONDONTWRITEBYTECODE set (as in some containers) every xdist
+# worker would rewrite and compile every test module again on every run, about 4 s of each run.
+sys.dont_write_bytecode = False
 
 
 @pytest.fixture(scope="session", autouse=True)

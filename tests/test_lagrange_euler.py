@@ -287,6 +287,7 @@ def test_module_imports_numpy_and_cos_sin_only():
     assert from_geometry <= {"cos_sin"}, from_geometry
 
 
+@pytest.mark.slow  # a child process
 def test_importing_does_not_load_pinocchio():
     code = ("import sys, numpy as np, backhoe; from backhoe.dynamics import lagrange_euler as le; "
             "m = backhoe.load_model('patel2014'); z = np.zeros(4); "

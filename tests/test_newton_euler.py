@@ -245,6 +245,7 @@ def test_module_imports_only_numpy_chain_and_cos_sin():
     assert from_geometry <= {"cos_sin"}, from_geometry
 
 
+@pytest.mark.slow  # a child process
 def test_runs_without_pinocchio_loaded():
     script = (
         "import sys\n"

@@ -113,6 +113,7 @@ def test_changing_the_users_pinocchio_model_leaves_the_backend_alone():
     np.testing.assert_array_equal(backhoe.gravity(bh, q, method="pinocchio"), before)  # ...the backend did not
 
 
+@pytest.mark.slow  # a child process
 def test_pinocchio_is_loaded_only_when_its_objects_or_method_are_asked_for():
     import subprocess
     import sys

@@ -98,6 +98,7 @@ def test_an_unknown_method_lists_the_available_ones():
         dynamics.backend("rnea")
 
 
+@pytest.mark.slow  # a child process
 def test_asking_for_one_method_does_not_import_pinocchio():
     import subprocess
     code = ("import sys, numpy as np, backhoe; bh = backhoe.load_model(); "

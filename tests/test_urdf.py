@@ -8,7 +8,6 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-import yourdfpy
 
 import backhoe
 from backhoe import geometry
@@ -48,6 +47,7 @@ def test_generation_is_deterministic():
 
 
 def test_yourdfpy_validates_the_urdf():
+    import yourdfpy  # here: it imports trimesh (0.7 s), which the other tests of this module do not need
     robot = yourdfpy.URDF.load(str(ROOT / "urdf" / "backhoe_patel2014.urdf"), load_meshes=False)
     assert robot.validate()
     assert [j.name for j in robot.robot.joints] == ["swing", "boom", "arm", "bucket", "bucket_teeth_joint"]
@@ -55,6 +55,7 @@ def test_yourdfpy_validates_the_urdf():
 
 def test_yourdfpy_and_pinocchio_agree_on_the_teeth_position():
     path = ROOT / "urdf" / "backhoe_patel2014.urdf"
+    import yourdfpy  # here: it imports trimesh (0.7 s), which the other tests of this module do not need
     robot = yourdfpy.URDF.load(str(path), load_meshes=False)
     model = pin.buildModelFromUrdf(str(path))
     data = model.createData()
