@@ -23,7 +23,10 @@ cylinders (an electric one with ball screws) gives ``bore``,
 and pressures only where a bore is given.
 
 Every other field is required and unknown fields are errors, like the rest of
-the parameter file.  The declaration is checked against the links it moves
+the parameter file.  Each physical field has a plausible range (the
+``*_RANGE`` constants below; docs/DESIGN.md, "Actuation conventions", gives the
+reasons): a value outside it is a typo or a wrong unit (mm given as m, bar
+as Pa), and the error says which unit would fit.  The declaration is checked against the links it moves
 (coinciding pins, a four-bar that cannot close, strokes that contradict the
 joint limits) by :func:`backhoe.model.linkage.check_against_links`, called by
 the parameter-set parser: it needs the link lengths, the limits and the
@@ -49,6 +52,14 @@ _OPTIONAL_CYLINDER_KEYS = ("back_pressure",)
 _FOUR_BAR_KEYS = ("J", "K", "length_JH", "length_HK", "assembly")
 _TOP_KEYS = ("cylinders", "four_bar")
 STROKE_TOLERANCE = 1e-4  # m: 0.1 mm, a stroke end given to the mm and a limit to 0.1 mrad still agree
+
+# Plausible ranges (low, high) of the declared physical fields, SI; the reasons are in docs/DESIGN.md
+BORE_RANGE = (0.005, 1.0)  # m: a 5 mm miniature cylinder to a 1 m press ram
+ROD_DIAMETER_RANGE = (0.001, 1.0)  # m, and < the bore
+WORKING_PRESSURE_RANGE = (1.0e6, 100.0e6)  # Pa: 10..1000 bar (mobile hydraulics run 200..350 bar)
+LENGTH_RANGE = (0.01, 50.0)  # m: pin-to-pin lengths and the four-bar's links
+PIN_COORDINATE_RANGE = (-50.0, 50.0)  # m: each coordinate of a pin in its link's frame
+_OTHER_UNITS = {"m": (("mm", 1e-3),), "Pa": (("bar", 1e5), ("MPa", 1e6))}  # unit -> (name, factor to SI)
 
 
 @dataclass(frozen=True)
@@ -126,15 +137,41 @@ class Actuators:
 # Parsing
 
 
+def _unit_hint(value: float, bounds: tuple, unit: str) -> str:
+    """``"; is it in bar? 200 bar is 2e+07 Pa"`` when ``value`` in another unit would lie within ``bounds``."""
+    fits = [(name, value * factor) for name, factor in _OTHER_UNITS[unit] if bounds[0] <= value * factor <= bounds[1]]
+    if not fits:
+        return ""
+    names = " or ".join(name for name, _ in fits)
+    return f"; is it in {names}? " + ", ".join(f"{value:g} {name} is {si:g} {unit}" for name, si in fits)
+
+
+def in_range(value: float, field: str, bounds: tuple, unit: str, what: str = "a number") -> float:
+    """``value`` itself if ``bounds[0] <= value <= bounds[1]``; ParameterError naming field, value and range.
+
+    ``unit`` is ``"m"`` or ``"Pa"``: the message says so when the value in
+    mm, or in bar or MPa, would have been within the range.
+    """
+    if bounds[0] <= value <= bounds[1]:
+        return value
+    in_bar = f" ({bounds[0] / 1e5:g}..{bounds[1] / 1e5:g} bar)" if unit == "Pa" else ""
+    raise ParameterError(field, value, f"{what} in {bounds[0]:g}..{bounds[1]:g} {unit}{in_bar}"
+                                       f"{_unit_hint(value, bounds, unit)}")
+
+
+def _length(value, field: str) -> float:
+    return in_range(json_number(value, field, positive=True), field, LENGTH_RANGE, "m")
+
+
 def _point(value, field: str) -> tuple:
     if not isinstance(value, (list, tuple)) or len(value) != 2:
         raise ParameterError(field, value, "a point [x, z] in m (a list of 2 numbers)")
-    return tuple(json_number(v, f"{field}[{i}]") for i, v in enumerate(value))
+    return tuple(in_range(json_number(v, f"{field}[{i}]"), f"{field}[{i}]", PIN_COORDINATE_RANGE, "m",
+                          "a coordinate") for i, v in enumerate(value))
 
 
-def _parse_cylinder(value, field: str, name: str) -> Cylinder:
-    required = tuple(k for k in _CYLINDER_KEYS if not (name == "bucket" and k == "rod_pin"))
-    json_object(value, field, required, _OPTIONAL_CYLINDER_KEYS)
+def _bore_and_pressure(value, field: str) -> tuple:
+    """(bore, rod_diameter, working_pressure), all numbers in their ranges or all None."""
     bore = json_number(value["bore"], f"{field}.bore", positive=True, nullable=True)
     rod = json_number(value["rod_diameter"], f"{field}.rod_diameter", positive=True, nullable=True)
     pressure = json_number(value["working_pressure"], f"{field}.working_pressure", positive=True, nullable=True)
@@ -144,16 +181,29 @@ def _parse_cylinder(value, field: str, name: str) -> Cylinder:
         odd = nulls[0] if len(nulls) == 1 else next(k for k in given if k not in nulls)
         raise ParameterError(f"{field}.{odd}", given[odd],
                              "bore, rod_diameter and working_pressure all numbers, or all null (no bores)")
-    if bore is not None and rod is not None and rod >= bore:  # past the check above, both or neither
+    if bore is None or rod is None or pressure is None:  # past the check above: all three
+        return None, None, None
+    in_range(bore, f"{field}.bore", BORE_RANGE, "m")
+    in_range(rod, f"{field}.rod_diameter", ROD_DIAMETER_RANGE, "m")
+    if rod >= bore:
         raise ParameterError(f"{field}.rod_diameter", rod, f"a number < bore ({bore} m)")
-    retracted = json_number(value["retracted_length"], f"{field}.retracted_length", positive=True)
-    extended = json_number(value["extended_length"], f"{field}.extended_length", positive=True)
+    in_range(pressure, f"{field}.working_pressure", WORKING_PRESSURE_RANGE, "Pa")
+    return bore, rod, pressure
+
+
+def _parse_cylinder(value, field: str, name: str) -> Cylinder:
+    required = tuple(k for k in _CYLINDER_KEYS if not (name == "bucket" and k == "rod_pin"))
+    json_object(value, field, required, _OPTIONAL_CYLINDER_KEYS)
+    bore, rod, pressure = _bore_and_pressure(value, field)
+    retracted = _length(value["retracted_length"], f"{field}.retracted_length")
+    extended = _length(value["extended_length"], f"{field}.extended_length")
     if extended <= retracted:
         raise ParameterError(f"{field}.extended_length", extended, f"a number > retracted_length ({retracted} m)")
     back = json_number(value.get("back_pressure", 0.0), f"{field}.back_pressure")
-    if back < 0.0 or (pressure is not None and back >= pressure):
-        limit = f" and < working_pressure ({pressure} Pa)" if pressure is not None else ""
-        raise ParameterError(f"{field}.back_pressure", back, f"a number >= 0{limit}")
+    ceiling = pressure if pressure is not None else WORKING_PRESSURE_RANGE[1]
+    if back < 0.0 or back >= ceiling:
+        limit = f"working_pressure ({pressure} Pa)" if pressure is not None else f"{ceiling:g} Pa"
+        raise ParameterError(f"{field}.back_pressure", back, f"a number >= 0 and < {limit}")
     rod_pin = None if name == "bucket" else _point(value["rod_pin"], f"{field}.rod_pin")
     return Cylinder(name, _point(value["base_pin"], f"{field}.base_pin"), rod_pin, bore, rod,
                     retracted, extended, pressure, back)
@@ -164,8 +214,8 @@ def _parse_four_bar(value, field: str) -> FourBar:
     if value["assembly"] not in ASSEMBLIES:
         raise ParameterError(f"{field}.assembly", value["assembly"], "one of 'left', 'right'")
     return FourBar(_point(value["J"], f"{field}.J"), _point(value["K"], f"{field}.K"),
-                   json_number(value["length_JH"], f"{field}.length_JH", positive=True),
-                   json_number(value["length_HK"], f"{field}.length_HK", positive=True),
+                   _length(value["length_JH"], f"{field}.length_JH"),
+                   _length(value["length_HK"], f"{field}.length_HK"),
                    value["assembly"])
 
 

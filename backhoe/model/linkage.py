@@ -47,7 +47,6 @@ from backhoe.model.actuators import (
     STROKE_TOLERANCE,
     Actuators,
     FourBar,
-    to_dict,
 )
 from backhoe.validation import sample_label, sample_name
 
@@ -288,16 +287,8 @@ def _triangle_angle(length, pivot, fixed, moving, sign, reference):
     return wrap_angle(theta, reference), meets
 
 
-def joint_angles_from_lengths(geometry, actuators: Actuators, lengths, references):
-    """Joint angles (..., 3) of boom, arm, bucket from cylinder lengths (..., 3), rad.
-
-    The solution is the branch the linkage is in at ``references`` (the
-    middle of the joint ranges), wrapped to within pi of them.  Raises
-    ActuatorPoseError naming the cylinder and the length where no pose has
-    that length.
-    """
-    lengths = np.asarray(lengths, dtype=float)
-    branch = _branches(geometry, actuators, tuple(float(r) for r in references))
+def _inverse(geometry, actuators: Actuators, lengths: np.ndarray, branch: dict, references) -> tuple[list, list]:
+    """Per cylinder the joint angles (...) on ``branch`` and whether the length is reachable (...)."""
     out, reachable = [], []
     for i, name in enumerate(("boom", "arm")):
         theta, meets = _triangle_angle(lengths[..., i], *triangle_pins(geometry, actuators, name),
@@ -312,6 +303,21 @@ def joint_angles_from_lengths(geometry, actuators: Actuators, lengths, reference
     gamma = np.arctan2(kz - lz, kx - lx) - np.arctan2(fb.K[1], fb.K[0])
     out.append(wrap_angle(gamma, references[2]))
     reachable.append(meets_h & meets_k)
+    return out, reachable
+
+
+def joint_angles_from_lengths(geometry, actuators: Actuators, lengths, references):
+    """Joint angles (..., 3) of boom, arm, bucket from cylinder lengths (..., 3), rad.
+
+    The solution is the branch the linkage is in at ``references`` (the
+    middle of the joint ranges), wrapped to within pi of them.  Raises
+    ActuatorPoseError naming the cylinder and the length where no pose has
+    that length.
+    """
+    lengths = np.asarray(lengths, dtype=float)
+    branch = _branches(geometry, actuators, tuple(float(r) for r in references))
+    with np.errstate(over="ignore", invalid="ignore"):  # lengths near 1e308 reach nothing: raised below
+        out, reachable = _inverse(geometry, actuators, lengths, branch, references)
     for name, ok, i in zip(CYLINDER_NAMES, reachable, range(3)):
         if not np.all(ok):
             bad = np.argwhere(~np.atleast_1d(ok))[0]
@@ -330,6 +336,30 @@ def joint_angles_from_lengths(geometry, actuators: Actuators, lengths, reference
 def _distinct(p, q, field: str, what: str):
     if math.dist(p, q) < MIN_PIN_DISTANCE:
         raise ParameterError(field, list(p), f"a pin apart from {what} at {list(q)} (they coincide)")
+
+
+def _pins(cylinder) -> dict:
+    """The pins of a cylinder as the file gives them (what a dead point is made of)."""
+    pins = {"base_pin": list(cylinder.base_pin)}
+    if cylinder.rod_pin is not None:
+        pins["rod_pin"] = list(cylinder.rod_pin)
+    return pins
+
+
+def _check_four_bar_closes(geometry, four_bar: FourBar, angles: np.ndarray, field: str):
+    """ParameterError naming the link lengths when the four-bar cannot close at some bucket angle of ``angles``."""
+    closes = four_bar_closes(geometry, four_bar, angles)
+    if np.all(closes):
+        return
+    lower, upper = float(angles[0]), float(angles[-1])
+    if not np.any(closes):
+        expected = (f"a linkage that closes somewhere in the bucket range {lower:.4g}..{upper:.4g} rad "
+                    "(it closes nowhere)")
+    else:
+        bad = angles[~closes]
+        expected = (f"a linkage that closes over the bucket range {lower:.4g}..{upper:.4g} rad "
+                    f"(it cannot close at bucket angles {bad.min():.4g}..{bad.max():.4g} rad)")
+    raise ParameterError(field, {"length_JH": four_bar.length_JH, "length_HK": four_bar.length_HK}, expected)
 
 
 def check_against_links(actuators: Actuators, geometry, limits: Mapping, field: str = "actuators"):
@@ -362,21 +392,12 @@ def check_against_links(actuators: Actuators, geometry, limits: Mapping, field: 
         lower, upper = limits[JOINT_OF_CYLINDER[name]]
         angles = np.linspace(lower, upper, RANGE_SAMPLES)
         if name == "bucket":
-            closes = four_bar_closes(geometry, fb, angles)
-            if not np.any(closes):
-                raise ParameterError(f"{field}.four_bar", to_dict(actuators)["four_bar"],
-                                     f"a linkage that closes somewhere in the bucket range "
-                                     f"{lower:.4g}..{upper:.4g} rad (it closes nowhere)")
-            if not np.all(closes):
-                bad = angles[~closes]
-                raise ParameterError(f"{field}.four_bar", to_dict(actuators)["four_bar"],
-                                     f"a linkage that closes over the bucket range {lower:.4g}..{upper:.4g} rad "
-                                     f"(it cannot close at bucket angles {bad.min():.4g}..{bad.max():.4g} rad)")
+            _check_four_bar_closes(geometry, fb, angles, f"{field}.four_bar")
         lengths, arms = length_and_arm(geometry, actuators, name, angles)
         flips = np.flatnonzero(np.sign(arms[1:]) != np.sign(arms[:-1]))
         if flips.size:
             raise ParameterError(
-                f"{field}.cylinders.{name}", to_dict(actuators)["cylinders"][name],
+                f"{field}.cylinders.{name}", _pins(cyl[name]),
                 f"a cylinder whose moment arm keeps its sign over the {JOINT_OF_CYLINDER[name]} joint limits "
                 f"{lower:.4g}..{upper:.4g} rad (it passes a dead point near {angles[flips[0]]:.4g} rad)")
         low, high = float(lengths.min()), float(lengths.max())
