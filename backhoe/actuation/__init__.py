@@ -20,10 +20,11 @@ from backhoe.actuation.cylinders import (
     cylinder_velocities,
     joint_angles_from_lengths,
     joint_torque_limits,
+    length_findings,
     stroke_findings,
 )
 from backhoe.actuation.tool_forces import ToolForces, tool_forces
 
 __all__ = ["ActuatorState", "CylinderState", "actuator_state", "cylinder_forces", "cylinder_lengths",
            "cylinder_moment_arms", "cylinder_velocities", "joint_angles_from_lengths", "joint_torque_limits",
-           "stroke_findings", "ToolForces", "tool_forces"]
+           "length_findings", "stroke_findings", "ToolForces", "tool_forces"]
