@@ -16,6 +16,7 @@ from backhoe.actuation.cylinders import (
     cylinder_velocities,
     joint_angles_from_lengths,
     joint_torque_limits,
+    length_findings,
     stroke_findings,
 )
 from backhoe.actuation.tool_forces import ToolForces, tool_forces
@@ -48,7 +49,7 @@ __all__ = [
     "inverse_dynamics", "forward_dynamics", "mass_matrix", "gravity", "velocity_term", "METHODS", "available_methods",
     # actuation: the hydraulic cylinders and the forces at the teeth
     "cylinder_lengths", "cylinder_velocities", "cylinder_moment_arms", "cylinder_forces",
-    "joint_angles_from_lengths", "joint_torque_limits", "stroke_findings", "actuator_state",
+    "joint_angles_from_lengths", "joint_torque_limits", "length_findings", "stroke_findings", "actuator_state",
     "ActuatorState", "CylinderState", "tool_forces", "ToolForces",
     # motion and soil: the load at the teeth
     "soil_force", "soil_force_at", "SoilLoad", "PAPER_LOAD", "KOIVO_ETA",
