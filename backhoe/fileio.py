@@ -1,8 +1,11 @@
 """Files: inputs read with one wording for every failure; outputs written atomically.
 
-An output is never a half-written file in place of a good one.  Every
-command's output files go through :func:`write_outputs`, which checks all
-their paths before it writes any, and says ``wrote FILE`` on stderr for each.
+An output is never a half-written file in place of a good one, and never
+replaces a file the user has unless asked (``overwrite``, the ``--force``
+option).  Every command's output files go through :func:`write_outputs`,
+which checks all their paths before it writes any (each can be written, none
+exists unless ``overwrite``, no two name one file), and says ``wrote FILE``
+on stderr for each.
 """
 
 from __future__ import annotations
@@ -10,7 +13,7 @@ from __future__ import annotations
 import os
 import sys
 import tempfile
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -112,26 +115,60 @@ class OutputFile:
     content: bytes | str
 
 
-def check_outputs(paths: Iterable) -> None:
-    """BackhoeError unless every path given (``None`` skipped) can be written: call it before long work."""
-    for path in paths:
-        if path is not None:
-            check_writable(path)
+def _labelled(paths) -> list:
+    """[(label, path)] of the paths given, None skipped; a mapping gives its own labels (option names)."""
+    pairs = paths.items() if isinstance(paths, Mapping) else ((path, path) for path in paths)
+    return [(str(label), path) for label, path in pairs if path is not None]
 
 
-def write_outputs(files: Iterable[OutputFile], stream=None) -> None:
-    """Check every path, write each file atomically, then print ``wrote PATH`` for each on ``stream``.
+def _same_file_twice(labelled) -> None:
+    seen: dict = {}
+    for label, path in labelled:
+        key = os.path.normcase(os.path.realpath(path))
+        if key in seen:
+            first = seen[key]
+            names = f"{first} and {label}" if first != label else label
+            raise BackhoeError(f"{names}: two outputs name one file ({path}), expected a different file for each")
+        seen[key] = label
+
+
+def check_outputs(paths, overwrite: bool = False) -> None:
+    """BackhoeError unless every output can be written: call it before long work too.
+
+    Parameters
+    ----------
+    paths : iterable of path or None, or mapping label -> path or None
+        The outputs (None skipped); a mapping's labels (e.g. option names
+        such as ``--csv``) name them in the errors.
+    overwrite : bool
+        Replace existing files (``--force``); else an existing file is refused.
+    """
+    labelled = _labelled(paths)
+    for _, path in labelled:
+        check_writable(path)
+    _same_file_twice(labelled)
+    if not overwrite:
+        for label, path in labelled:
+            if Path(path).exists():
+                where = "" if label == str(path) else f"{label}: "
+                raise BackhoeError(f"{where}{path} exists; pass --force to overwrite it")
+
+
+def write_outputs(files: Iterable[OutputFile], stream=None, overwrite: bool = False) -> None:
+    """Check every path (:func:`check_outputs`), write each file atomically, then print ``wrote PATH`` for each.
 
     Parameters
     ----------
     files : iterable of OutputFile
         In the order of the ``wrote`` lines.
+    overwrite : bool
+        Replace existing files (``--force``); else nothing is written when one exists.
     stream : text stream, optional
         Default ``sys.stderr`` (looked up at the call, so that a replaced
         stderr is used).
     """
     files = tuple(files)
-    check_outputs(file.path for file in files)  # none written when one cannot be
+    check_outputs([file.path for file in files], overwrite)  # none written when one cannot be
     for file in files:
         content = file.content.encode("utf-8") if isinstance(file.content, str) else file.content
         write_bytes_atomic(file.path, content)

@@ -473,7 +473,8 @@ def test_paper_state_on_a_chain_that_is_not_a_backhoe(capsys, tmp_path):
 ])
 def test_negative_values_after_the_vector_options(capsys, argv):
     code, out, err = run(capsys, "compare", *argv, "--format", "json")
-    assert code == 0 and err == ""
+    # the swing moves (v = -0.5): paper is left out with a warning, the only line on stderr
+    assert code == 0 and err.startswith("warning: paper leaves out the swing") and err.count("\n") == 1
     data = json.loads(out)
     assert data["q"] == [-0.1, 0.2, -1.0, 0.3] and data["v"] == [-0.5, 0.0, 0.0, 0.0]
 

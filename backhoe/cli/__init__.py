@@ -53,7 +53,7 @@ def _run(args) -> int:
     if not command.report:
         return command.run(args)
     model, report = command.run(args)
-    write_outputs(report.files)
+    write_outputs(report.files, overwrite=getattr(args, "force", False))
     warnings = (tuple(model.warnings) if model is not None else ()) + tuple(report.warnings)
     emit_warnings(warnings)
     report.data.setdefault("warnings", list(warnings))

@@ -6,16 +6,30 @@ from backhoe.cli import parser as options
 from backhoe.cli.arguments import load_from_args, load_model_from_args, methods_from_args, state_from_args
 from backhoe.cli.output import check_files_before_work
 from backhoe.cli.parser import Command
+from backhoe.exceptions import BackhoeError
 from backhoe.reports.actuators import actuators_report, toolforces_report
 from backhoe.soil import soil_force_at
+
+ACTUATORS_DEFAULT_METHOD = "newton_euler"
 
 
 def add_actuators(sub):
     p = sub.add_parser("actuators", help="cylinder lengths, forces (two ways), pressures, flows, power, pin loads")
     options.add_model(p), options.add_state(p), options.add_load(p)
-    p.add_argument("--method", default="newton_euler", metavar="M",
-                   help="inverse-dynamics method for the virtual-work forces (default newton_euler)")
+    options.add_methods(p, "the one inverse-dynamics method for the virtual-work forces (default newton_euler)")
+    p.add_argument("--method", metavar="M", help="deprecated spelling of --methods with one method")
     options.add_format(p)
+
+
+def actuators_method(args) -> tuple:
+    """(the one method of --methods or of its deprecated spelling --method, the deprecation warnings)."""
+    if args.method is not None and args.methods is not None:
+        raise BackhoeError("give --methods, not both --methods and --method (its deprecated spelling)")
+    option, text = ("--method", args.method) if args.method is not None else ("--methods", args.methods)
+    methods = methods_from_args(text, (ACTUATORS_DEFAULT_METHOD,))
+    if len(methods) != 1:
+        raise BackhoeError(f"{option}: got {text!r}, expected one method (the forces are computed by one)")
+    return methods[0], (("--method is deprecated; use --methods",) if option == "--method" else ())
 
 
 def run_actuators(args):
@@ -23,8 +37,10 @@ def run_actuators(args):
     q, v, a, label = state_from_args(args, model)
     load = load_from_args(args)
     force = None if load is None else soil_force_at(model.chain, q, load)
-    methods_from_args(args.method, ())  # an unknown name lists the available ones
-    return model, actuators_report(model, q, v, a, force, label, method=args.method)
+    method, notes = actuators_method(args)
+    report = actuators_report(model, q, v, a, force, label, method=method)
+    report.warnings = notes + tuple(report.warnings)
+    return model, report
 
 
 def add_toolforces(sub):
@@ -33,12 +49,13 @@ def add_toolforces(sub):
     p.add_argument("--samples", type=options.positive_int, default=181, metavar="N",
                    help="angles per joint range (default 181)")
     options.add_plot(p, "write a PNG of the envelope (needs matplotlib)")
+    options.add_force(p)
     options.add_format(p)
 
 
 def run_toolforces(args):
     model = load_model_from_args(args)
-    check_files_before_work(args.plot)
+    check_files_before_work(args, "--plot")
     return model, toolforces_report(model, args.samples, plot=args.plot)
 
 

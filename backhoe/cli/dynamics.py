@@ -12,9 +12,10 @@ from backhoe.cli.arguments import (
     state_from_args,
 )
 from backhoe.cli.parser import Command
+from backhoe.exceptions import BackhoeError
 from backhoe.reports.audit import audit_report
 from backhoe.reports.check import INDEPENDENT, check_report
-from backhoe.reports.compare import compare_report, default_methods
+from backhoe.reports.compare import compare_report, default_methods, methods_holding_joints_at_rest
 
 
 def add_compare(sub):
@@ -24,11 +25,30 @@ def add_compare(sub):
     options.add_format(p)
 
 
+def compare_methods(args, model, v, a) -> tuple:
+    """(the methods to compare at this state, warnings).
+
+    A method that cannot follow the state (``paper`` with a moving swing)
+    is refused when --methods names it, and left out of the default
+    methods with a warning.
+    """
+    methods = methods_from_args(args.methods, default_methods(model))
+    cannot = methods_holding_joints_at_rest(model, methods, v, a)
+    if cannot and args.methods is not None:
+        method, why = next(iter(cannot.items()))
+        raise BackhoeError(f"--methods: got {method}, which cannot follow this state ({why}); "
+                           f"expected methods that can: leave {method} out, or give that joint v = 0 and a = 0")
+    notes = tuple(f"{why}: {method} left out of the comparison" for method, why in cannot.items())
+    return tuple(m for m in methods if m not in cannot), notes
+
+
 def run_compare(args):
     model = load_model_from_args(args)
     q, v, a, label = state_from_args(args, model)
-    methods = methods_from_args(args.methods, default_methods(model))
-    return model, compare_report(model, q, v, a, methods, load_from_args(args), label)
+    methods, notes = compare_methods(args, model, v, a)
+    report = compare_report(model, q, v, a, methods, load_from_args(args), label)
+    report.warnings = notes + tuple(report.warnings)
+    return model, report
 
 
 def add_check(sub):

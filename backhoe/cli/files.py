@@ -6,7 +6,7 @@ import argparse
 
 from backhoe.cli import parser as options
 from backhoe.cli.arguments import load_model_from_args
-from backhoe.cli.output import emit_warnings, write_or_print
+from backhoe.cli.output import check_files_before_work, emit_warnings, write_or_print
 from backhoe.cli.parser import Command
 from backhoe.exceptions import BackhoeError, UnphysicalModelError
 from backhoe.model import params, presets
@@ -19,16 +19,18 @@ def add_urdf(sub):
     options.add_model(p)
     p.add_argument("-o", "--output", type=options.file_name, metavar="FILE", help="output file (default: stdout)")
     p.add_argument("--allow-unphysical", action="store_true", help="write even if an inertia is physically impossible")
+    options.add_force(p)
 
 
 def run_urdf(args) -> int:
+    check_files_before_work(args, "--output")
     model = load_model_from_args(args)
     try:
         xml = to_xml(model.chain, allow_unphysical=args.allow_unphysical)
     except UnphysicalModelError as exc:  # the findings are in the one line: no warning lines before it
         raise BackhoeError(exc.advice("--allow-unphysical")) from None
     emit_warnings(model.warnings)
-    write_or_print(xml, args.output)
+    write_or_print(xml, args.output, overwrite=args.force)
     return 0
 
 
@@ -38,10 +40,11 @@ def add_params(sub):
     p.add_argument("--preset", type=options.name, default=DEFAULT_PRESET, metavar="NAME",
                    help=f"the preset to copy: {options.preset_names()}")
     p.add_argument("-o", "--output", type=options.file_name, metavar="FILE", help="output file (default: stdout)")
-    p.add_argument("--force", action="store_true", help="overwrite FILE if it exists")
+    options.add_force(p)
 
 
 def run_params(args) -> int:
+    check_files_before_work(args, "--output")
     write_or_print(params.dumps(presets.preset(args.preset)), args.output, overwrite=args.force)
     return 0
 

@@ -20,6 +20,7 @@ def add_cycle(sub):
                    help="time samples (default 200)")
     options.add_plot(p, "write a PNG of torques and poses (needs matplotlib)")
     p.add_argument("--csv", type=options.file_name, metavar="FILE", help="write the time series as CSV")
+    options.add_force(p)
     options.add_methods(p, "comma-separated methods (default: every available one)")
     options.add_format(p)
 
@@ -27,7 +28,7 @@ def add_cycle(sub):
 def run_cycle(args):
     model = load_model_from_args(args)
     methods = methods_from_args(args.methods, default_methods(model))
-    check_files_before_work(args.plot, args.csv)
+    check_files_before_work(args, "--plot", "--csv")
     return model, cycle_report(model, methods, args.samples, plot=args.plot, csv_path=args.csv,
                                progress=progress_from_args(args))
 
@@ -55,13 +56,14 @@ def add_simulate(sub):
                    help="mass added at the bucket's COM, kg (default 0)")
     options.add_plot(p, "write a PNG: reference vs simulated, torques, saturations")
     p.add_argument("--csv", metavar="FILE", help="write the time series as CSV")
+    options.add_force(p)
     options.add_format(p)
 
 
 def run_simulate(args):
     model = load_model_from_args(args)
     methods = methods_from_args(args.methods, (FORWARD_DEFAULT_METHOD,))
-    check_files_before_work(args.plot, args.csv)
+    check_files_before_work(args, "--plot", "--csv")
     return model, simulate_report(model, methods, args.controller, args.dt, reference=args.reference,
                                   soil=args.soil, payload=args.payload, plot=args.plot, csv_path=args.csv,
                                   torque_limits=None if args.torque_limits == "none" else "cylinders",

@@ -7,9 +7,7 @@ The files themselves are written by :func:`backhoe.fileio.write_outputs`
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
-from backhoe.exceptions import BackhoeError
 from backhoe.fileio import OutputFile, check_outputs, write_outputs
 from backhoe.reports.plot import require_matplotlib
 
@@ -19,25 +17,30 @@ def emit_warnings(warnings) -> None:
         print(f"warning: {line}", file=sys.stderr)
 
 
-def check_files_before_work(plot=None, *others) -> None:
-    """BackhoeError now, not after the computation, when a file cannot be written.
+def output_paths(args, *options) -> dict:
+    """option -> the path given to it (or None), e.g. ``{"--plot": "cycle.png", "--csv": None}``."""
+    return {option: getattr(args, option.lstrip("-").replace("-", "_")) for option in options}
 
-    ``plot`` (a PNG, or None) needs matplotlib; ``others`` are further
-    output paths (None skipped).
+
+def check_files_before_work(args, *options) -> None:
+    """BackhoeError now, not after the computation, when an output of ``options`` cannot be written.
+
+    ``options`` are the command's output options (``"--plot"``,
+    ``"--csv"``); a ``--plot`` needs matplotlib; an existing file needs
+    ``--force`` (``args.force``); no two may name one file.
     """
-    if plot is not None:
+    paths = output_paths(args, *options)
+    if paths.get("--plot") is not None:
         require_matplotlib()  # BackhoeError with the install hint
-    check_outputs((plot, *others))
+    check_outputs(paths, overwrite=args.force)
 
 
-def write_or_print(text: str, path, overwrite: bool = True) -> None:
+def write_or_print(text: str, path, overwrite: bool = False) -> None:
     """``text`` to the file ``path``, or to stdout when ``path`` is None.
 
-    ``overwrite=False`` refuses an existing file (the ``--force`` option).
+    An existing file is refused unless ``overwrite`` (the ``--force`` option).
     """
     if path is None:
         sys.stdout.write(text)
         return
-    if not overwrite and Path(path).is_file():
-        raise BackhoeError(f"{path} exists; pass --force to overwrite it")
-    write_outputs([OutputFile(str(path), text)])
+    write_outputs([OutputFile(str(path), text)], overwrite=overwrite)

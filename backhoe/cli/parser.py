@@ -39,7 +39,16 @@ class Command(NamedTuple):
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse, with usage errors as one line on stderr and exit code 2."""
+    """argparse, with usage errors as one line on stderr and exit code 2, and no abbreviated options.
+
+    ``allow_abbrev`` is off: ``simulate --method`` would otherwise be taken
+    silently as ``--methods``, and a new option could change what an old
+    abbreviation means.
+    """
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
 
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
@@ -178,6 +187,11 @@ def add_methods(parser, help_text: str):
 
 def add_plot(parser, help_text: str):
     parser.add_argument("--plot", type=png_name, metavar="FILE.png", help=help_text)
+
+
+def add_force(parser):
+    """``--force``: the one overwrite rule of every command that writes files."""
+    parser.add_argument("--force", action="store_true", help="overwrite output files that exist (default: refuse)")
 
 
 # --------------------------------------------------------------------------

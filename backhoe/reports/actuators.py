@@ -1,6 +1,9 @@
 """Reports of ``backhoe actuators`` (one state) and ``backhoe toolforces`` (the ISO 6015 envelope).
 
-JSON is SI (m, m/s, N, Pa, m³/s, W); tables show kN, bar, L/min and kW,
+JSON is SI (m, m/s, N, Pa, m³/s, W), its keys ending in their unit
+(docs/DESIGN.md, "Bad input and outputs"); the bare keys of earlier versions
+(``length``, ``force``, ``pins``, ...) are written beside them for one more
+version, listed in ``deprecated_keys``.  Tables show kN, bar, L/min and kW,
 labelled.  CSV is long: one row per (item, quantity) with its SI unit.
 """
 
@@ -19,6 +22,14 @@ from backhoe.soil import PAPER_LOAD
 
 CYLINDER_FIELDS = (("length", "m"), ("velocity", "m/s"), ("moment_arm", "m"), ("force", "N"),
                    ("pressure_head", "Pa"), ("pressure_rod", "Pa"), ("flow", "m^3/s"), ("power", "W"))
+UNIT_SUFFIX = {"m": "m", "m/s": "m_s", "N": "N", "Pa": "Pa", "m^3/s": "m3_s", "W": "W"}  # unit -> JSON key suffix
+CYLINDER_KEYS = {f: f"{f}_{UNIT_SUFFIX[unit]}" for f, unit in CYLINDER_FIELDS}  # bare (deprecated) -> with unit
+# JSON: the deprecated keys (written for one more version) -> the keys that replace them
+ACTUATORS_DEPRECATED_KEYS = {**{f"cylinders.<cylinder>.{old}": f"cylinders.<cylinder>.{new}"
+                                for old, new in CYLINDER_KEYS.items()},
+                             "tip_force": "tip_force_N", "force_balance": "force_balance_N", "pins": "pin_forces_N"}
+TOOLFORCES_DEPRECATED_KEYS = {"working_pressure": "working_pressure_Pa", "arm_angles": "arm_angles_rad",
+                              "bucket_angles": "bucket_angles_rad"}
 BAR = 1e5  # Pa
 LITRE_PER_MINUTE = 1e-3 / 60.0  # m³/s
 
@@ -42,11 +53,13 @@ def actuators_report(model, q, v, a, tip_force, label: str, method: str = "newto
                  for name in CYLINDER_NAMES}
     balance = {name: float(state.forces_balance[k]) for k, name in enumerate(CYLINDER_NAMES)}
     pins = {name: [float(x) for x in state.pins[name]] for name in PIN_NAMES}
+    tip = None if tip_force is None else [float(x) for x in tip_force]
     data = {"model": model.name, "state": label, "joints": list(model.joint_names),
             "q": list(map(float, q)), "v": list(map(float, v)), "a": list(map(float, a)),
-            "tip_force": None if tip_force is None else [float(x) for x in tip_force],
-            "method": method, "cylinders": cylinders, "force_balance": balance, "pins": pins,
-            "pin_meaning": dict(PIN_DOC), "max_rel_diff": state.max_rel_diff, "findings": state.findings}
+            "tip_force_N": tip, "method": method, "cylinders": _json_cylinders(cylinders),
+            "force_balance_N": balance, "pin_forces_N": pins, "pin_meaning": dict(PIN_DOC),
+            "max_rel_diff": state.max_rel_diff, "findings": state.findings,
+            "tip_force": tip, "force_balance": balance, "pins": pins, "deprecated_keys": ACTUATORS_DEPRECATED_KEYS}
     rows: list[list[object]] = [["item", "quantity", "unit", "value"]]
     for name in CYLINDER_NAMES:
         rows += [[name, f, unit, cylinders[name][f]] for f, unit in CYLINDER_FIELDS]
@@ -55,6 +68,11 @@ def actuators_report(model, q, v, a, tip_force, label: str, method: str = "newto
         rows += [[name, f"force_{axis}", "N", pins[name][i]] for i, axis in enumerate("xyz")]
     rows.append(["comparison", "max_rel_diff", "1", state.max_rel_diff])
     return Report(data, _actuators_table(model, label, method, tip_force, state, cylinders, balance, pins), rows)
+
+
+def _json_cylinders(cylinders) -> dict:
+    """Per cylinder the keys with their unit, then the deprecated bare ones."""
+    return {name: {**{CYLINDER_KEYS[f]: x for f, x in fields.items()}, **fields} for name, fields in cylinders.items()}
 
 
 def _actuators_table(model, label, method, tip_force, state, cylinders, balance, pins) -> str:
@@ -83,15 +101,18 @@ def toolforces_report(model, samples: int, plot=None) -> Report:
     """
     result = tool_forces(model, samples)
     paper = model.name.startswith("patel2014")
+    working_pressure = {"bucket": result.bucket_working_pressure, "arm": result.arm_working_pressure}
     data = {"model": model.name, "samples": samples,
-            "working_pressure": {"bucket": result.bucket_working_pressure, "arm": result.arm_working_pressure},
+            "working_pressure_Pa": working_pressure,
             "bucket_cylinder": {"max_N": result.bucket_max, "at_bucket_angle_rad": result.bucket_max_angle},
             "arm_cylinder": {"max_N": result.arm_max, "at_arm_angle_rad": result.arm_max_angles[0],
                              "at_bucket_angle_rad": result.arm_max_angles[1],
                              "max_at_largest_tip_radius_N": result.arm_max_full_radius,
                              "largest_tip_radius_pose_rad": list(result.arm_max_full_radius_angles)},
-            "arm_angles": result.arm_angles, "bucket_angles": result.bucket_angles,
-            "bucket_force_N": result.bucket_force}
+            "arm_angles_rad": result.arm_angles, "bucket_angles_rad": result.bucket_angles,
+            "bucket_force_N": result.bucket_force,
+            "working_pressure": working_pressure, "arm_angles": result.arm_angles,
+            "bucket_angles": result.bucket_angles, "deprecated_keys": TOOLFORCES_DEPRECATED_KEYS}
     text = (f"model {model.name}: ISO 6015 tool forces at the teeth, each cylinder alone at its working "
             f"pressure ({result.bucket_working_pressure / BAR:g} bar bucket, {result.arm_working_pressure / BAR:g} bar "
             f"arm), over the joint limits ({samples} angles per joint)\n\n")

@@ -18,6 +18,30 @@ def default_methods(model) -> tuple:
     return tuple(m for m in dynamics.available_methods() if dynamics.supports(m, model))
 
 
+def _motion(values, unit: str) -> str:
+    return ", ".join(f"{name} = {value:g} {unit}" for name, value in values if value != 0.0)
+
+
+def methods_holding_joints_at_rest(model, methods, v, a) -> dict:
+    """method -> why it cannot give the torques of this state, for the methods that cannot.
+
+    A method that leaves joints out (``paper``: the swing, it has no swing
+    equation) takes them at rest, whatever ``v`` and ``a`` say; where one of
+    them moves, its torques on every joint are those of another motion.
+    """
+    out = {}
+    for method in methods:
+        evaluated = dynamics.evaluated_joints(method, model)
+        left_out = [(k, n) for k, n in enumerate(model.joint_names) if n not in evaluated]
+        moving = _motion([(f"v_{n}", float(v[k])) for k, n in left_out], "rad/s")
+        accelerating = _motion([(f"a_{n}", float(a[k])) for k, n in left_out], "rad/s²")
+        if moving or accelerating:
+            names = ", ".join(n for _, n in left_out)
+            given = "; ".join(x for x in (moving, accelerating) if x)
+            out[method] = f"{method} leaves out the {names} and takes it at rest, but the state has {given}"
+    return out
+
+
 def _load_data(load, force):
     if load is None:
         return None

@@ -62,22 +62,35 @@ def cycle_actuators(model, result):
             geometry.joint_index)
     except ActuatorPoseError as exc:
         return str(exc)
-    pressures = {n: hydraulics.pressures(actuators.cylinders[n], forces[:, k]) for k, n in enumerate(CYLINDER_NAMES)}
+    pressures = cylinder_pressures(actuators, forces)
     working = {n: actuators.cylinders[n].working_pressure for n in CYLINDER_NAMES}
     findings = stroke_findings(model, result.q) + pressure_findings(model, forces)
     return CycleActuators(method, forces, pressures, working, findings, at_breakout,
                           0.0 if breakout is None else float(breakout["time_s"]))
 
 
+def cylinder_pressures(actuators, forces) -> dict:
+    """Per cylinder (head, rod) pressures, Pa, of forces (T, 3) N; None for a cylinder without a bore."""
+    return {n: hydraulics.pressures(actuators.cylinders[n], forces[:, k]) for k, n in enumerate(CYLINDER_NAMES)}
+
+
+def cylinder_csv_columns(forces, pressures) -> tuple:
+    """(header, values (T, k)): ``F_<cylinder>``, then ``p_head_<cylinder>``, ``p_rod_<cylinder>`` per bore.
+
+    The one naming of cylinder columns (``cycle`` and ``simulate``).
+    """
+    header = [f"F_{n}" for n in CYLINDER_NAMES]
+    values = [forces]
+    for n in CYLINDER_NAMES:
+        if pressures[n] is not None:
+            header += [f"p_head_{n}", f"p_rod_{n}"]
+            values.append(np.column_stack(pressures[n]))
+    return header, np.column_stack(values)
+
+
 def csv_columns(act: CycleActuators) -> tuple:
     """(header, values (T, k)) of the actuator columns."""
-    header = [f"F_{n}" for n in CYLINDER_NAMES]
-    values = [act.forces]
-    for n in CYLINDER_NAMES:
-        if act.pressures[n] is not None:
-            header += [f"p_head_{n}", f"p_rod_{n}"]
-            values.append(np.column_stack(act.pressures[n]))
-    return header, np.column_stack(values)
+    return cylinder_csv_columns(act.forces, act.pressures)
 
 
 def extend_rows(rows: list, act) -> list:

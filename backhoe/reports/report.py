@@ -79,9 +79,24 @@ def _pad(text: str, width: int, left: bool) -> str:
     return text + fill if left else fill + text
 
 
+WIDEST_FIXED = 16  # characters: a number wider in ``floatfmt`` is written in exponent notation
+
+
+def number_text(value, floatfmt: str = "{:.6g}") -> str:
+    """``value`` in ``floatfmt``, or as ``1.234568e+308`` where that would be wider than :data:`WIDEST_FIXED`.
+
+    A fixed-point format such as ``{:.6f}`` writes 1e308 with 309 digits.
+    """
+    text = floatfmt.format(value)
+    return text if len(text) <= WIDEST_FIXED else f"{value:.6e}"
+
+
 def table(header, rows, floatfmt: str = "{:.6g}") -> str:
-    """A plain aligned text table: first column left-aligned, the others right-aligned."""
-    cells = [[c if isinstance(c, str) else floatfmt.format(c) for c in row] for row in rows]
+    """A plain aligned text table: first column left-aligned, the others right-aligned.
+
+    Numbers are written by :func:`number_text` (``floatfmt``, exponent notation where that is too wide).
+    """
+    cells = [[c if isinstance(c, str) else number_text(c, floatfmt) for c in row] for row in rows]
     widths = [max(_width(str(h)), *(_width(r[i]) for r in cells)) if cells else _width(str(h))
               for i, h in enumerate(header)]
     def line(items):

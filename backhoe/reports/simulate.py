@@ -9,9 +9,12 @@ two methods' angles differ by more than :data:`AGREEMENT_RAD` anywhere.
 CSV columns, one row per recorded instant: ``t`` (s); ``q_ref_<joint>``,
 ``q_<joint>`` (rad), ``v_<joint>`` (rad/s), ``tau_<joint>`` (applied, N·m),
 ``tau_command_<joint>`` (N·m); ``Fx, Fy, Fz`` (soil force on the bucket,
-world, N); ``kinetic_J, potential_J, actuator_work_J``; ``F_cyl_<cylinder>``
-(N) where the model has cylinders; ``q_<method>_<joint>`` for every further
-method.
+world, N); ``kinetic_J, potential_J, actuator_work_J``; where the model has
+cylinders, ``F_<cylinder>`` (N, > 0 pushes) and, per cylinder with a bore,
+``p_head_<cylinder>``, ``p_rod_<cylinder>`` (Pa), named as in ``backhoe cycle
+--csv``; ``q_<method>_<joint>`` for every further method; last, where the
+model has cylinders, ``F_cyl_<cylinder>``, the deprecated name of
+``F_<cylinder>``, written for one more version.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ import numpy as np
 
 from backhoe.actuation import actuator_state
 from backhoe.fileio import OutputFile
+from backhoe.reports.cycle_actuators import cylinder_csv_columns, cylinder_pressures
 from backhoe.reports.report import Report, table, to_csv
 from backhoe.reports.sim_plot import simulation_figure_png
 from backhoe.simulation import controllers, simulate
@@ -30,19 +34,31 @@ AGREEMENT_RAD = 1e-8
 CYLINDERS = ("boom", "arm", "bucket")
 
 
-def _csv_rows(result, others) -> list:
+def _cylinder_columns(model, result) -> tuple:
+    """(header, values (T, k)) of the cylinder columns; ([], None) without cylinders."""
+    if result.cylinder_forces is None:
+        return [], None
+    forces = result.cylinder_forces
+    return cylinder_csv_columns(forces, cylinder_pressures(model.actuators, forces))
+
+
+def _csv_rows(model, result, others) -> list:
     joints = result.joint_names
     header = (["t"] + [f"q_ref_{j}" for j in joints] + [f"q_{j}" for j in joints] + [f"v_{j}" for j in joints]
               + [f"tau_{j}" for j in joints] + [f"tau_command_{j}" for j in joints] + ["Fx", "Fy", "Fz"]
               + ["kinetic_J", "potential_J", "actuator_work_J"])
     columns = [result.time[:, None], result.q_ref, result.q, result.v, result.tau, result.tau_command,
                result.force, result.kinetic[:, None], result.potential[:, None], result.actuator_work[:, None]]
-    if result.cylinder_forces is not None:
-        header += [f"F_cyl_{c}" for c in CYLINDERS]
-        columns.append(result.cylinder_forces)
+    cylinder_header, cylinder_values = _cylinder_columns(model, result)
+    if cylinder_values is not None:
+        header += cylinder_header
+        columns.append(cylinder_values)
     for other in others:
         header += [f"q_{other.method}_{j}" for j in joints]
         columns.append(other.q)
+    if result.cylinder_forces is not None:
+        header += [f"F_cyl_{c}" for c in CYLINDERS]  # deprecated: F_<cylinder>
+        columns.append(result.cylinder_forces)
     valid = np.isfinite(result.q).all(axis=-1)  # a diverged run: the rows before it stopped
     return [header] + [[float(x) for x in row] for row in np.column_stack(columns)[valid]]
 
@@ -141,7 +157,7 @@ def simulate_report(model, methods, controller: str, dt: float, reference=None, 
     differences = max_trajectory_difference(runs) if others else {}
     failed = result.diverged or any(r.diverged for r in others) or any(
         not d["q_rad"] <= AGREEMENT_RAD for d in differences.values())
-    rows = _csv_rows(result, others)
+    rows = _csv_rows(model, result, others)
     files = {}
     if csv_path is not None:
         files["csv"] = OutputFile(str(csv_path), to_csv(rows))
