@@ -25,7 +25,9 @@ function (the commands, one module per area: :mod:`~backhoe.cli.dynamics`,
 :mod:`~backhoe.cli.motion`, :mod:`~backhoe.cli.actuation`,
 :mod:`~backhoe.cli.files`), write: the report rendered on stdout
 (:class:`~backhoe.reports.report.Report`), its files through
-:func:`backhoe.fileio.write_outputs` (paths checked before the work).
+:func:`backhoe.fileio.write_outputs` (paths checked before the work: none
+may exist unless ``--force``, no two may name one file).  Options are
+never abbreviated.
 Bad input gives one line on stderr and exit code 2, never a traceback;
 model findings (physical inconsistency, massless parts) give one
 ``warning:`` line each on stderr and a ``warnings`` list in JSON.
