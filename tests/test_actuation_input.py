@@ -207,8 +207,10 @@ def test_actuators_json_has_the_design_keys(capsys):
     assert code == 0, err
     data = json.loads(out)
     assert set(data["cylinders"]) == {"boom", "arm", "bucket"}
-    assert set(data["cylinders"]["boom"]) == {"length", "velocity", "moment_arm", "force", "pressure_head",
-                                               "pressure_rod", "flow", "power"}
+    bare = {"length", "velocity", "moment_arm", "force", "pressure_head", "pressure_rod", "flow", "power"}  # deprecated
+    with_unit = {"length_m", "velocity_m_s", "moment_arm_m", "force_N", "pressure_head_Pa", "pressure_rod_Pa",
+                 "flow_m3_s", "power_W"}
+    assert set(data["cylinders"]["boom"]) == bare | with_unit
     assert all(isinstance(x, float) for c in data["cylinders"].values() for x in c.values())
     assert all(len(f) == 3 for f in data["pins"].values()) and "boom_joint_B" in data["pins"]
     assert data["max_rel_diff"] <= 1e-9

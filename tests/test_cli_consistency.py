@@ -305,4 +305,4 @@ def test_simulate_csv_names_cylinder_columns_as_cycle_does_and_adds_the_pressure
 def test_the_readme_says_the_compiler_free_install_needs_a_clean_checkout():
     text = " ".join(README.read_text(encoding="utf-8").split())
     sentence = text[text.index("CC=false pip install ."):][:300]
-    assert "clean checkout" in sentence and "build/" in sentence
+    assert "clean checkout" in sentence and "build folder left behind" in sentence

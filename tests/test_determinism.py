@@ -271,7 +271,7 @@ def test_cli_write_failure_is_one_line_and_keeps_the_original(tmp_path, monkeypa
     target.write_bytes(GOOD)
     monkeypatch.setattr(fileio.os, "replace", lambda src, dst: (_ for _ in ()).throw(
         OSError(errno.EACCES, "Permission denied")))
-    code = main(["urdf", "-o", str(target)])
+    code = main(["urdf", "-o", str(target), "--force"])
     out, err = capsys.readouterr()
     assert code == 2 and out == ""
     assert err.strip().splitlines() == [f"backhoe urdf: error: cannot write {target}: Permission denied"]
@@ -305,8 +305,8 @@ _KILL_MIDWAY = textwrap.dedent("""
 
 
 @pytest.mark.slow  # processes
-@pytest.mark.parametrize("argv", [["urdf", "-o"], ["params", "--force", "-o"],
-                                  ["cycle", "--samples", "20", "--csv"]])
+@pytest.mark.parametrize("argv", [["urdf", "--force", "-o"], ["params", "--force", "-o"],
+                                  ["cycle", "--samples", "20", "--force", "--csv"]])
 def test_process_killed_midway_leaves_the_good_file(tmp_path, argv):
     target = tmp_path / "output"
     target.write_bytes(GOOD)

@@ -323,7 +323,7 @@ def test_cli_json_csv_and_method_differences(capsys, tmp_path):
     rows = csv_path.read_text().splitlines()
     assert rows[0].split(",")[:2] == ["t", "q_ref_swing"] and len(rows) == 1 + 655  # every step (>= 10 ms)
     first = csv_path.read_bytes()
-    assert _cli(capsys, *argv)[0] == 0
+    assert _cli(capsys, *argv, "--force")[0] == 0
     assert csv_path.read_bytes() == first  # deterministic
 
 
