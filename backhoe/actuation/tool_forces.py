@@ -18,6 +18,17 @@ over the joint ranges is the machine's rated breakout (bucket) and tearout
 (arm) force.  The arm's maximum sits where the tip radius is smallest (the
 bucket curled in); the arm force with the bucket at its largest tip radius,
 the figure brochures usually quote, is reported beside it.
+
+The grid has ``samples`` angles per joint range, so ``samples**2`` poses;
+the arm force over it is the outer quotient of a per-arm-angle and a
+per-bucket-angle factor, so :class:`ToolForces` keeps the two factors
+(memory linear in ``samples``) and the maxima are found row block by row
+block (:data:`GRID_BLOCK` poses at a time).  ``samples`` runs from
+:data:`MIN_GRID` (fewer angles step over the maxima: with 1 angle per range
+patel2014's breakout force reads 0.33 of its value; from 31 on, each figure
+is within 0.1 % of a 2001-angle grid's on the patel2014 presets) to
+:data:`MAX_GRID` (the CSV of ``backhoe toolforces --format csv``, one row
+per pose, then stays under about 1 GB in memory).
 """
 
 from __future__ import annotations
@@ -28,12 +39,15 @@ import numpy as np
 
 from backhoe.actuation import hydraulics
 from backhoe.actuation.cylinders import linkage
-from backhoe.exceptions import BackhoeError
+from backhoe.exceptions import BackhoeError, StateError
 from backhoe.geometry import rotate_planar
 from backhoe.model import linkage as kinematics  # the linkage's pose kinematics
 from backhoe.model.load import Model
 
 DEFAULT_GRID = 181  # angles per joint range
+MIN_GRID = 31  # fewer step over the maxima (module docstring)
+MAX_GRID = 1001  # 1,002,001 poses: the --format csv rows stay under about 1 GB (module docstring)
+GRID_BLOCK = 1 << 20  # poses of the arm-force grid evaluated at a time
 
 
 @dataclass
@@ -48,8 +62,11 @@ class ToolForces:
         The bucket joint angles of the grid, rad.
     bucket_force : ndarray, shape (n_b,)
         Bucket-cylinder tool force, N.
-    arm_force : ndarray, shape (n_a, n_b)
-        Arm-cylinder tool force, N.
+    arm_torque_factor : ndarray, shape (n_a,)
+        ``F_push |dl_arm/dbeta|`` per arm angle, N·m: the arm cylinder's
+        moment about the arm pivot.
+    arm_tip_radius : ndarray, shape (n_b,)
+        ``|A M|`` per bucket angle, m: the teeth's distance from the arm pivot.
     bucket_max : float
         The rated breakout force, N, at ``bucket_max_angle`` (rad).
     bucket_max_angle : float
@@ -67,7 +84,8 @@ class ToolForces:
     arm_angles: np.ndarray
     bucket_angles: np.ndarray
     bucket_force: np.ndarray
-    arm_force: np.ndarray
+    arm_torque_factor: np.ndarray
+    arm_tip_radius: np.ndarray
     bucket_max: float
     bucket_max_angle: float
     arm_max: float
@@ -76,6 +94,39 @@ class ToolForces:
     arm_working_pressure: float
     arm_max_full_radius: float
     arm_max_full_radius_angles: tuple[float, float]
+
+    @property
+    def arm_force(self) -> np.ndarray:
+        """Arm-cylinder tool force over the grid, shape (n_a, n_b), N (built on each access)."""
+        return arm_force_rows(self.arm_torque_factor, self.arm_tip_radius)
+
+
+def arm_force_rows(torque_factor: np.ndarray, tip_radius: np.ndarray) -> np.ndarray:
+    """Arm-cylinder tool force, shape (len(torque_factor), len(tip_radius)), N: moment over tip radius."""
+    return torque_factor[:, None] / tip_radius[None, :]
+
+
+def check_grid(samples, low: int = MIN_GRID) -> int:
+    """``samples`` as an int if it is a whole number from ``low`` to :data:`MAX_GRID`; StateError otherwise."""
+    whole = isinstance(samples, (int, np.integer)) and not isinstance(samples, (bool, np.bool_))
+    if not whole or not low <= samples <= MAX_GRID:
+        reason = (f"fewer step over the maxima, more make a CSV of over {MAX_GRID ** 2:,} rows"
+                  if low == MIN_GRID else f"at most {MAX_GRID ** 2:,} poses")
+        raise StateError("samples", repr(samples),
+                         f"a whole number of angles per joint range from {low} to {MAX_GRID:,} ({reason})")
+    return int(samples)
+
+
+def _grid_maximum(torque_factor: np.ndarray, tip_radius: np.ndarray) -> tuple[int, int]:
+    """(i, j) of the largest arm force, the first in row-major order (as np.argmax over the whole grid)."""
+    rows = max(1, GRID_BLOCK // len(tip_radius))
+    best, where = -np.inf, (0, 0)
+    for first in range(0, len(torque_factor), rows):
+        block = arm_force_rows(torque_factor[first:first + rows], tip_radius)
+        i, j = np.unravel_index(int(np.argmax(block)), block.shape)
+        if block[i, j] > best:  # strictly: an equal value further on is not the first
+            best, where = block[i, j], (first + int(i), int(j))
+    return where
 
 
 def _push_force(cylinder, name: str) -> float:
@@ -86,7 +137,12 @@ def _push_force(cylinder, name: str) -> float:
 
 
 def tool_forces_of(geometry, actuators, arm_range, bucket_range, samples: int = DEFAULT_GRID) -> ToolForces:
-    """The ISO 6015 tool forces over ``arm_range`` x ``bucket_range`` (each (lower, upper), rad)."""
+    """The ISO 6015 tool forces over ``arm_range`` x ``bucket_range`` (each (lower, upper), rad).
+
+    ``samples`` angles per range, 1 to :data:`MAX_GRID` (1 for a single pose
+    of degenerate ranges); StateError otherwise.
+    """
+    samples = check_grid(samples, low=1)
     bucket_push = _push_force(actuators.cylinders["bucket"], "bucket")
     arm_push = _push_force(actuators.cylinders["arm"], "arm")
     beta = np.linspace(arm_range[0], arm_range[1], samples)
@@ -101,15 +157,16 @@ def tool_forces_of(geometry, actuators, arm_range, bucket_range, samples: int = 
     radius_bucket = np.hypot(*geometry.teeth)
     radius_arm = np.hypot(geometry.bucket_pivot[0] + teeth_x, geometry.bucket_pivot[1] + teeth_z)
     bucket_force = bucket_push * np.abs(bucket_arm) / radius_bucket
-    arm_force = arm_push * np.abs(arm_arm)[:, None] / radius_arm[None, :]
+    torque_factor = arm_push * np.abs(arm_arm)
     ib = int(np.argmax(bucket_force))
-    ia, ja = np.unravel_index(int(np.argmax(arm_force)), arm_force.shape)
+    ia, ja = _grid_maximum(torque_factor, radius_arm)
     far = int(np.argmax(radius_arm))
-    ifar = int(np.argmax(arm_force[:, far]))
-    return ToolForces(beta, gamma, bucket_force, arm_force, float(bucket_force[ib]), float(gamma[ib]),
-                      float(arm_force[ia, ja]), (float(beta[ia]), float(gamma[ja])),
+    far_column = arm_force_rows(torque_factor, radius_arm[far:far + 1])[:, 0]
+    ifar = int(np.argmax(far_column))
+    return ToolForces(beta, gamma, bucket_force, torque_factor, radius_arm, float(bucket_force[ib]),
+                      float(gamma[ib]), float(torque_factor[ia] / radius_arm[ja]), (float(beta[ia]), float(gamma[ja])),
                       actuators.cylinders["bucket"].working_pressure, actuators.cylinders["arm"].working_pressure,
-                      float(arm_force[ifar, far]), (float(beta[ifar]), float(gamma[far])))
+                      float(far_column[ifar]), (float(beta[ifar]), float(gamma[far])))
 
 
 def tool_forces(model: Model, samples: int = DEFAULT_GRID) -> ToolForces:
@@ -120,7 +177,10 @@ def tool_forces(model: Model, samples: int = DEFAULT_GRID) -> ToolForces:
     model : Model
         A loaded model that declares actuators with bores (the presets do).
     samples : int
-        Angles per joint range, limits included.
+        Angles per joint range, limits included: a whole number from
+        :data:`MIN_GRID` (31) to :data:`MAX_GRID` (1001) (see the module
+        docstring for why); the work grows as ``samples**2``, the memory as
+        ``samples``.
 
     Returns
     -------
@@ -128,11 +188,14 @@ def tool_forces(model: Model, samples: int = DEFAULT_GRID) -> ToolForces:
 
     Raises
     ------
+    StateError
+        ``samples`` not a whole number in that range.
     NoActuatorsError
         A model without actuators.
     BackhoeError
         An arm or bucket cylinder without a bore, or a bucket range where the four-bar cannot close.
     """
+    samples = check_grid(samples)
     geometry, actuators = linkage(model)
     arm, bucket = (model.chain.joints[i].limits for i in geometry.joint_index[1:])
     return tool_forces_of(geometry, actuators, (arm.lower, arm.upper), (bucket.lower, bucket.upper), samples)

@@ -114,9 +114,14 @@ def toolforces_report(model, samples: int, plot=None) -> Report:
         files = (OutputFile(str(plot), toolforces_figure_png(result, model.name,
                                                              PAPER_LOAD.resistive_force if paper else None)),)
         data["files"] = {"plot": files[0].path}
+    return Report(data, text, _toolforces_rows(result), files=files)
+
+
+def _toolforces_rows(result) -> list:
+    """The CSV: a header, then one row per pose of the grid (arm angle outer, bucket angle inner)."""
     rows: list[list[object]] = [["arm_angle_rad", "bucket_angle_rad", "bucket_cylinder_tool_force_N",
                                  "arm_cylinder_tool_force_N"]]
-    for i, beta in enumerate(result.arm_angles):
-        rows += [[float(beta), float(gamma), float(result.bucket_force[j]), float(result.arm_force[i, j])]
-                 for j, gamma in enumerate(result.bucket_angles)]
-    return Report(data, text, rows, files=files)
+    bucket_angles, bucket_force = result.bucket_angles.tolist(), result.bucket_force.tolist()
+    for beta, arm_row in zip(result.arm_angles.tolist(), result.arm_force.tolist()):
+        rows += [[beta, gamma, bucket, arm] for gamma, bucket, arm in zip(bucket_angles, bucket_force, arm_row)]
+    return rows

@@ -14,6 +14,7 @@ chain) gives the arm's joints and teeth to draw.
 from __future__ import annotations
 
 import io
+import math
 from typing import Any
 
 import numpy as np
@@ -25,6 +26,21 @@ from backhoe.reports import cycle_actuators
 INSTALL_HINT = "plotting needs matplotlib: pip install backhoe[plot]"
 FIGURE_SIZE_IN = (14.0, 8.6)
 DPI = 110
+
+
+# --------------------------------------------------------------------------
+# Decimation: what a plot draws of a long series
+
+
+def decimation_stride(count: int, points: int) -> int:
+    """The smallest k such that every k-th of ``count`` samples is at most ``points`` of them (1: all)."""
+    return max(1, math.ceil((count - 1) / max(points - 1, 1)))
+
+
+def kept_indices(count: int, points: int) -> np.ndarray:
+    """Every k-th index of ``count`` samples (k by :func:`decimation_stride`) and the last, shape (<= points + 1,)."""
+    indices = np.arange(0, count, decimation_stride(count, points))
+    return indices if indices[-1] == count - 1 else np.append(indices, count - 1)
 
 
 # --------------------------------------------------------------------------

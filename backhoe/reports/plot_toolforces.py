@@ -2,8 +2,10 @@
 
 Left: the bucket-cylinder tool force against the bucket angle (it depends on
 nothing else).  Right: the arm-cylinder tool force over arm and bucket
-angles, as filled contours.  Deterministic like the cycle plot (fixed size,
-no software stamp).
+angles, as filled contours, from every k-th angle of a grid of more than
+:data:`CONTOUR_ANGLES` angles per range (the figure says so; the maxima
+marked are the whole grid's).  Deterministic like the cycle plot (fixed
+size, no software stamp).
 """
 
 from __future__ import annotations
@@ -12,9 +14,10 @@ import io
 
 import numpy as np
 
-from backhoe.reports.plot import DPI, require_matplotlib
+from backhoe.reports.plot import DPI, kept_indices, require_matplotlib
 
 FIGURE_SIZE_IN = (13.0, 5.6)
+CONTOUR_ANGLES = 361  # per range: finer than the figure's pixels per contour band
 
 
 def toolforces_figure_png(result, model_name: str, reference_force=None) -> bytes:
@@ -60,11 +63,18 @@ def _bucket_panel(ax, result, reference_force):
 
 
 def _arm_panel(fig, ax, result):
-    beta, gamma = np.degrees(result.arm_angles), np.degrees(result.bucket_angles)
+    rows, columns = kept_indices(len(result.arm_angles), CONTOUR_ANGLES), kept_indices(len(result.bucket_angles),
+                                                                                        CONTOUR_ANGLES)
+    beta, gamma = np.degrees(result.arm_angles[rows]), np.degrees(result.bucket_angles[columns])
+    force_kN = result.arm_torque_factor[rows][:, None] / result.arm_tip_radius[columns][None, :] / 1e3
     from matplotlib.ticker import MaxNLocator  # lazy, for speed: matplotlib is optional and slow to import
     levels = MaxNLocator(nbins=14).tick_values(0.0, result.arm_max / 1e3)
-    filled = ax.contourf(gamma, beta, result.arm_force / 1e3, levels=levels, cmap="viridis")
-    ax.contour(gamma, beta, result.arm_force / 1e3, levels=levels[::2], colors="white", linewidths=0.4)
+    filled = ax.contourf(gamma, beta, force_kN, levels=levels, cmap="viridis")
+    ax.contour(gamma, beta, force_kN, levels=levels[::2], colors="white", linewidths=0.4)
+    if len(rows) < len(result.arm_angles) or len(columns) < len(result.bucket_angles):
+        ax.text(0.99, 0.99, f"contours from {len(rows)} x {len(columns)} of the {len(result.arm_angles)} x "
+                            f"{len(result.bucket_angles)} angles", transform=ax.transAxes, ha="right", va="top",
+                fontsize=7.5, color="white")
     bar = fig.colorbar(filled, ax=ax, pad=0.02)
     bar.set_label("arm-cylinder tool force [kN]")
     b_max, g_max = (np.degrees(x) for x in result.arm_max_angles)
