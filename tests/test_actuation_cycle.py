@@ -73,10 +73,11 @@ def test_a_cycle_pose_the_linkage_cannot_take_is_a_note_not_a_crash():
     bh = backhoe.load_model(params=params.from_dict(data))
     q = np.zeros((3, 4))
     q[:, 3] = [0.0, 1.5, 0.2]
-    result = SimpleNamespace(methods=("newton_euler",), q=q, tau={"newton_euler": np.ones((3, 4))})
-    act = cycle_actuators.cycle_actuators(bh, result)
-    assert isinstance(act, str) and "sample 1: bucket = 1.5 rad" in act
-    assert cycle_actuators.extend_rows([["t"], [0.0]], act) == [["t"], [0.0]]
-    assert cycle_actuators.summary(act, np.zeros(3)) == {"error": act}
-    assert "cylinders not evaluated along the cycle" in cycle_actuators.table_text(act, np.zeros(3))
+    tally = cycle_actuators.cylinder_tally(bh, ("newton_euler",), samples=1003, stride=1)
+    chunk = SimpleNamespace(first=1000, time=np.zeros(3), q=q, tau={"newton_euler": np.ones((3, 4))})
+    assert tally.add(chunk) is None  # no cylinder columns for these rows
+    act = tally.result({})
+    assert isinstance(act, str) and "sample 1001: bucket = 1.5 rad" in act  # numbered in the whole cycle
+    assert cycle_actuators.summary(act) == {"error": act}
+    assert "cylinders not evaluated along the cycle" in cycle_actuators.table_text(act)
     assert cycle_actuators.plottable(act) is None

@@ -13,7 +13,7 @@ from backhoe.fileio import OutputFile, write_outputs
 
 PLOT_COMMANDS = {  # command -> a fast argv besides --plot
     "cycle": ["--samples", "5"],
-    "toolforces": ["--samples", "5"],
+    "toolforces": ["--samples", "31"],  # the smallest allowed
     "simulate": ["--dt", "0.05"],
 }
 

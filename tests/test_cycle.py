@@ -236,7 +236,7 @@ def test_cli_csv_missing_folder(capsys, tmp_path):
 
 def test_cli_rejects_one_sample(capsys):
     code, _, err = run(capsys, "--samples", "1")
-    assert code == 2 and ">= 2" in err
+    assert code == 2 and "from 2 to 10,000,000" in err  # the range the help states
 
 
 # --------------------------------------------------------------------------

@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import argparse
+import sys
+
 from backhoe.api import FORWARD_DEFAULT_METHOD
 from backhoe.cli import parser as options
 from backhoe.cli.arguments import load_model_from_args, methods_from_args, progress_from_args
 from backhoe.cli.output import check_files_before_work
 from backhoe.cli.parser import Command
+from backhoe.exceptions import StateError
 from backhoe.reports.compare import default_methods
-from backhoe.reports.cycle import cycle_report
+from backhoe.reports.cycle import ROWS_IN_MEMORY, cycle_report
+from backhoe.reports.cycle_eval import SAMPLES_RANGE, check_samples
 from backhoe.reports.simulate import simulate_report
 from backhoe.simulation.controllers import CONTROLLERS
 
@@ -16,20 +21,38 @@ from backhoe.simulation.controllers import CONTROLLERS
 def add_cycle(sub):
     p = sub.add_parser("cycle", help="torques along the paper's digging cycle")
     options.add_model(p)
-    p.add_argument("--samples", type=options.positive_int, default=200, metavar="N",
-                   help="time samples (default 200)")
-    options.add_plot(p, "write a PNG of torques and poses (needs matplotlib)")
-    p.add_argument("--csv", type=options.file_name, metavar="FILE", help="write the time series as CSV")
+    p.add_argument("--samples", type=_samples_option, default=200, metavar="N",
+                   help=f"time samples, {SAMPLES_RANGE[0]} to {SAMPLES_RANGE[1]:,}; --format csv holds its rows "
+                        f"in memory, up to {ROWS_IN_MEMORY:,} (default 200)")
+    options.add_plot(p, "write a PNG of torques and poses (needs matplotlib; drawn from at most 10,001 of the "
+                        "samples, as it says)")
+    p.add_argument("--csv", type=options.file_name, metavar="FILE",
+                   help="write the time series as CSV, as it is computed")
     options.add_methods(p, "comma-separated methods (default: every available one)")
     options.add_format(p)
+
+
+def _samples_option(text: str) -> int:
+    """The type of cycle --samples: the range of :func:`backhoe.reports.cycle_eval.check_samples`."""
+    try:
+        value: object = int(text)
+    except ValueError:
+        value = text
+    try:
+        return check_samples(value)
+    except StateError as exc:
+        raise argparse.ArgumentTypeError(f"got {text!r}, expected {exc.expected}") from None
 
 
 def run_cycle(args):
     model = load_model_from_args(args)
     methods = methods_from_args(args.methods, default_methods(model))
     check_files_before_work(args.plot, args.csv)
-    return model, cycle_report(model, methods, args.samples, plot=args.plot, csv_path=args.csv,
-                               progress=progress_from_args(args))
+    report = cycle_report(model, methods, args.samples, plot=args.plot, csv_path=args.csv,
+                          progress=progress_from_args(args), rows=args.format == "csv")
+    if args.csv is not None:  # written as it was computed; the other files are written after
+        print(f"wrote {args.csv}", file=sys.stderr)
+    return model, report
 
 
 def add_simulate(sub):

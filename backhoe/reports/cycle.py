@@ -20,51 +20,138 @@ One row per time sample, columns:
 
 On a model with actuators, the cylinder columns follow
 (:mod:`backhoe.reports.cycle_actuators`).
+
+The rows are produced chunk by chunk as the cycle is evaluated
+(:func:`backhoe.reports.cycle_eval.evaluate_cycle`): a ``--csv`` file is
+written as they come, into a temporary file in its folder renamed over the
+target at the end (as :mod:`backhoe.fileio` writes every output), so memory
+stays bounded.  The report's own rows (``--format csv`` on stdout) are held
+in memory, so they are refused beyond :data:`ROWS_IN_MEMORY` samples, with
+the estimated size.
 """
 
 from __future__ import annotations
 
 import math
+import os
+import tempfile
+from pathlib import Path
 
 import numpy as np
 
-from backhoe.fileio import OutputFile
+from backhoe.exceptions import BackhoeError
+from backhoe.fileio import OutputFile, check_writable
 from backhoe.progress import Progress
 from backhoe.reports import cycle_actuators
-from backhoe.reports.cycle_eval import CycleResult, evaluate_cycle, peak_torques
-from backhoe.reports.plot import cycle_figure_png
+from backhoe.reports.cycle_eval import KEPT_SAMPLES, CycleChunk, CycleResult, check_samples, evaluate_cycle
+from backhoe.reports.plot import cycle_figure_png, decimation_stride
 from backhoe.reports.report import Report, table, to_csv
+
+ROWS_IN_MEMORY = 100_000  # samples of --format csv (held as Python rows, about 80 bytes per cell)
+BYTES_PER_CELL = 80  # a Python float, its list slot and its CSV text, measured roughly
 
 
 def csv_header(joint_names, methods) -> list:
-    """The CSV columns (see the module docstring)."""
+    """The CSV columns (see the module docstring), without the cylinders'."""
     return (["t"] + [f"{x}_{j}" for x in ("q", "v", "a") for j in joint_names] + ["Fx", "Fy", "Fz"]
             + [f"tau_{m}_{j}" for m in methods for j in joint_names])
 
 
-def csv_rows(result: CycleResult) -> list:
-    """Header and one row per sample."""
-    columns = np.column_stack([result.time, result.q, result.v, result.a, result.force]
-                              + [result.tau[m] for m in result.methods])
-    return [csv_header(result.joint_names, result.methods)] + [[float(x) for x in row] for row in columns]
+def chunk_rows(chunk: CycleChunk, methods, cylinder_columns, blank: int) -> list:
+    """One row per sample of the chunk: the columns of :func:`csv_header`, then the cylinders'.
+
+    ``cylinder_columns`` (n, k) or None; None gives ``blank`` empty cells.
+    """
+    columns = np.column_stack([chunk.time, chunk.q, chunk.v, chunk.a, chunk.force] + [chunk.tau[m] for m in methods])
+    rows = columns.tolist()
+    if cylinder_columns is not None:
+        return [row + extra for row, extra in zip(rows, cylinder_columns.tolist())]
+    return [row + [None] * blank for row in rows] if blank else rows
 
 
-def _files(result: CycleResult, chain, rows, plot, csv_path, actuators=None) -> dict:
-    """The files asked for: "csv" and "plot" -> OutputFile."""
-    files = {}
-    if csv_path is not None:
-        files["csv"] = OutputFile(str(csv_path), to_csv(rows))
-    if plot is not None:
-        files["plot"] = OutputFile(str(plot), cycle_figure_png(result, chain, actuators=actuators))
-    return files
+class StagedCsv:
+    """A CSV file written as its rows come: into a temporary file in the target's folder, renamed at the end.
+
+    An interrupted run leaves the target as it was (the temporary file is
+    removed by :meth:`discard`).
+    """
+
+    def __init__(self, path):
+        check_writable(path)
+        self.path = Path(path)
+        handle, temporary = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=self.path.parent)
+        self.temporary = Path(temporary)
+        self.stream = os.fdopen(handle, "w", encoding="utf-8", newline="")
+
+    def write(self, rows: list) -> None:
+        self.stream.write(to_csv(rows))
+
+    def commit(self) -> None:
+        """Flush, give it the target's permissions (or a new file's), rename it over the target."""
+        self.stream.flush()
+        os.fsync(self.stream.fileno())
+        self.stream.close()
+        try:
+            mode = self.path.stat().st_mode & 0o7777
+        except OSError:
+            mask = os.umask(0)
+            os.umask(mask)
+            mode = 0o666 & ~mask
+        os.chmod(self.temporary, mode)
+        os.replace(self.temporary, self.path)
+
+    def discard(self) -> None:
+        self.stream.close()
+        self.temporary.unlink(missing_ok=True)
 
 
-def _data(model, result: CycleResult, peaks, violations, rows, files) -> dict:
+class _Rows:
+    """The chunk consumer of the report: cylinders folded in, CSV rows to the file and/or kept in memory."""
+
+    def __init__(self, methods, cylinders, staged: StagedCsv | None, keep: bool, joint_names):
+        self.methods, self.cylinders, self.staged, self.keep = tuple(methods), cylinders, staged, keep
+        self.joint_names, self.header, self.rows = joint_names, None, []
+
+    def __call__(self, chunk: CycleChunk) -> None:
+        extra = None if self.cylinders is None else self.cylinders.add(chunk)
+        if self.header is None:  # the first chunk: cylinder columns unless the linkage failed already
+            with_cylinders = self.cylinders is not None and self.cylinders.error is None
+            self.header = csv_header(self.joint_names, self.methods) + (
+                self.cylinders.header() if with_cylinders else [])
+            self._emit([self.header])
+        blank = len(self.header) - len(csv_header(self.joint_names, self.methods))
+        self._emit(chunk_rows(chunk, self.methods, extra, blank))
+
+    def _emit(self, rows: list) -> None:
+        if self.staged is not None:
+            self.staged.write(rows)
+        if self.keep:
+            self.rows += rows
+
+
+def _plot_file(result: CycleResult, chain, plot, cylinders) -> dict:
+    """The files asked for besides the CSV: "plot" -> OutputFile."""
+    if plot is None:
+        return {}
+    return {"plot": OutputFile(str(plot), cycle_figure_png(result, chain, actuators=cycle_actuators.plottable(cylinders)))}
+
+
+def check_rows_in_memory(samples: int, methods, nq: int = 4) -> None:
+    """BackhoeError, before any work, when the report's rows (``--format csv``) would not fit in memory."""
+    if samples <= ROWS_IN_MEMORY:
+        return
+    cells = samples * (1 + 3 * nq + 3 + len(tuple(methods)) * nq + 9)
+    raise BackhoeError(f"--format csv: {samples:,} samples would hold about {cells * BYTES_PER_CELL / 1e9:.1f} GB "
+                       f"of rows in memory; give --samples up to {ROWS_IN_MEMORY:,}, or write the rows with "
+                       f"--csv FILE (streamed to the file) and another --format")
+
+
+def _data(model, result: CycleResult, peaks, violations, header, files) -> dict:
     joints, profile = list(result.joint_names), result.soil
     load = profile.load
     return {
         "model": model.name, "source": model.chain.source, "cycle": result.cycle.name,
-        "joints": joints, "methods": list(result.methods), "samples": len(result.time),
+        "joints": joints, "methods": list(result.methods), "samples": result.samples,
         "duration_s": float(result.time[-1] - result.time[0]),
         "breakout_time_s": result.breakout_time,
         "trajectory": {
@@ -80,7 +167,7 @@ def _data(model, result: CycleResult, peaks, violations, rows, files) -> dict:
         "breakout": {**result.breakout,
                      "published_tau": {"lagrange_euler": [None] + list(result.published_tau.values())}},
         "pairs": result.pairs, "max_abs_diff": result.max_abs_diff, "max_rel_diff": result.max_rel_diff,
-        "csv_columns": rows[0], "files": files,
+        "csv_columns": header, "files": files,
     }
 
 
@@ -88,7 +175,7 @@ def _header_text(model, result: CycleResult) -> str:
     profile = result.soil
     load = profile.load
     return (f"model {model.name} ({model.chain.source}): {result.cycle_title}\n"
-            f"{len(result.time)} samples over {result.time[-1] - result.time[0]:.2f} s, breakout at "
+            f"{result.samples} samples over {result.time[-1] - result.time[0]:.2f} s, breakout at "
             f"t = {result.breakout_time:g} s; methods {', '.join(result.methods)}\n"
             f"soil load: Fr = {load.resistive_force:g} N at breakout, rho = "
             f"{math.degrees(load.digging_angle):.2f} deg, eta = {load.eta:g} rad; teeth below ground "
@@ -111,7 +198,7 @@ def _breakout_text(result: CycleResult) -> str:
 def _text(model, result: CycleResult, peaks, violations) -> str:
     methods = list(result.methods)
     text = _header_text(model, result)
-    text += f"peak torque over the {len(result.time)} samples and the breakout instant [N·m] (at time [s])\n"
+    text += f"peak torque over the {result.samples} samples and the breakout instant [N·m] (at time [s])\n"
     text += table(["joint"] + methods,
                   [[j] + [f"{peaks[m][j]['tau_Nm']:.1f} ({peaks[m][j]['time_s']:.2f})" for m in methods]
                    for j in result.joint_names])
@@ -128,22 +215,42 @@ def _text(model, result: CycleResult, peaks, violations) -> str:
     return text
 
 
-def cycle_report(model, methods, samples: int, plot=None, csv_path=None, progress=None) -> Report:
-    """The ``backhoe cycle`` report; its files are the CSV for ``csv_path`` and the PNG for ``plot`` if given.
+def cycle_report(model, methods, samples: int, plot=None, csv_path=None, progress=None, rows: bool = True) -> Report:
+    """The ``backhoe cycle`` report; it writes the CSV to ``csv_path`` as it goes, its file is the PNG for ``plot``.
 
     The caller checks those paths before (the evaluation takes a while) and
-    writes the files after (:func:`backhoe.fileio.write_outputs`).
-    ``progress`` defaults to a :class:`backhoe.progress.Progress` line on
-    stderr (terminals only).
+    writes the plot after (:func:`backhoe.fileio.write_outputs`); the CSV
+    is in place when this returns.  ``rows``: whether the report holds the
+    CSV rows (``--format csv``; refused beyond :data:`ROWS_IN_MEMORY`
+    samples, before any work).  ``progress`` defaults to a
+    :class:`backhoe.progress.Progress` line on stderr (terminals only).
     """
-    result = evaluate_cycle(model, methods, samples, progress=Progress() if progress is None else progress)
-    peaks = peak_torques(result)
-    cylinders = cycle_actuators.cycle_actuators(model, result)  # None without actuators
-    rows = cycle_actuators.extend_rows(csv_rows(result), cylinders)
+    samples = check_samples(samples)
+    if rows:
+        check_rows_in_memory(samples, methods, model.nq)
+    stride = decimation_stride(samples, KEPT_SAMPLES)
+    cylinders = cycle_actuators.cylinder_tally(model, tuple(methods), samples, stride) if tuple(methods) else None
+    staged = None if csv_path is None else StagedCsv(csv_path)
+    consumer = _Rows(methods, cylinders, staged, rows, tuple(model.joint_names))
+    try:
+        result = evaluate_cycle(model, methods, samples, progress=Progress() if progress is None else progress,
+                                on_chunk=(consumer,))
+    except BaseException:
+        if staged is not None:
+            staged.discard()
+        raise
+    if staged is not None:
+        staged.commit()
+    peaks = result.peaks
+    cylinder_result = None if cylinders is None else cylinders.result(result.breakout)
     limits = [None if j.limits is None else (j.limits.lower, j.limits.upper) for j in model.chain.joints]
     violations = result.cycle.trajectory.limit_violations(limits)
-    files = _files(result, model.chain, rows, plot, csv_path, cycle_actuators.plottable(cylinders))
-    data = _data(model, result, peaks, violations, rows, {key: file.path for key, file in files.items()})
-    data["cylinders"] = cycle_actuators.summary(cylinders, result.time)
-    text = _text(model, result, peaks, violations) + cycle_actuators.table_text(cylinders, result.time)
-    return Report(data, text, rows, files=tuple(files.values()))
+    files = _plot_file(result, model.chain, plot, cylinder_result)
+    paths = ({} if csv_path is None else {"csv": str(csv_path)}) | {key: file.path for key, file in files.items()}
+    data = _data(model, result, peaks, violations, consumer.header, paths)
+    data["cylinders"] = cycle_actuators.summary(cylinder_result)
+    text = _text(model, result, peaks, violations) + cycle_actuators.table_text(cylinder_result)
+    if plot is not None and result.decimation:
+        data["plot_series"] = {"stride": result.stride, "points": len(result.time)}
+        text += f"\nplot drawn from {result.decimation}\n"
+    return Report(data, text, consumer.rows, files=tuple(files.values()))

@@ -3,19 +3,28 @@
 Cylinder forces by virtual work on the first method's torques of the cycle,
 the pressure on the loaded side against the working pressure, the matching
 CSV columns and the panels of the cycle plot.  Nothing here recomputes the
-cycle: it reads a :class:`backhoe.reports.cycle_eval.CycleResult`.
+cycle: :class:`CylinderTally` reads its chunks
+(:class:`backhoe.reports.cycle_eval.CycleChunk`) as they come, keeps the
+peaks (running maxima, over every sample and the breakout instant), the
+findings (the first :data:`FINDINGS_SHOWN`, numbered in the whole cycle, and
+how many there were) and the series the plot draws (the samples the
+cycle's result keeps), and gives each chunk's CSV columns.
 
 CSV columns, appended after the torques (SI):
 
 * ``F_<cylinder>``: cylinder force, N (> 0 pushes);
 * ``p_head_<cylinder>``, ``p_rod_<cylinder>``: head and rod pressures, Pa,
   only for cylinders declared with a bore.
+
+Where the linkage cannot take a pose of the cycle, the cylinders are an
+error text (the torques still stand); rows from that chunk on leave the
+cylinder cells empty (none are written when it is the first chunk).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any
+import re
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -26,99 +35,168 @@ from backhoe.exceptions import ActuatorPoseError
 from backhoe.model.actuators import CYLINDER_NAMES
 from backhoe.model.linkage import lengths_and_moment_arms
 
+FINDINGS_SHOWN = 10  # lines per kind of finding, then "... and N more"
+# the tails of backhoe.actuation.cylinders' findings, for counts that add up over several chunks
+_STROKE_TAIL, _PRESSURE_TAIL = "samples out of stroke", "samples beyond the working pressure"
+_MORE = re.compile(r"^\.\.\. and (\d+) more ")
+_SAMPLE = re.compile(r"(?<=sample )(\d+)")
+
+
+def renumbered(text: str, offset: int) -> str:
+    """``text`` with each ``sample i`` of a chunk's message made ``sample offset + i`` of the whole cycle."""
+    return _SAMPLE.sub(lambda match: str(int(match.group(1)) + offset), text) if offset else text
+
 
 @dataclass
 class CycleActuators:
-    """Forces (T, 3) N; per cylinder (head, rod) pressures (T,) Pa or None, working pressure Pa or None."""
+    """The cylinders along a cycle.
+
+    ``forces`` (K, 3) N and ``loaded_pressure_ratio`` (cylinder with a bore
+    -> (K,), the larger of p_head, p_rod over the working pressure) on the
+    series the cycle's result keeps; ``peaks`` cylinder -> the JSON entry
+    of :func:`summary` (over every sample); ``working_pressure`` Pa or None.
+    """
 
     method: str
     forces: np.ndarray
-    pressures: dict
+    loaded_pressure_ratio: dict
     working_pressure: dict
     findings: list
-    breakout_forces: np.ndarray | None = None  # (3,) N at the breakout instant, between two samples
-    breakout_time: float = 0.0
-
-    @property
-    def loaded_pressure_ratio(self) -> dict:
-        """Per cylinder with a bore: the larger of p_head, p_rod over the working pressure, (T,)."""
-        return {n: np.maximum(*self.pressures[n]) / self.working_pressure[n]
-                for n in CYLINDER_NAMES if self.pressures[n] is not None}
+    peaks: dict
 
 
-def cycle_actuators(model, result):
-    """The cylinders along a cycle result: CycleActuators; None when the model declares no actuators;
-    the error's text (str) when the linkage cannot take some pose of the cycle (the torques still stand)."""
-    if model.actuators is None:
-        return None
-    geometry, actuators = linkage(model)
-    method = result.methods[0]
-    try:
-        arms = lengths_and_moment_arms(geometry, actuators, result.q, model.joint_names)[1]
-        forces = forces_from_torques(result.tau[method], arms, geometry.joint_index)
-        breakout = getattr(result, "breakout", None)
-        at_breakout = None if breakout is None else forces_from_torques(
-            breakout["tau"][method], lengths_and_moment_arms(geometry, actuators, breakout["q"])[1],
-            geometry.joint_index)
-    except ActuatorPoseError as exc:
-        return str(exc)
-    pressures = {n: hydraulics.pressures(actuators.cylinders[n], forces[:, k]) for k, n in enumerate(CYLINDER_NAMES)}
-    working = {n: actuators.cylinders[n].working_pressure for n in CYLINDER_NAMES}
-    findings = stroke_findings(model, result.q) + pressure_findings(model, forces)
-    return CycleActuators(method, forces, pressures, working, findings, at_breakout,
-                          0.0 if breakout is None else float(breakout["time_s"]))
+class _Findings:
+    """The first lines of one kind of finding over the chunks, and how many there were."""
+
+    def __init__(self, tail: str):
+        self.tail, self.lines, self.count = tail, [], 0
+
+    def add(self, lines: list, offset: int) -> None:
+        more = _MORE.match(lines[-1]) if lines else None
+        shown = lines[:-1] if more else lines
+        self.count += len(shown) + (int(more.group(1)) if more else 0)
+        self.lines += [renumbered(line, offset) for line in shown[:FINDINGS_SHOWN - len(self.lines)]]
+
+    def result(self) -> list:
+        extra = self.count - len(self.lines)
+        return self.lines + ([f"... and {extra} more {self.tail}"] if extra > 0 else [])
 
 
-def csv_columns(act: CycleActuators) -> tuple:
-    """(header, values (T, k)) of the actuator columns."""
-    header = [f"F_{n}" for n in CYLINDER_NAMES]
-    values = [act.forces]
-    for n in CYLINDER_NAMES:
-        if act.pressures[n] is not None:
-            header += [f"p_head_{n}", f"p_rod_{n}"]
-            values.append(np.column_stack(act.pressures[n]))
-    return header, np.column_stack(values)
+class _Peak:
+    """The largest |x| so far, its signed value and when (the first on ties, as np.argmax)."""
+
+    def __init__(self):
+        self.size, self.value, self.time = -1.0, 0.0, 0.0
+
+    def add(self, values: np.ndarray, time: np.ndarray) -> None:
+        i = int(np.argmax(np.abs(values)))
+        if abs(values[i]) > self.size:
+            self.size, self.value, self.time = float(abs(values[i])), float(values[i]), float(time[i])
 
 
-def extend_rows(rows: list, act) -> list:
-    """The cycle's CSV rows with the actuator columns appended (unchanged without them)."""
-    if not isinstance(act, CycleActuators):
-        return rows
-    header, values = csv_columns(act)
-    return [rows[0] + header] + [row + [float(x) for x in extra] for row, extra in zip(rows[1:], values)]
+@dataclass
+class CylinderTally:
+    """The cylinders along a cycle, folded in chunk by chunk (see the module docstring).
+
+    Parameters
+    ----------
+    model : Model
+        With actuators.
+    method : str
+        Whose torques the forces come from (the cycle's first method).
+    samples, stride : int
+        The cycle's sample count and the stride of its kept series.
+    """
+
+    model: object
+    method: str
+    samples: int
+    stride: int
+    error: str | None = None
+    _parts: list = field(default_factory=list)
+
+    def __post_init__(self):
+        self.geometry, self.actuators = linkage(self.model)
+        self.cylinders = [self.actuators.cylinders[n] for n in CYLINDER_NAMES]
+        self.bored = [n for n, c in zip(CYLINDER_NAMES, self.cylinders) if hydraulics.bore_areas(c) is not None]
+        self.force_peaks = {n: _Peak() for n in CYLINDER_NAMES}
+        self.ratio_peaks = {n: _Peak() for n in self.bored}
+        self.stroke, self.pressure = _Findings(_STROKE_TAIL), _Findings(_PRESSURE_TAIL)
+        self.header_columns: list | None = None
+
+    def header(self) -> list:
+        """The CSV columns: ``F_<cylinder>``, then ``p_head_``/``p_rod_`` of the cylinders with a bore."""
+        return [f"F_{n}" for n in CYLINDER_NAMES] + [f"p_{side}_{n}" for n in self.bored for side in ("head", "rod")]
+
+    def add(self, chunk) -> np.ndarray | None:
+        """Fold in a CycleChunk; its CSV columns, shape (n, k), or None once the linkage has failed."""
+        if self.error is not None:
+            return None
+        try:
+            arms = lengths_and_moment_arms(self.geometry, self.actuators, chunk.q, self.model.joint_names)[1]
+            forces = forces_from_torques(chunk.tau[self.method], arms, self.geometry.joint_index)
+            self.stroke.add(stroke_findings(self.model, chunk.q, limit=FINDINGS_SHOWN), chunk.first)
+        except ActuatorPoseError as exc:
+            self.error = renumbered(str(exc), chunk.first)
+            return None
+        self.pressure.add(pressure_findings(self.model, forces, limit=FINDINGS_SHOWN), chunk.first)
+        columns, ratios = [forces], {}
+        for k, (n, c) in enumerate(zip(CYLINDER_NAMES, self.cylinders)):
+            self.force_peaks[n].add(forces[:, k], chunk.time)
+            if n in self.ratio_peaks:
+                head, rod = hydraulics.pressures(c, forces[:, k])
+                ratios[n] = np.maximum(head, rod) / c.working_pressure
+                self.ratio_peaks[n].add(ratios[n], chunk.time)
+                columns.append(np.column_stack((head, rod)))
+        index = np.arange(chunk.first, chunk.first + len(chunk.time))
+        kept = np.flatnonzero((index % self.stride == 0) | (index == self.samples - 1))
+        self._parts.append((forces[kept], {n: r[kept] for n, r in ratios.items()}))
+        return np.column_stack(columns)
+
+    def result(self, breakout: dict):
+        """CycleActuators, or the error's text (str) when the linkage cannot take some pose of the cycle."""
+        if self.error is not None:
+            return self.error
+        try:
+            at_breakout = forces_from_torques(
+                breakout["tau"][self.method],
+                lengths_and_moment_arms(self.geometry, self.actuators, breakout["q"])[1], self.geometry.joint_index)
+        except ActuatorPoseError as exc:
+            return str(exc)
+        peaks = {}
+        for k, (n, c) in enumerate(zip(CYLINDER_NAMES, self.cylinders)):
+            force = self.force_peaks[n]
+            force.add(at_breakout[k:k + 1], np.array([breakout["time_s"]]))
+            peaks[n] = {"peak_force_N": force.value, "peak_force_time_s": force.time,
+                        "working_pressure_Pa": c.working_pressure}
+            if n in self.ratio_peaks:
+                ratio = self.ratio_peaks[n]
+                peaks[n].update(peak_pressure_over_working=ratio.value, peak_pressure_time_s=ratio.time)
+        forces = np.concatenate([part[0] for part in self._parts], axis=0)
+        ratios = {n: np.concatenate([part[1][n] for part in self._parts]) for n in self.bored}
+        working = {n: c.working_pressure for n, c in zip(CYLINDER_NAMES, self.cylinders)}
+        return CycleActuators(self.method, forces, ratios, working, self.stroke.result() + self.pressure.result(),
+                              peaks)
 
 
-def summary(act, time) -> dict | None:
+def cylinder_tally(model, methods, samples: int, stride: int) -> CylinderTally | None:
+    """A CylinderTally on the first method's torques; None when the model declares no actuators."""
+    return None if model.actuators is None else CylinderTally(model, methods[0], samples, stride)
+
+
+def summary(act) -> dict | None:
     """JSON: per cylinder the peak force (signed; over the samples and the breakout instant) and the peak
     loaded pressure over the working pressure (over the samples), with times."""
     if not isinstance(act, CycleActuators):
         return None if act is None else {"error": act}
-    return _summary_of(act, time)
+    return {"method": act.method, "findings": act.findings, "cylinders": act.peaks}
 
 
-def _summary_of(act: CycleActuators, time) -> dict[str, Any]:
-    ratio = act.loaded_pressure_ratio
-    cylinders: dict[str, dict[str, float]] = {}
-    out = {"method": act.method, "findings": act.findings, "cylinders": cylinders}
-    for k, n in enumerate(CYLINDER_NAMES):
-        forces, times = act.forces[:, k], np.asarray(time, dtype=float)
-        if act.breakout_forces is not None:
-            forces, times = np.append(forces, act.breakout_forces[k]), np.append(times, act.breakout_time)
-        i = int(np.argmax(np.abs(forces)))
-        entry = {"peak_force_N": float(forces[i]), "peak_force_time_s": float(times[i]),
-                 "working_pressure_Pa": act.working_pressure[n]}
-        if n in ratio:
-            j = int(np.argmax(ratio[n]))
-            entry.update(peak_pressure_over_working=float(ratio[n][j]), peak_pressure_time_s=float(time[j]))
-        cylinders[n] = entry
-    return out
-
-
-def table_text(act, time) -> str:
+def table_text(act) -> str:
     """Lines for the cycle's table: peak forces and pressures."""
     if not isinstance(act, CycleActuators):
         return "" if act is None else f"\nnote: cylinders not evaluated along the cycle: {act}\n"
-    data = _summary_of(act, time)["cylinders"]
+    data = act.peaks
     lines = [f"\ncylinders (virtual work on {act.method}): peak force, peak loaded-side pressure / working pressure"]
     for n, e in data.items():
         pressure = (f"{e['peak_pressure_over_working']:.2f} of {e['working_pressure_Pa'] / 1e5:g} bar at "
