@@ -26,7 +26,7 @@ per-bucket-angle factor, so :class:`ToolForces` keeps the two factors
 block (:data:`GRID_BLOCK` poses at a time).  ``samples`` runs from
 :data:`MIN_GRID` (fewer angles step over the maxima: with 1 angle per range
 patel2014's breakout force reads 0.33 of its value; from 31 on, each figure
-is within 0.1 % of a 2001-angle grid's on the patel2014 presets) to
+is within 0.1 % of the finest grid's on the patel2014 presets) to
 :data:`MAX_GRID` (the CSV of ``backhoe toolforces --format csv``, one row
 per pose, then stays under about 1 GB in memory).
 """
