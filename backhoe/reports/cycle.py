@@ -110,7 +110,9 @@ class _Rows:
 
     def __init__(self, methods, cylinders, staged: StagedCsv | None, keep: bool, joint_names):
         self.methods, self.cylinders, self.staged, self.keep = tuple(methods), cylinders, staged, keep
-        self.joint_names, self.header, self.rows = joint_names, None, []
+        self.joint_names = joint_names
+        self.header: list | None = None
+        self.rows: list = []
 
     def __call__(self, chunk: CycleChunk) -> None:
         extra = None if self.cylinders is None else self.cylinders.add(chunk)
@@ -119,7 +121,7 @@ class _Rows:
             self.header = csv_header(self.joint_names, self.methods) + (
                 self.cylinders.header() if with_cylinders else [])
             self._emit([self.header])
-        blank = len(self.header) - len(csv_header(self.joint_names, self.methods))
+        blank = len(self.header or ()) - len(csv_header(self.joint_names, self.methods))
         self._emit(chunk_rows(chunk, self.methods, extra, blank))
 
     def _emit(self, rows: list) -> None:
@@ -133,7 +135,8 @@ def _plot_file(result: CycleResult, chain, plot, cylinders) -> dict:
     """The files asked for besides the CSV: "plot" -> OutputFile."""
     if plot is None:
         return {}
-    return {"plot": OutputFile(str(plot), cycle_figure_png(result, chain, actuators=cycle_actuators.plottable(cylinders)))}
+    png = cycle_figure_png(result, chain, actuators=cycle_actuators.plottable(cylinders))
+    return {"plot": OutputFile(str(plot), png)}
 
 
 def check_rows_in_memory(samples: int, methods, nq: int = 4) -> None:

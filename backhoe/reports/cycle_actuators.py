@@ -34,6 +34,7 @@ from backhoe.actuation.virtual_work import forces_from_torques
 from backhoe.exceptions import ActuatorPoseError
 from backhoe.model.actuators import CYLINDER_NAMES
 from backhoe.model.linkage import lengths_and_moment_arms
+from backhoe.model.load import Model
 
 FINDINGS_SHOWN = 10  # lines per kind of finding, then "... and N more"
 # the tails of backhoe.actuation.cylinders' findings, for counts that add up over several chunks
@@ -69,7 +70,8 @@ class _Findings:
     """The first lines of one kind of finding over the chunks, and how many there were."""
 
     def __init__(self, tail: str):
-        self.tail, self.lines, self.count = tail, [], 0
+        self.tail, self.count = tail, 0
+        self.lines: list[str] = []
 
     def add(self, lines: list, offset: int) -> None:
         more = _MORE.match(lines[-1]) if lines else None
@@ -108,7 +110,7 @@ class CylinderTally:
         The cycle's sample count and the stride of its kept series.
     """
 
-    model: object
+    model: Model
     method: str
     samples: int
     stride: int
@@ -143,8 +145,9 @@ class CylinderTally:
         columns, ratios = [forces], {}
         for k, (n, c) in enumerate(zip(CYLINDER_NAMES, self.cylinders)):
             self.force_peaks[n].add(forces[:, k], chunk.time)
-            if n in self.ratio_peaks:
-                head, rod = hydraulics.pressures(c, forces[:, k])
+            pressures = hydraulics.pressures(c, forces[:, k])  # None without a bore
+            if pressures is not None:
+                head, rod = pressures
                 ratios[n] = np.maximum(head, rod) / c.working_pressure
                 self.ratio_peaks[n].add(ratios[n], chunk.time)
                 columns.append(np.column_stack((head, rod)))

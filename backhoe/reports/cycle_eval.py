@@ -168,7 +168,8 @@ class _KeptSeries:
     """Every ``stride``-th sample of the chunks and the last one, concatenated at the end."""
 
     def __init__(self, samples: int, stride: int):
-        self.samples, self.stride, self.parts = samples, stride, []
+        self.samples, self.stride = samples, stride
+        self.parts: list[tuple] = []
 
     def add(self, chunk: CycleChunk) -> None:
         index = np.arange(chunk.first, chunk.first + len(chunk.time))
