@@ -502,8 +502,9 @@ CLI_CASES = [  # (argv, fragments)
     (["cycle", "--samples", "-3"], ["argument --samples: got -3, expected a whole number"]),
     (["check", "--samples", "99999999999999999999"],
      ["argument --samples: got 99999999999999999999, expected a whole number from 1 to"]),
-    (["cycle", "--samples", "10000001"], ["argument --samples: got 10000001, expected a whole number from 1 to"]),
-    (["cycle", "--samples", "ten"], ["argument --samples: got 'ten', expected a whole number > 0"]),
+    (["cycle", "--samples", "10000001"], ["argument --samples: got 10000001, expected a whole number of time "
+                                          "samples from 2 to 10,000,000"]),
+    (["cycle", "--samples", "ten"], ["argument --samples: got 'ten', expected a whole number of time samples"]),
     (["cycle", "--samples", "5", "--csv", "/nonexistent/dir/c.csv"], ["/nonexistent/dir", "does not exist"]),
     (["cycle", "--samples", "5", "--plot", "/nonexistent/dir/c.png"], ["/nonexistent/dir", "does not exist"]),
     (["params", "--preset", "koivo1996"],

@@ -50,7 +50,7 @@ def _grid_option(text: str) -> int:
     try:
         return check_grid(value)
     except StateError as exc:
-        raise argparse.ArgumentTypeError(f"got {text!r}, expected {exc.expected}") from None
+        raise argparse.ArgumentTypeError(f"got {exc.value}, expected {exc.expected}") from None
 
 
 def run_toolforces(args):

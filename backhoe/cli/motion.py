@@ -41,7 +41,7 @@ def _samples_option(text: str) -> int:
     try:
         return check_samples(value)
     except StateError as exc:
-        raise argparse.ArgumentTypeError(f"got {text!r}, expected {exc.expected}") from None
+        raise argparse.ArgumentTypeError(f"got {exc.value}, expected {exc.expected}") from None
 
 
 def run_cycle(args):
