@@ -123,7 +123,7 @@ WRITERS = {  # command -> (argv writing FILE, the report function replaced to pr
     "params": (["-o", "FILE.json"], None),
     "cycle": (["--samples", "5", "--csv", "FILE.csv"], "cycle_report"),
     "simulate": (["--dt", "0.05", "--csv", "FILE.csv"], "simulate_report"),
-    "toolforces": (["--samples", "5", "--plot", "FILE.png"], "toolforces_report"),
+    "toolforces": (["--samples", "31", "--plot", "FILE.png"], "toolforces_report"),
 }
 
 
@@ -230,7 +230,7 @@ def test_actuators_json_keys_carry_their_unit_beside_the_deprecated_bare_ones(ca
 
 
 def test_toolforces_json_keys_carry_their_unit_beside_the_deprecated_bare_ones(capsys):
-    data = json.loads(run(capsys, "toolforces", "--samples", "5", "--format", "json")[1])
+    data = json.loads(run(capsys, "toolforces", "--samples", "31", "--format", "json")[1])
     for old, new in (("working_pressure", "working_pressure_Pa"), ("arm_angles", "arm_angles_rad"),
                      ("bucket_angles", "bucket_angles_rad")):
         assert data[old] == data[new] and data["deprecated_keys"][old] == new
@@ -257,7 +257,7 @@ def _unlabelled_numbers(value, skip, path=""):
             yield path, key
 
 
-@pytest.mark.parametrize("argv", [["actuators"], ["toolforces", "--samples", "5"]])
+@pytest.mark.parametrize("argv", [["actuators"], ["toolforces", "--samples", "31"]])
 def test_the_renamed_commands_follow_the_one_key_convention(capsys, argv):
     """Every number's key (the deprecated ones aside) ends in its unit or is one of the named bare ones."""
     data = json.loads(run(capsys, *argv, "--format", "json")[1])
