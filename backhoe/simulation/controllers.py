@@ -50,8 +50,9 @@ _INERTIA_SAMPLES = 64     # reference poses over which M_ii is maximised for the
 STABILITY_MARGIN = 2.0    # fastest closed-loop pole x dt allowed by the default gains (RK4's limit: 2.78)
 
 
-def _reference_masses(model, method, reference_q):
-    """M at up to _INERTIA_SAMPLES poses of the reference (K, nq), restricted to the joints the method models."""
+def reference_masses(model, method, reference_q):
+    """(M at up to _INERTIA_SAMPLES poses of the reference (K, nq), the indices of the joints the method
+    models: M_ii > 0 somewhere)."""
     index = np.linspace(0, len(reference_q) - 1, min(len(reference_q), _INERTIA_SAMPLES)).round().astype(int)
     mass = api.mass_matrix(model, reference_q[index], method=method)
     modelled = np.flatnonzero(np.max(np.diagonal(mass, axis1=-2, axis2=-1), axis=0) > 0.0)
@@ -84,7 +85,7 @@ class PDGravity:
         ``frequency`` None: :data:`DEFAULT_FREQUENCY`, lowered where RK4 at
         step ``dt`` could not integrate the loop stably (:func:`stable_frequency`).
         """
-        mass, modelled = _reference_masses(model, method, reference_q)
+        mass, modelled = reference_masses(model, method, reference_q)
         inertia = np.max(np.diagonal(mass, axis1=-2, axis2=-1), axis=0)
         inertia = np.where(inertia > 0.0, inertia, np.max(inertia))  # a joint the method does not model
         if frequency is None:

@@ -37,6 +37,9 @@ DEFAULT_DT = 1e-3           # s
 DEFAULT_RECORD_DT = 0.01    # s between recorded samples
 DEFAULT_MAX_SPEED = 100.0   # rad/s: far beyond any excavator joint, reached only by a blow-up
 DEFAULT_LIMITS_DT = 0.01    # s between evaluations of the pose-dependent torque limits (held in between)
+# rad/s: the default gains' ω; RK4 integrates at most 2.8 / dt, i.e. 2.8e5 rad/s at the smallest dt that a run of
+# the digging cycle may take (budget.MAX_STEPS), and ω² M_ii must stay a finite gain
+MAX_FREQUENCY = 1e6
 SOIL_CHOICES = ("auto", "cycle", "none")
 _LIMITS_EXPECTED = "'cylinders', None, a function of q, or (lower, upper) of shape (2, {nq}), N·m, lower <= upper"
 
@@ -53,12 +56,14 @@ class SimulationOptions:
         The dynamics of the plant and of the controller's model terms.
     dt : float
         RK4 step, s, > 0.  The run covers the reference's span in
-        ``ceil(span / dt)`` steps (the reference holds still after its end).
+        ``ceil(span / dt)`` steps (the reference holds still after its end),
+        from 10 to 1,000,000 of them (:mod:`backhoe.simulation.budget`).
     kp, kd : ndarray, shape () or (..., nq), or None
         Gains (units of the controller; a number: the same for every joint);
         None: the controller's defaults.  Read-only float64, >= 0.
     frequency : float or None
-        Natural frequency of the default gains, rad/s, > 0; None: 100 rad/s,
+        Natural frequency of the default gains, rad/s, > 0 and at most
+        :data:`MAX_FREQUENCY`; None: 100 rad/s,
         lowered where RK4 at ``dt`` could not integrate the loop stably
         (:mod:`backhoe.simulation.controllers`).
     payload : ndarray, shape (...)
@@ -159,13 +164,14 @@ def _read_only(value, name: str, expected: str) -> np.ndarray:
     return array
 
 
-def _number(value, name: str, expected: str, least: float, strict: bool) -> float:
-    """A finite float > least (strict) or >= least; StateError(name, repr(value), expected) otherwise."""
+def _number(value, name: str, expected: str, least: float, strict: bool, most: float = math.inf) -> float:
+    """A finite float > least (strict) or >= least, and <= most; StateError(name, repr(value), expected)
+    otherwise (also for a bool: True is not a number of seconds or rad/s)."""
     try:
-        number = float(value)
+        number = math.nan if isinstance(value, bool) else float(value)
     except (TypeError, ValueError):
         raise StateError(name, repr(value), expected) from None
-    if not math.isfinite(number) or number < least or (strict and number == least):
+    if not math.isfinite(number) or number < least or (strict and number == least) or number > most:
         raise StateError(name, repr(value), expected)
     return number
 
@@ -181,10 +187,8 @@ def _method(name, value):
 
 
 def _dt(name, value):
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        pass  # reported below as given
+    if isinstance(value, bool):  # float(True) is 1.0: a flag is not a time step
+        raise StateError(name, repr(value), "a time step > 0 s")
     return _number(value, name, "a time step > 0 s", 0.0, strict=True)
 
 
@@ -192,13 +196,14 @@ def _gains(name, value):
     if value is None:
         return None
     array = _read_only(value, name, "numbers: one gain per joint, shape (..., nq), or one number for all")
-    if np.any(array < 0.0):
-        raise StateError(name, array.tolist(), "gains >= 0")
+    if not np.all(np.isfinite(array) & (array >= 0.0)):
+        raise StateError(name, array.tolist(), "finite gains >= 0")
     return array
 
 
 def _frequency(name, value):
-    return None if value is None else _number(value, name, "a natural frequency > 0 rad/s", 0.0, strict=True)
+    return None if value is None else _number(value, name, f"a natural frequency > 0, at most {MAX_FREQUENCY:g} rad/s",
+                                              0.0, strict=True, most=MAX_FREQUENCY)
 
 
 def _payload(name, value):

@@ -105,6 +105,10 @@ class SimulationResult:
     gain_frequency : float or None
         Natural frequency of the default gains in use, rad/s; None when both
         gains were given.
+    warnings : list of str
+        What the run's numbers alone do not say: default gains lowered for
+        stability, a tracking error beyond the failure threshold
+        (:mod:`backhoe.simulation.simulate`).
     """
 
     model_name: str
@@ -138,6 +142,7 @@ class SimulationResult:
     soil: str = "none"
     cylinder_forces: np.ndarray | None = None
     gain_frequency: float | None = None
+    warnings: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         for name, value in vars(self).items():

@@ -43,6 +43,8 @@ finish.  Its time series hold NaN from there on.
 from __future__ import annotations
 
 import math
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -55,12 +57,19 @@ from backhoe.exceptions import BackhoeError, StateError
 from backhoe.model.load import Model
 from backhoe.simulation import controllers
 from backhoe.simulation.energy import kinetic_energy, potential_energy
+from backhoe.simulation.budget import RunSize, check_memory, check_steps, step_count
 from backhoe.simulation.integrators import rk4_step
 from backhoe.simulation.options import SimulationOptions
 from backhoe.simulation.payload import with_payload
-from backhoe.simulation.reference import ReferenceInput, reference_for
+from backhoe.simulation.reference import Reference, ReferenceInput, reference_for
 from backhoe.simulation.results import Divergence, Recorder, SimulationResult
 from backhoe.simulation.soil_contact import SoilContact, cycle_contact
+
+
+TRACKING_FAILURE_RAD = 0.1  # a joint's error beyond this (5.7°, twice the default loop's worst, 52 mrad) fails
+PROGRESS_AFTER_S = 1.0      # s of running before the first progress line: a shorter run shows none
+PROGRESS_EVERY_S = 0.5      # s between two progress lines
+_STILL_RAD = 1e-9           # a joint whose reference travels less than this is still
 
 
 class _Diverged(Exception):
@@ -79,9 +88,26 @@ def _limits_function(model, torque_limits):
     if torque_limits is None:
         return "none", None
     if callable(torque_limits):
-        return "given function", lambda m, q: torque_limits(q)
+        return "given function", lambda m, q: _checked_limits(torque_limits(q), q.shape)
     bounds = torque_limits  # (2, nq), checked by SimulationOptions.validated
     return "given bounds", lambda m, q: (bounds[0], bounds[1])
+
+
+def _checked_limits(bounds, shape):
+    """(lower, upper) broadcast to ``shape`` (N, nq) from what a limits function returned; StateError naming
+    ``torque_limits`` for another shape, NaN, or lower > upper."""
+    expected = f"a function of q {shape} returning (lower, upper), each of shape (nq,) or {shape}, N·m, no NaN, " \
+               "lower <= upper"
+    try:
+        lower, upper = (np.broadcast_to(np.asarray(b, dtype=float), shape) for b in bounds)
+    except (TypeError, ValueError):
+        got = (f"shapes {tuple(np.shape(b) for b in bounds)}" if isinstance(bounds, (tuple, list))
+               else f"a value of type {type(bounds).__name__}")
+        raise StateError("torque_limits", f"{got} from the function", expected) from None
+    if np.isnan(lower).any() or np.isnan(upper).any() or (lower > upper).any():
+        what = "NaN" if np.isnan(lower).any() or np.isnan(upper).any() else "lower > upper"
+        raise StateError("torque_limits", f"{what} from the function", expected)
+    return lower, upper
 
 
 def _soil_for(model, reference, soil):
@@ -276,8 +302,8 @@ def _broadcast_batch(kp, kd, payload, q0, v0):
     return batch, rows
 
 
-def simulate(model: Model, reference: ReferenceInput = None, options: SimulationOptions | None = None,
-             **overrides: Any) -> SimulationResult:
+def simulate(model: Model, reference: ReferenceInput = None, options: SimulationOptions | None = None, *,
+             progress: Callable[[str], None] | None = None, **overrides: Any) -> SimulationResult:
     """Integrate the machine in closed loop along a reference motion.
 
     Parameters
@@ -291,6 +317,10 @@ def simulate(model: Model, reference: ReferenceInput = None, options: Simulation
         state, soil, torque limits, ... (see
         :class:`~backhoe.simulation.options.SimulationOptions`); default
         the defaults.
+    progress : callable, optional
+        Receives a status line (text) now and then during a run longer than
+        about 2 s (:data:`PROGRESS_AFTER_S`), with the steps done and the
+        time left, e.g. :class:`backhoe.progress.Progress`; default none.
     **overrides
         Fields of :class:`SimulationOptions` replacing those of ``options``,
         e.g. ``simulate(bh, controller="computed-torque", dt=0.01)``; a
@@ -301,14 +331,19 @@ def simulate(model: Model, reference: ReferenceInput = None, options: Simulation
     SimulationResult
         Time series of shape ``B + (T, nq)``, ``B`` the broadcast batch shape
         of the gains, payload and initial states.  A trajectory that diverged
-        is reported in ``divergences``, not raised.
+        is reported in ``divergences``, not raised; default gains lowered for
+        stability and a tracking error beyond :data:`TRACKING_FAILURE_RAD`
+        are reported in ``warnings``.
 
     Raises
     ------
     TypeError
         A keyword that is not a field of SimulationOptions.
     StateError
-        An option out of its range or of the wrong shape, naming the field.
+        An option out of its range or of the wrong shape, naming the field; a
+        run too long or too large (:mod:`backhoe.simulation.budget`), naming
+        ``dt`` or ``record_every``; a method that holds still a joint the
+        reference moves (``paper`` and the swing), naming ``method``.
     UnknownNameError
         An unknown controller or method.
     BackhoeError, ReferenceFileError
@@ -316,7 +351,9 @@ def simulate(model: Model, reference: ReferenceInput = None, options: Simulation
     """
     options = SimulationOptions.of(options, **overrides).validated(model)
     ref = reference_for(model, reference)
+    check_run(model, ref, options)
     grid = _reference_grid(ref.trajectory, options.dt)
+    _check_modelled(model, options.method, grid.q)
     control = controllers.controller(options.controller)
     kp, kd, gain_frequency = _gains(model, control, options, grid.q)
     q0 = grid.q[0] if options.q0 is None else options.q0
@@ -326,9 +363,75 @@ def simulate(model: Model, reference: ReferenceInput = None, options: Simulation
     recorder = Recorder(len(x), model.nq, grid.n_steps, options.steps_per_record(), grid.dt, grid.t0,
                         model.joint_names, batch.shape)
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # a blow-up stops its trajectory
-        divergences = _run(loop, recorder, batch, x, grid)
-    return _result(model, ref, control, options.method, recorder, batch, grid, divergences,
-                   limits_text=limits_text, soil_text=soil_text, gain_frequency=gain_frequency)
+        divergences = _run(loop, recorder, batch, x, grid, _ProgressLine(progress, options.method, grid.n_steps))
+    result = _result(model, ref, control, options.method, recorder, batch, grid, divergences,
+                     limits_text=limits_text, soil_text=soil_text, gain_frequency=gain_frequency)
+    result.warnings.extend(_lowered_gains_warning(options, gain_frequency) + _tracking_warnings(result))
+    return result
+
+
+def check_run(model: Model, reference: Reference, options: SimulationOptions, extra_per_record: float = 0.0,
+              runs: int = 1) -> RunSize:
+    """The size of the run of ``options`` along ``reference``, refused before any work where it breaks the
+    rules of :mod:`backhoe.simulation.budget` (StateError naming ``dt`` or ``record_every``).
+
+    ``extra_per_record`` (bytes per recorded sample and trajectory) and
+    ``runs`` (runs held at once) let a caller that keeps more, such as a
+    report comparing methods, check its own total.
+    """
+    n_steps = check_steps(reference.trajectory.duration, options.dt)
+    every = options.steps_per_record()
+    shape, _ = _broadcast_batch(options.kp, options.kd, options.payload, options.q0, options.v0)
+    n_records = len(range(0, n_steps, every)) + 1
+    size = RunSize(n_steps, n_records, runs * int(np.prod(shape, dtype=int)), model.nq)
+    check_memory(size, every, extra_per_record)
+    return size
+
+
+def _check_modelled(model, method, reference_q):
+    """StateError naming ``method`` where it holds at rest a joint that the reference moves (``paper`` has
+    no swing equation): its run could not follow the reference at all."""
+    _, modelled = controllers.reference_masses(model, method, reference_q)
+    for joint in sorted(set(range(model.nq)) - set(modelled.tolist())):
+        travel = float(np.ptp(reference_q[:, joint]))
+        if travel > _STILL_RAD:
+            raise StateError("method", repr(method), f"a method that models joint {model.joint_names[joint]}: "
+                             f"the reference moves it over {travel:.4g} rad, and {method!r} holds it at rest")
+
+
+def _lowered_gains_warning(options, gain_frequency) -> list:
+    if options.frequency is not None or gain_frequency is None or gain_frequency >= controllers.DEFAULT_FREQUENCY:
+        return []
+    return [f"default gains lowered from {controllers.DEFAULT_FREQUENCY:g} to {gain_frequency:.4g} rad/s so that "
+            f"RK4 at dt = {options.dt:g} s integrates the loop stably; a smaller dt keeps them"]
+
+
+def _tracking_warnings(result) -> list:
+    """One warning per joint whose largest tracking error passes :data:`TRACKING_FAILURE_RAD` (any trajectory)."""
+    worst = result.error_max.reshape(-1, len(result.joint_names)).max(axis=0)
+    return [f"tracking failed at joint {joint}: error up to {error:.4g} rad, beyond {TRACKING_FAILURE_RAD:g} rad"
+            for joint, error in zip(result.joint_names, worst) if error > TRACKING_FAILURE_RAD]
+
+
+class _ProgressLine:
+    """Calls ``progress`` with the steps done and the time left, every :data:`PROGRESS_EVERY_S` once the run
+    has taken :data:`PROGRESS_AFTER_S`; silent for a run that ends sooner, or without ``progress``."""
+
+    def __init__(self, progress, method, n_steps):
+        self.progress, self.method, self.n_steps = progress, method, n_steps
+        self.start = self.next = time.monotonic() + PROGRESS_AFTER_S
+        self.start -= PROGRESS_AFTER_S
+
+    def __call__(self, step: int) -> None:
+        if self.progress is None or step % 64:  # the clock read every 64 steps only
+            return
+        now = time.monotonic()
+        if now < self.next or step == 0:
+            return
+        self.next = now + PROGRESS_EVERY_S
+        left = (now - self.start) * (self.n_steps - step) / step
+        self.progress(f"simulate {self.method}: step {step:,} of {self.n_steps:,} "
+                      f"({100 * step // self.n_steps}%), about {left:.0f} s left")
 
 
 @dataclass(frozen=True)
@@ -349,7 +452,7 @@ class _Grid:
 
 def _reference_grid(trajectory, dt: float) -> _Grid:
     """The reference on the half steps of ``ceil(span / dt)`` steps of dt s over the trajectory's span."""
-    n_steps = max(1, math.ceil(trajectory.duration / dt - 1e-9))
+    n_steps = int(step_count(trajectory.duration, dt))
     t0 = trajectory.start
     q, v, a = trajectory.evaluate(t0 + 0.5 * dt * np.arange(2 * n_steps + 1))
     return _Grid(t0, dt, n_steps, q, v, a)
@@ -389,8 +492,9 @@ def _closed_loop(model, ref, options, control, batch, grid):
     return loop, limits_text, soil_text
 
 
-def _run(loop, recorder, batch, x, grid):
-    """The time loop from the initial states x (N, 2 nq + 1); returns the divergences."""
+def _run(loop, recorder, batch, x, grid, progress):
+    """The time loop from the initial states x (N, 2 nq + 1); returns the divergences.  ``progress(step)``
+    is called at every step."""
     divergences, nq = [], loop.nq
     n_steps, dt, t0, q_grid = grid.n_steps, grid.dt, grid.t0, grid.q
     rows = slice(None)  # all rows running: views, no gathering
@@ -419,6 +523,7 @@ def _run(loop, recorder, batch, x, grid):
         recorder.steps[rows] = step + 1
         x = x_next
         step += 1
+        progress(step)
     recorder.close_all(batch.rows, t0 + n_steps * dt)  # saturated until the end
     return divergences
 
