@@ -38,10 +38,13 @@ def add_simulate(sub):
     p.add_argument("--controller", choices=tuple(CONTROLLERS), default="pd",
                    help="PD with gravity compensation, or computed torque (default pd)")
     p.add_argument("--dt", type=options.positive_float, default=1e-3, metavar="S",
-                   help="RK4 step, s (default 0.001)")
+                   help="RK4 step, s (default 0.001); a run takes 10 to 1,000,000 steps over the reference")
     p.add_argument("--frequency", type=options.positive_float, metavar="W",
-                   help="natural frequency of the controller's gains, rad/s (default 100, lowered where RK4 "
-                        "at --dt would be unstable)")
+                   help="natural frequency of the controller's gains, rad/s, at most 1e6 (default 100, lowered "
+                        "where RK4 at --dt would be unstable, with a warning)")
+    p.add_argument("--record-every", type=options.positive_int, metavar="N",
+                   help="record the time series every N steps (default: every 10 ms); a run whose records "
+                        "would take more than 1 GB is refused")
     options.add_methods(p, "comma-separated methods: the first runs the reported loop, the others the same loop "
                            "for comparison (default pinocchio)")
     p.add_argument("--reference", metavar="FILE.csv",
@@ -65,7 +68,8 @@ def run_simulate(args):
     return model, simulate_report(model, methods, args.controller, args.dt, reference=args.reference,
                                   soil=args.soil, payload=args.payload, plot=args.plot, csv_path=args.csv,
                                   torque_limits=None if args.torque_limits == "none" else "cylinders",
-                                  frequency=args.frequency)
+                                  frequency=args.frequency, record_every=args.record_every,
+                                  progress=progress_from_args(args))
 
 
 COMMANDS = {"cycle": Command(add_cycle, run_cycle), "simulate": Command(add_simulate, run_simulate)}

@@ -203,12 +203,23 @@ def build_parser(commands) -> argparse.ArgumentParser:
 _VECTOR_OPTIONS = ("--q", "--v", "--a")
 
 
+def _negative_number(token: str) -> bool:
+    """Whether a token is a number with a minus sign (``-1e-3``, ``-inf``): argparse takes those for options."""
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return token.startswith("-")
+
+
 def attach_vectors(argv):
-    """``--q -0.1,0.2`` -> ``--q=-0.1,0.2``: argparse would take the value for an option."""
+    """``--q -0.1,0.2`` -> ``--q=-0.1,0.2``, ``--dt -inf`` -> ``--dt=-inf``: argparse would take the value for
+    an option, and report "expected one argument" instead of the value's range."""
     out, argv = [], list(argv)
     for k, token in enumerate(argv):
-        if k > 0 and argv[k - 1] in _VECTOR_OPTIONS and out and out[-1] == argv[k - 1] \
-                and token.startswith("-") and not token.startswith("--"):
+        after_option = k > 0 and argv[k - 1].startswith("--") and "=" not in argv[k - 1]
+        if k > 0 and (argv[k - 1] in _VECTOR_OPTIONS or after_option and _negative_number(token)) and out \
+                and out[-1] == argv[k - 1] and token.startswith("-") and not token.startswith("--"):
             out[-1] = f"{out[-1]}={token}"
         else:
             out.append(token)

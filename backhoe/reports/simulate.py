@@ -22,11 +22,17 @@ from backhoe.actuation import actuator_state
 from backhoe.fileio import OutputFile
 from backhoe.reports.report import Report, table, to_csv
 from backhoe.reports.sim_plot import simulation_figure_png
-from backhoe.simulation import controllers, simulate
+from backhoe.simulation import SimulationOptions, controllers, simulate
 from backhoe.simulation.payload import with_payload
+from backhoe.simulation.reference import reference_for
 from backhoe.simulation.results import max_trajectory_difference
+from backhoe.simulation.simulate import check_modelled, check_run
 
 AGREEMENT_RAD = 1e-8
+# What the report adds per recorded sample (estimated, bytes): each CSV value as a Python float in a row list, in
+# the stacked array and as text; and the actuator state of the sample (forces, pressures, flows per cylinder)
+REPORT_BYTES_PER_VALUE = 110
+REPORT_BYTES_PER_SAMPLE = 2048
 CYLINDERS = ("boom", "arm", "bucket")
 
 
@@ -97,11 +103,21 @@ def _cylinder_text(cylinders) -> str:
     return text + "".join(f"note: {f}\n" for f in cylinders["findings"])
 
 
+def _steps_text(result) -> str:
+    """The steps taken: all those planned, or, after a divergence, how many of them and until when."""
+    planned = int(round((result.time[-1] - result.time[0]) / result.dt))
+    done = int(result.steps)
+    if done >= planned:
+        return (f"{done} RK4 step{'s' if done != 1 else ''} of dt = {result.dt:g} s over "
+                f"{result.time[-1] - result.time[0]:.3f} s")
+    return (f"{done} of {planned} RK4 steps of dt = {result.dt:g} s, stopped at t = {result.divergences[0].time:.4f} s "
+            f"of {result.time[-1] - result.time[0]:.3f} s")
+
+
 def _text(model, result, differences, units) -> str:
     joints = result.joint_names
     text = (f"model {model.name}: closed loop, controller {result.controller}, method {result.method}\n"
-            f"reference: {result.reference}; {int(result.steps)} RK4 steps of dt = {result.dt:g} s over "
-            f"{result.time[-1] - result.time[0]:.3f} s\n"
+            f"reference: {result.reference}; {_steps_text(result)}\n"
             f"soil: {result.soil}; torque limits: {result.torque_limits}\n")
     if result.gain_frequency is not None:
         text += f"default gains at a natural frequency of {result.gain_frequency:.4g} rad/s\n"
@@ -127,16 +143,43 @@ def _text(model, result, differences, units) -> str:
     return text
 
 
+def _runs(model, methods, reference, options, progress) -> list:
+    """The closed loop by every method, sized up front (all runs and the report's rows held at once), the
+    gains chosen once: those of the first method's run (given, or its defaults), for every method."""
+    ref = reference_for(model, reference)
+    for method in methods:
+        check_modelled(model, method, ref)
+    columns = 1 + 5 * model.nq + 9 + model.nq * (len(methods) - 1)
+    check_run(model, ref, options, extra_per_record=REPORT_BYTES_PER_VALUE * columns + REPORT_BYTES_PER_SAMPLE,
+              runs=len(methods))
+    first = simulate(model, ref, options, progress=progress)
+    runs = [first] + [simulate(model, ref, options, method=m, kp=first.kp, kd=first.kd, progress=progress)
+                      for m in methods[1:]]
+    getattr(progress, "done", lambda: None)()
+    return runs
+
+
+def _warnings(runs) -> tuple:
+    """The runs' warnings, each once, those of a further method named by it."""
+    out = list(runs[0].warnings)
+    for other in runs[1:]:
+        out += [f"{other.method}: {w}" for w in other.warnings if w not in runs[0].warnings]
+    return tuple(out)
+
+
 def simulate_report(model, methods, controller: str, dt: float, reference=None, soil="auto", payload=0.0,
-                    plot=None, csv_path=None, torque_limits="cylinders", frequency=None) -> Report:
+                    plot=None, csv_path=None, torque_limits="cylinders", frequency=None, record_every=None,
+                    progress=None) -> Report:
     """Run the closed loop with every method and build the report; its files are the CSV and PNG if asked for.
 
     The caller checks the paths ``csv_path`` and ``plot`` before (the runs
     take a while) and writes the files after
-    (:func:`backhoe.fileio.write_outputs`).
+    (:func:`backhoe.fileio.write_outputs`).  ``progress`` receives a status
+    line during long runs (:func:`backhoe.simulate`).
     """
-    runs = [simulate(model, reference, controller=controller, method=m, dt=dt, soil=soil, payload=payload,
-                     torque_limits=torque_limits, frequency=frequency) for m in methods]
+    options = SimulationOptions(controller=controller, method=methods[0], dt=dt, soil=soil, payload=payload,
+                                torque_limits=torque_limits, frequency=frequency, record_every=record_every)
+    runs = _runs(model, methods, reference, options, progress)
     result, others = runs[0], runs[1:]
     differences = max_trajectory_difference(runs) if others else {}
     failed = result.diverged or any(r.diverged for r in others) or any(
@@ -162,4 +205,4 @@ def simulate_report(model, methods, controller: str, dt: float, reference=None, 
             "files": {key: file.path for key, file in files.items()},
             **cylinders}
     return Report(data, _text(model, result, differences, units) + _cylinder_text(cylinders), rows, failed=failed,
-                  files=tuple(files.values()))
+                  warnings=_warnings(runs), files=tuple(files.values()))

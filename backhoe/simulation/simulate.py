@@ -70,6 +70,7 @@ TRACKING_FAILURE_RAD = 0.1  # a joint's error beyond this (5.7°, twice the defa
 PROGRESS_AFTER_S = 1.0      # s of running before the first progress line: a shorter run shows none
 PROGRESS_EVERY_S = 0.5      # s between two progress lines
 _STILL_RAD = 1e-9           # a joint whose reference travels less than this is still
+_TRAVEL_SAMPLES = 1025      # instants at which a reference's travel per joint is measured
 
 
 class _Diverged(Exception):
@@ -352,8 +353,8 @@ def simulate(model: Model, reference: ReferenceInput = None, options: Simulation
     options = SimulationOptions.of(options, **overrides).validated(model)
     ref = reference_for(model, reference)
     check_run(model, ref, options)
+    check_modelled(model, options.method, ref)
     grid = _reference_grid(ref.trajectory, options.dt)
-    _check_modelled(model, options.method, grid.q)
     control = controllers.controller(options.controller)
     kp, kd, gain_frequency = _gains(model, control, options, grid.q)
     q0 = grid.q[0] if options.q0 is None else options.q0
@@ -388,9 +389,12 @@ def check_run(model: Model, reference: Reference, options: SimulationOptions, ex
     return size
 
 
-def _check_modelled(model, method, reference_q):
+def check_modelled(model: Model, method: str, reference: Reference) -> None:
     """StateError naming ``method`` where it holds at rest a joint that the reference moves (``paper`` has
     no swing equation): its run could not follow the reference at all."""
+    trajectory = reference.trajectory
+    reference_q = trajectory.evaluate(np.linspace(trajectory.start, trajectory.start + trajectory.duration,
+                                                  _TRAVEL_SAMPLES))[0]
     _, modelled = controllers.reference_masses(model, method, reference_q)
     for joint in sorted(set(range(model.nq)) - set(modelled.tolist())):
         travel = float(np.ptp(reference_q[:, joint]))
@@ -508,11 +512,11 @@ def _run(loop, recorder, batch, x, grid, progress):
                 break
             x_next = rk4_step(loop.derivative, x, dt, 2 * step, 2 * step + 1, 2 * step + 2)
         except _Diverged as stop:
-            time = t0 + 0.5 * dt * stop.stage
+            stopped_at = t0 + 0.5 * dt * stop.stage
             lost = batch.rows[stop.rows]
             for row, (joint, reason) in zip(lost, stop.reasons):
-                divergences.append(Divergence(recorder.index(row), time, loop.model.joint_names[joint], reason))
-            recorder.close_all(lost, time)
+                divergences.append(Divergence(recorder.index(row), stopped_at, loop.model.joint_names[joint], reason))
+            recorder.close_all(lost, stopped_at)
             keep = np.setdiff1d(np.arange(len(batch.rows)), stop.rows)
             x = x[keep]
             batch.select(batch.rows[keep])
