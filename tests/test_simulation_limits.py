@@ -89,8 +89,8 @@ def test_a_reference_in_milliseconds_is_refused_up_front(capsys, tmp_path):
     t = np.linspace(cycle.start, cycle.start + cycle.duration, 60)
     q = cycle.evaluate(t)[0]
     path = tmp_path / "ms.csv"
-    path.write_text("t," + ",".join(f"q_{j}" for j in cycle.joint_names) + "\n"
-                    + "".join(f"{1e3 * float(ti)!r}," + ",".join(repr(float(x)) for x in row) + "\n" for ti, row in zip(t, q)))
+    rows = [f"{1e3 * float(ti)!r}," + ",".join(repr(float(x)) for x in row) for ti, row in zip(t, q)]
+    path.write_text("\n".join(["t," + ",".join(f"q_{j}" for j in cycle.joint_names)] + rows) + "\n")
     assert_one_line_error(*run(capsys, "simulate", "--reference", path),
                           "dt: got 0.001 s (13,070,000 RK4 steps over the reference's 1.307e+04 s)",
                           "is the reference's time column in seconds?")

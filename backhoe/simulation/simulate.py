@@ -56,15 +56,14 @@ from backhoe.actuation.virtual_work import forces_from_torques
 from backhoe.exceptions import BackhoeError, StateError
 from backhoe.model.load import Model
 from backhoe.simulation import controllers
-from backhoe.simulation.energy import kinetic_energy, potential_energy
 from backhoe.simulation.budget import RunSize, check_memory, check_steps, step_count
+from backhoe.simulation.energy import kinetic_energy, potential_energy
 from backhoe.simulation.integrators import rk4_step
 from backhoe.simulation.options import SimulationOptions
 from backhoe.simulation.payload import with_payload
 from backhoe.simulation.reference import Reference, ReferenceInput, reference_for
 from backhoe.simulation.results import Divergence, Recorder, SimulationResult
 from backhoe.simulation.soil_contact import SoilContact, cycle_contact
-
 
 TRACKING_FAILURE_RAD = 0.1  # a joint's error beyond this (5.7°, twice the default loop's worst, 52 mrad) fails
 PROGRESS_AFTER_S = 1.0      # s of running before the first progress line: a shorter run shows none
