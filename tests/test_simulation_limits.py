@@ -120,12 +120,6 @@ def test_a_huge_frequency_is_refused_not_an_overflow(bh, capsys):
     assert_one_line_error(*run(capsys, "simulate", "--frequency", "1e300"), "frequency: got 1e+300")
 
 
-def test_non_finite_gains_are_refused(bh):
-    """Before: kp=NaN passed the ">= 0" check (NaN < 0 is false) and ran a loop of NaN."""
-    with pytest.raises(StateError, match=r"kp: got nan, expected finite gains >= 0"):
-        backhoe.simulate(bh, dt=0.05, kp=np.nan)
-
-
 def test_a_torque_limits_string_other_than_cylinders_is_refused(bh):
     """Already refused by SimulationOptions on the starting code (kept as a regression test)."""
     with pytest.raises(StateError, match=r"torque_limits: got 'foo', expected 'cylinders', None, a function"):

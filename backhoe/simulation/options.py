@@ -196,8 +196,8 @@ def _gains(name, value):
     if value is None:
         return None
     array = _read_only(value, name, "numbers: one gain per joint, shape (..., nq), or one number for all")
-    if not np.all(np.isfinite(array) & (array >= 0.0)):
-        raise StateError(name, array.tolist(), "finite gains >= 0")
+    if np.any(array < 0.0):  # NaN and inf: validated() names them
+        raise StateError(name, array.tolist(), "gains >= 0")
     return array
 
 
