@@ -103,7 +103,7 @@ def test_eight_threads_on_one_model_get_what_one_thread_gets(shared_model):
 @pytest.mark.slow  # 2 s: 16 closed-loop runs
 def test_eight_threads_simulating_one_model_get_what_one_thread_gets(shared_model):
     from backhoe.motion.trajectory import point_to_point
-    start, end = np.array([0.0, 0.2, -1.0, -0.5]), np.array([0.3, 0.5, -1.5, -1.2])
+    start, end = np.array([0.0, 0.2, -1.0, -0.5]), np.array([0.0, 0.5, -1.5, -1.2])  # swing still: paper runs too
     reference = point_to_point(start, end, 1.0, joint_names=shared_model.joint_names)  # 1 s, 100 steps
 
     def run(seed):
