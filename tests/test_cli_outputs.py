@@ -105,3 +105,20 @@ def test_importing_the_cli_imports_neither_pinocchio_nor_matplotlib_nor_sympy():
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "[]"
+
+
+@pytest.mark.parametrize("command", ["cycle", "simulate", "toolforces"])
+def test_running_out_of_memory_is_one_line_that_names_no_option_the_command_lacks(capsys, monkeypatch, command):
+    """A MemoryError in any command is one line pointing at that command's help (simulate has no --samples)."""
+    from backhoe.cli import actuation, motion
+    module, report = {"cycle": (motion, "cycle_report"), "simulate": (motion, "simulate_report"),
+                      "toolforces": (actuation, "toolforces_report")}[command]
+
+    def exhausted(*args, **kwargs):
+        raise MemoryError
+
+    monkeypatch.setattr(module, report, exhausted)
+    code, out, err = run(capsys, command, "--format", "json")
+    assert (code, out) == (2, "")
+    assert err == (f"backhoe {command}: error: out of memory; ask for a smaller run "
+                   f"(see backhoe {command} --help for the options that size it)\n")

@@ -72,7 +72,8 @@ def main(argv=None) -> int:
         print(f"backhoe {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except MemoryError:
-        print(f"backhoe {args.command}: error: out of memory; use fewer --samples", file=sys.stderr)
+        print(f"backhoe {args.command}: error: out of memory; ask for a smaller run "
+              f"(see backhoe {args.command} --help for the options that size it)", file=sys.stderr)
         return 2
     except BrokenPipeError:
         return 0
