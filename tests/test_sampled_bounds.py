@@ -130,14 +130,14 @@ def test_evaluate_cycle_names_bad_samples(model, samples):
 @pytest.mark.parametrize("samples", BAD_SAMPLES + [1, 30, 1002])
 def test_tool_forces_names_bad_samples(model, samples):
     with pytest.raises(backhoe.StateError, match=r"^samples: got .*, expected a whole number of angles per joint "
-                                                 r"range from 31 to 1,001 \(fewer step over the maxima"):
+                                                 r"range from 31 to 361 \(fewer step over the maxima"):
         backhoe.tool_forces(model, samples=samples)
 
 
 def test_toolforces_cli_refuses_too_few_samples_and_the_help_says_the_range(capsys):
     code, out, err = run(capsys, "toolforces", "--samples", "1")
-    assert (code, out) == (2, "") and "from 31 to 1,001 (fewer step over the maxima" in err
-    assert "angles per joint range, 31 to 1,001" in " ".join(run(capsys, "toolforces", "--help")[1].split())
+    assert (code, out) == (2, "") and "from 31 to 361 (fewer step over the maxima" in err
+    assert "angles per joint range, 31 to 361" in " ".join(run(capsys, "toolforces", "--help")[1].split())
 
 
 def test_the_smallest_grid_is_within_a_thousandth_of_a_fine_one(model):
@@ -155,9 +155,9 @@ def _ranges(model):
 
 
 def test_tool_forces_keep_memory_linear_in_samples(model):
-    result = backhoe.tool_forces(model, samples=401)
+    result = backhoe.tool_forces(model, samples=351)
     held = sum(value.nbytes for value in vars(result).values() if isinstance(value, np.ndarray))
-    assert held == 5 * 401 * 8  # five arrays of 401 angles: nothing of the 401 x 401 grid
+    assert held == 5 * 351 * 8  # five arrays of 351 angles: nothing of the 351 x 351 grid
 
 
 def test_the_blockwise_maximum_is_the_grid_maximum(model, monkeypatch):
@@ -173,7 +173,7 @@ def test_tool_forces_of_one_pose_still_allowed(model):
     geometry, actuators, arm, bucket = _ranges(model)
     result = tf.tool_forces_of(geometry, actuators, (arm[0], arm[0]), (bucket[0], bucket[0]), samples=1)
     assert result.arm_force.shape == (1, 1)
-    with pytest.raises(backhoe.StateError, match="from 1 to 1,001"):
+    with pytest.raises(backhoe.StateError, match="from 1 to 361"):
         tf.tool_forces_of(geometry, actuators, arm, bucket, samples=0)
 
 

@@ -27,8 +27,9 @@ block (:data:`GRID_BLOCK` poses at a time).  ``samples`` runs from
 :data:`MIN_GRID` (fewer angles step over the maxima: with 1 angle per range
 patel2014's breakout force reads 0.33 of its value; from 31 on, each figure
 is within 0.1 % of the finest grid's on the patel2014 presets) to
-:data:`MAX_GRID` (the CSV of ``backhoe toolforces --format csv``, one row
-per pose, then stays under about 1 GB in memory).
+:data:`MAX_GRID` (130,321 poses: the largest grid whose CSV, one row per pose,
+``backhoe toolforces --format csv`` writes in about 2 s here, so that no
+run of the command needs a progress line; far finer than the maxima need).
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ from backhoe.model.load import Model
 
 DEFAULT_GRID = 181  # angles per joint range
 MIN_GRID = 31  # fewer step over the maxima (module docstring)
-MAX_GRID = 1001  # 1,002,001 poses: the --format csv rows stay under about 1 GB (module docstring)
+MAX_GRID = 361  # 130,321 poses: the --format csv rows written in about 2 s (module docstring)
 GRID_BLOCK = 1 << 20  # poses of the arm-force grid evaluated at a time
 
 
@@ -178,7 +179,7 @@ def tool_forces(model: Model, samples: int = DEFAULT_GRID) -> ToolForces:
         A loaded model that declares actuators with bores (the presets do).
     samples : int
         Angles per joint range, limits included: a whole number from
-        :data:`MIN_GRID` (31) to :data:`MAX_GRID` (1001) (see the module
+        :data:`MIN_GRID` (31) to :data:`MAX_GRID` (361) (see the module
         docstring for why); the work grows as ``samples**2``, the memory as
         ``samples``.
 
