@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import argparse
-
 from backhoe.actuation.tool_forces import DEFAULT_GRID, MAX_GRID, MIN_GRID, check_grid
 from backhoe.cli import parser as options
 from backhoe.cli.arguments import load_from_args, load_model_from_args, methods_from_args, state_from_args
 from backhoe.cli.output import check_files_before_work
 from backhoe.cli.parser import Command
-from backhoe.exceptions import BackhoeError, StateError
+from backhoe.exceptions import BackhoeError
 from backhoe.reports.actuators import actuators_report, toolforces_report
 from backhoe.soil import soil_force_at
 
@@ -49,24 +47,12 @@ def run_actuators(args):
 def add_toolforces(sub):
     p = sub.add_parser("toolforces", help="ISO 6015 tool forces over the arm and bucket ranges")
     options.add_model(p)
-    p.add_argument("--samples", type=_grid_option, default=DEFAULT_GRID, metavar="N",
+    p.add_argument("--samples", type=options.checked_whole_number(check_grid), default=DEFAULT_GRID, metavar="N",
                    help=f"angles per joint range, {MIN_GRID} to {MAX_GRID:,} (fewer step over the maxima; "
                         f"the grid has N² poses, one CSV row each) (default {DEFAULT_GRID})")
     options.add_plot(p, "write a PNG of the envelope (needs matplotlib)")
     options.add_force(p)
     options.add_format(p)
-
-
-def _grid_option(text: str) -> int:
-    """The type of toolforces --samples: the range of :func:`backhoe.actuation.tool_forces.check_grid`."""
-    try:
-        value: object = int(text)
-    except ValueError:
-        value = text
-    try:
-        return check_grid(value)
-    except StateError as exc:
-        raise argparse.ArgumentTypeError(f"got {exc.value}, expected {exc.expected}") from None
 
 
 def run_toolforces(args):

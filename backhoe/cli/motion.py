@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
 
 from backhoe.api import FORWARD_DEFAULT_METHOD
@@ -10,7 +9,6 @@ from backhoe.cli import parser as options
 from backhoe.cli.arguments import load_model_from_args, methods_from_args, progress_from_args
 from backhoe.cli.output import check_files_before_work
 from backhoe.cli.parser import Command
-from backhoe.exceptions import StateError
 from backhoe.reports.compare import default_methods
 from backhoe.reports.cycle import ROWS_IN_MEMORY, cycle_report
 from backhoe.reports.cycle_eval import SAMPLES_RANGE, check_samples
@@ -21,7 +19,7 @@ from backhoe.simulation.controllers import CONTROLLERS
 def add_cycle(sub):
     p = sub.add_parser("cycle", help="torques along the paper's digging cycle")
     options.add_model(p)
-    p.add_argument("--samples", type=_samples_option, default=200, metavar="N",
+    p.add_argument("--samples", type=options.checked_whole_number(check_samples), default=200, metavar="N",
                    help=f"time samples, {SAMPLES_RANGE[0]} to {SAMPLES_RANGE[1]:,}; --format csv holds its rows "
                         f"in memory, up to {ROWS_IN_MEMORY:,} (default 200)")
     options.add_plot(p, "write a PNG of torques and poses (needs matplotlib; drawn from at most 10,001 of the "
@@ -31,18 +29,6 @@ def add_cycle(sub):
     options.add_force(p)
     options.add_methods(p, "comma-separated methods (default: every available one)")
     options.add_format(p)
-
-
-def _samples_option(text: str) -> int:
-    """The type of cycle --samples: the range of :func:`backhoe.reports.cycle_eval.check_samples`."""
-    try:
-        value: object = int(text)
-    except ValueError:
-        value = text
-    try:
-        return check_samples(value)
-    except StateError as exc:
-        raise argparse.ArgumentTypeError(f"got {exc.value}, expected {exc.expected}") from None
 
 
 def run_cycle(args):

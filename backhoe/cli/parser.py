@@ -18,6 +18,7 @@ from typing import NamedTuple
 from backhoe import soil
 from backhoe._version import __version__
 from backhoe.dynamics import paper
+from backhoe.exceptions import StateError
 from backhoe.model.presets import DEFAULT_PRESET, PRESETS
 
 FORMATS = ("table", "json", "csv")
@@ -103,6 +104,21 @@ def number_in(low: float, high: float, unit: str):
             span = f">= {low:g}" if high == math.inf else f"from {low:g} to {high:g}"
             raise argparse.ArgumentTypeError(f"got {text!r}, expected a number {span} ({unit})")
         return value
+    return parse
+
+
+def checked_whole_number(check: Callable[[object], int]) -> Callable[[str], int]:
+    """An option type whose range is the library's own: ``check`` (e.g. ``check_grid``) takes the number
+    (or the text, when it is not one) and raises StateError naming what it expected."""
+    def parse(text: str) -> int:
+        try:
+            value: object = int(text)
+        except ValueError:
+            value = text
+        try:
+            return check(value)
+        except StateError as exc:
+            raise argparse.ArgumentTypeError(f"got {exc.value}, expected {exc.expected}") from None
     return parse
 
 
