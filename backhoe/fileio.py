@@ -94,6 +94,40 @@ def write_bytes_atomic(path, data: bytes) -> None:
         raise BackhoeError(f"cannot write {path}: {exc.strerror or exc}") from None
 
 
+class StagedTextFile:
+    """A UTF-8 text file written as its parts come (a long CSV), atomic like :func:`write_bytes_atomic`.
+
+    The parts go into a temporary file in the target's folder; :meth:`commit`
+    gives it the target's permissions (or a new file's) and renames it over
+    the target, :meth:`discard` removes it, so an interrupted run leaves the
+    target as it was.  BackhoeError when the folder cannot be written.
+    """
+
+    def __init__(self, path):
+        check_writable(path)
+        self.path = Path(path)
+        try:
+            handle, temporary = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=self.path.parent)
+        except OSError as exc:
+            raise BackhoeError(f"cannot write {self.path}: {exc.strerror or exc}") from None
+        self.temporary = Path(temporary)
+        self.stream = os.fdopen(handle, "w", encoding="utf-8", newline="")
+
+    def write(self, text: str) -> None:
+        self.stream.write(text)
+
+    def commit(self) -> None:
+        self.stream.flush()
+        os.fsync(self.stream.fileno())
+        self.stream.close()
+        os.chmod(self.temporary, _mode_for(self.path))  # mkstemp makes it 0600
+        os.replace(self.temporary, self.path)
+
+    def discard(self) -> None:
+        self.stream.close()
+        self.temporary.unlink(missing_ok=True)
+
+
 def write_text_atomic(path, text: str) -> None:
     """UTF-8 text version of :func:`write_bytes_atomic`."""
     write_bytes_atomic(path, text.encode("utf-8"))

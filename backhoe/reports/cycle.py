@@ -33,14 +33,11 @@ the estimated size.
 from __future__ import annotations
 
 import math
-import os
-import tempfile
-from pathlib import Path
 
 import numpy as np
 
 from backhoe.exceptions import BackhoeError
-from backhoe.fileio import OutputFile, check_writable
+from backhoe.fileio import OutputFile, StagedTextFile
 from backhoe.progress import Progress
 from backhoe.reports import cycle_actuators
 from backhoe.reports.cycle_eval import KEPT_SAMPLES, CycleChunk, CycleResult, check_samples, evaluate_cycle
@@ -69,46 +66,10 @@ def chunk_rows(chunk: CycleChunk, methods, cylinder_columns, blank: int) -> list
     return [row + [None] * blank for row in rows] if blank else rows
 
 
-class StagedCsv:
-    """A CSV file written as its rows come: into a temporary file in the target's folder, renamed at the end.
-
-    An interrupted run leaves the target as it was (the temporary file is
-    removed by :meth:`discard`).
-    """
-
-    def __init__(self, path):
-        check_writable(path)
-        self.path = Path(path)
-        handle, temporary = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp", dir=self.path.parent)
-        self.temporary = Path(temporary)
-        self.stream = os.fdopen(handle, "w", encoding="utf-8", newline="")
-
-    def write(self, rows: list) -> None:
-        self.stream.write(to_csv(rows))
-
-    def commit(self) -> None:
-        """Flush, give it the target's permissions (or a new file's), rename it over the target."""
-        self.stream.flush()
-        os.fsync(self.stream.fileno())
-        self.stream.close()
-        try:
-            mode = self.path.stat().st_mode & 0o7777
-        except OSError:
-            mask = os.umask(0)
-            os.umask(mask)
-            mode = 0o666 & ~mask
-        os.chmod(self.temporary, mode)
-        os.replace(self.temporary, self.path)
-
-    def discard(self) -> None:
-        self.stream.close()
-        self.temporary.unlink(missing_ok=True)
-
-
 class _Rows:
     """The chunk consumer of the report: cylinders folded in, CSV rows to the file and/or kept in memory."""
 
-    def __init__(self, methods, cylinders, staged: StagedCsv | None, keep: bool, joint_names):
+    def __init__(self, methods, cylinders, staged: StagedTextFile | None, keep: bool, joint_names):
         self.methods, self.cylinders, self.staged, self.keep = tuple(methods), cylinders, staged, keep
         self.joint_names = joint_names
         self.header: list | None = None
@@ -126,7 +87,7 @@ class _Rows:
 
     def _emit(self, rows: list) -> None:
         if self.staged is not None:
-            self.staged.write(rows)
+            self.staged.write(to_csv(rows))
         if self.keep:
             self.rows += rows
 
@@ -233,7 +194,7 @@ def cycle_report(model, methods, samples: int, plot=None, csv_path=None, progres
         check_rows_in_memory(samples, methods, model.nq)
     stride = decimation_stride(samples, KEPT_SAMPLES)
     cylinders = cycle_actuators.cylinder_tally(model, tuple(methods), samples, stride) if tuple(methods) else None
-    staged = None if csv_path is None else StagedCsv(csv_path)
+    staged = None if csv_path is None else StagedTextFile(csv_path)
     consumer = _Rows(methods, cylinders, staged, rows, tuple(model.joint_names))
     try:
         result = evaluate_cycle(model, methods, samples, progress=Progress() if progress is None else progress,
