@@ -17,7 +17,6 @@ from backhoe.dynamics.base import Backend, has_forward_dynamics, has_fused, is_p
 from backhoe.exceptions import BackhoeError
 from backhoe.model.chain import Chain
 from backhoe.model.load import Model
-from backhoe.validation import as_state as as_state  # re-exported: backhoe.simulation validates with api.as_state
 from backhoe.validation import as_tip_force, broadcast_states, finite_result
 
 DEFAULT_METHOD = "newton_euler"

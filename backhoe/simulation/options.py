@@ -32,6 +32,7 @@ from backhoe.exceptions import StateError
 from backhoe.model.load import Model
 from backhoe.simulation import controllers
 from backhoe.simulation.soil_contact import SoilContact
+from backhoe.validation import as_state
 
 DEFAULT_DT = 1e-3           # s
 DEFAULT_RECORD_DT = 0.01    # s between recorded samples
@@ -137,10 +138,10 @@ class SimulationOptions:
             gains = getattr(self, name)  # None or a float64 array (__post_init__)
             if gains is not None:
                 spread = np.full(nq, float(gains)) if np.ndim(gains) == 0 else gains
-                changes[name] = api.as_state(spread, name, nq, per="one gain per joint (or one number for all)")
+                changes[name] = as_state(spread, name, nq, per="one gain per joint (or one number for all)")
         for name in ("q0", "v0"):
             if getattr(self, name) is not None:
-                changes[name] = api.as_state(getattr(self, name), name, nq)
+                changes[name] = as_state(getattr(self, name), name, nq)
         if isinstance(self.torque_limits, np.ndarray):
             _check_bounds(self.torque_limits, nq)
         return dataclasses.replace(self, **changes) if changes else self
